@@ -1,0 +1,1 @@
+"""scara86: a cycle-level emulator of a 1980s SCARA robot controller."""

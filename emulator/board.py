@@ -1,0 +1,110 @@
+"""The controller described as data: clocks, memory maps, port maps, IRQs.
+
+This is the one place where addresses and port numbers live.  The machine
+builder (`machine.py`) wires chips from it, and `tools/genheader.py` turns
+it into `board.h` for the firmware, so the C code and the host can never
+disagree about where a device sits.  Source: `shared/design/board.md`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .clock import Domain
+
+# --- clocks ---------------------------------------------------------------
+# 8284A: 15 MHz crystal / 3 = CLK 5 MHz; PCLK = CLK / 2 = 2.5 MHz; the 8253
+# runs from PCLK / 2 through a flip-flop.  8085A: 6.144 MHz crystal / 2.
+CPU8086 = Domain("i8086", 5_000_000)
+PIT_CLK = Domain("i8253", 1_250_000)
+CPU8085 = Domain("i8085", 3_072_000)
+
+
+@dataclass(frozen=True)
+class Region:
+    name: str
+    base: int
+    size: int
+    kind: str            # "ram", "nvram", "dpram", "rom"
+    doc: str = ""
+
+    @property
+    def end(self) -> int:
+        return self.base + self.size
+
+
+@dataclass(frozen=True)
+class PortRange:
+    base: int
+    count: int
+    device: str          # the chip instance that answers
+    regs: tuple = ()     # register names, one per port, for board.h
+    doc: str = ""
+
+
+# --- main board (8086, minimum mode) ---------------------------------------
+MAIN_MEMORY = (
+    Region("ram", 0x00000, 0x10000, "ram", "64 KB static RAM; vector table at 00000-003FF"),
+    Region("nvram", 0x10000, 0x08000, "nvram", "32 KB battery-backed CMOS RAM"),
+    Region("dpram", 0xE0000, 0x00800, "dpram", "2 KB dual-port RAM shared with the servo board"),
+    Region("rom", 0xF0000, 0x10000, "rom", "64 KB EPROM; reset at FFFF:0000"),
+)
+
+MAIN_PORTS = (
+    PortRange(0x20, 2, "pic", ("PIC_CMD", "PIC_DATA"), "8259A interrupt controller"),
+    PortRange(0x40, 4, "pit", ("PIT_CH0", "PIT_CH1", "PIT_CH2", "PIT_CTRL"),
+              "8253 timer: ch0 tick, ch1 console baud, ch2 pendant baud"),
+    PortRange(0x60, 4, "ppi", ("PPI_A", "PPI_B", "PPI_C", "PPI_CTRL"),
+              "8255: A external inputs, B external outputs, C gripper/brake/E-stop"),
+    PortRange(0x80, 2, "console", ("CON_DATA", "CON_STAT"), "8251A operator console"),
+    PortRange(0x84, 2, "pendant", ("PND_DATA", "PND_STAT"), "8251A teach pendant"),
+    PortRange(0xC0, 1, "doorbell", ("DOORBELL",), "write: RST 6.5 on the servo board"),
+)
+
+# 8259A inputs: which pin of which chip drives each IRQ.
+MAIN_IRQS = {
+    0: "pit.out0",        # 10 ms system tick
+    1: "console.rxrdy",   # console character received
+    2: "pendant.rxrdy",   # pendant character received
+    3: "servo",           # servo board: motion done / fault
+    4: "estop",           # E-stop chain opened
+}
+
+# Firmware conventions fixed by the board (the ROM's crt0 follows them).
+PIC_VECTOR_BASE = 0x20    # ICW2: IRQ0 -> INT 20h, keeps clear of 8086 exceptions 0-4
+DATA_SEGMENT = 0x0040     # DS = SS = ES: just above the vector table
+STACK_TOP = 0xFC00        # SP at DS:FC00 = linear 10000h, the top of RAM
+PIT_TICK_COUNT = 12500    # ch0 mode 2: 1.25 MHz / 12500 = 100 Hz (10 ms)
+CONSOLE_BAUD_DIVISOR = 130  # ch1 mode 3: 1.25 MHz / 130 = 9615 baud with the 8251A's x1 clock
+PENDANT_BAUD_DIVISOR = 130
+
+# Values the firmware needs, exported to board.h / board.inc by tools/genheader.py.
+FIRMWARE_CONSTANTS = {
+    "PIC_VECTOR_BASE": PIC_VECTOR_BASE,
+    "DATA_SEG": DATA_SEGMENT,
+    "STACK_TOP": STACK_TOP,
+    "PIT_TICK_COUNT": PIT_TICK_COUNT,
+    "CON_BAUD_DIV": CONSOLE_BAUD_DIVISOR,
+    "PND_BAUD_DIV": PENDANT_BAUD_DIVISOR,
+    "TICK_HZ": 100,
+}
+
+# 8255 port C bits (lower half outputs, upper half inputs).
+PPI_C_GRIPPER = 0x01      # out: gripper solenoid valve, 1 = closed
+PPI_C_BRAKE = 0x02        # out: Z-axis brake, 1 = released
+PPI_C_ESTOP = 0x10        # in: 1 = E-stop chain closed (machine may run)
+FIRMWARE_CONSTANTS.update(PPI_C_GRIPPER=PPI_C_GRIPPER, PPI_C_BRAKE=PPI_C_BRAKE, PPI_C_ESTOP=PPI_C_ESTOP)
+
+
+def region(name: str, memory=MAIN_MEMORY) -> Region:
+    for r in memory:
+        if r.name == name:
+            return r
+    raise KeyError(name)
+
+
+def port_owner(port: int, ports=MAIN_PORTS):
+    """(device name, register offset) for a port, or None if nothing answers."""
+    for p in ports:
+        if p.base <= port < p.base + p.count:
+            return p.device, port - p.base
+    return None

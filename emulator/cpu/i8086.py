@@ -1,0 +1,476 @@
+"""The 8086 main CPU: Unicorn executes, this module keeps 8086 time.
+
+Unicorn's x86 core in 16-bit mode behaves like a 386 in real mode, so the
+8086-specific parts live here:
+- clocks: a block hook charges every translated block its data-sheet clocks
+  (`timing8086`), resolving taken branches and REP iterations when the next
+  block starts, and odd-address word penalties from the registers at the
+  block's start (an address register written earlier in the same block is
+  assumed even; see docs/timing.md);
+- interrupts: the INTR line is sampled at block boundaries; the
+  acknowledge pushes FLAGS, CS, IP and loads the vector from the table in
+  RAM, as the 8086 does.  Software INT n (and INTO, INT 3, divide error)
+  are vectored the same way from Unicorn's interrupt hook;
+- HLT: Unicorn returns; the CPU then waits for INTR without spinning;
+- memory: the board's regions are mapped onto host buffers, the EPROM is
+  read-only (a write is reported and dropped), 1 MB wraps like an 8086's 20
+  address lines, and an access where nothing is mapped is reported.
+"""
+from __future__ import annotations
+
+import ctypes
+
+import capstone
+from capstone import x86_const as X
+from unicorn import (UC_ARCH_X86, UC_HOOK_BLOCK, UC_HOOK_INSN, UC_HOOK_INTR,
+                     UC_HOOK_MEM_UNMAPPED, UC_HOOK_MEM_WRITE_PROT, UC_MODE_16,
+                     UC_PROT_ALL, UC_PROT_EXEC, UC_PROT_READ, Uc, UcError)
+from unicorn import x86_const as U
+
+from . import timing8086
+
+# Interrupt response via INTR: 61 clocks (two INTA cycles, three pushes,
+# two vector reads).  Source: iAPX 86/88 User's Manual, interrupt timing.
+INTR_CLOCKS = 61
+# The data sheet gives no figure for the divide-error trap; charged as INT n.
+DIVIDE_ERROR_CLOCKS = 51
+
+_REGS = {"ax": U.UC_X86_REG_AX, "bx": U.UC_X86_REG_BX, "cx": U.UC_X86_REG_CX,
+         "dx": U.UC_X86_REG_DX, "sp": U.UC_X86_REG_SP, "bp": U.UC_X86_REG_BP,
+         "si": U.UC_X86_REG_SI, "di": U.UC_X86_REG_DI}
+
+# Capstone register name -> the 16-bit register it is part of.
+_FAMILY = {}
+for _fam, _names in (("ax", "al ah ax eax"), ("bx", "bl bh bx ebx"), ("cx", "cl ch cx ecx"),
+                     ("dx", "dl dh dx edx"), ("sp", "sp esp"), ("bp", "bp ebp"),
+                     ("si", "si esi"), ("di", "di edi")):
+    for _n in _names.split():
+        _FAMILY[_n] = _fam
+
+
+class CPUHalt(Exception):
+    """The CPU cannot go on (an instruction the 8086 does not have, ...)."""
+
+
+class _Block:
+    __slots__ = ("size", "count", "static", "dyn", "need", "branch", "rep", "rep_at_start",
+                 "rep_first", "code")
+
+    def __init__(self):
+        self.dyn = []        # (timing, consts) evaluated with registers at block start
+        self.need = ()       # registers to read from Unicorn for `dyn`
+        self.branch = None   # (fall-through address, taken extra) of the last instruction
+        self.rep = None      # (address, timing) of a REP string instruction ending the block
+        self.rep_at_start = False
+        self.rep_first = None  # (timing, cx known at the REP or None, consts)
+
+
+class I8086:
+    def __init__(self, clock, domain, regions, buffers, bus, name="i8086"):
+        """`regions`: the board's memory map; `buffers`: region name ->
+        bytearray that backs it (the EPROM included)."""
+        self.name = name
+        self.clock = clock
+        self.tpc = domain.ticks
+        self.bus = bus
+        self.regions = regions
+        self.buffers = buffers
+        self.on_fault = None           # callback(kind, where, detail)
+        self.intr_source = None        # object with int_pending and acknowledge()
+        self.cycles = 0                # 8086 clocks since power-on (the CPU's own time)
+        self.busy_cycles = 0           # of which spent executing
+        self.instructions = 0
+        self.halted = False
+        self.stopped = None            # CPUHalt reason, once the CPU cannot go on
+        self._blocks = {}
+        self._pending = None           # branch or REP awaiting the next block's address
+        self._rep_active = None
+        self._void_pages = []
+        self._cs = capstone.Cs(capstone.CS_ARCH_X86, capstone.CS_MODE_16)
+        self._cs.detail = True
+        self._build()
+        self.reset()
+
+    # --- construction ---------------------------------------------------
+    def _build(self) -> None:
+        uc = self.uc = Uc(UC_ARCH_X86, UC_MODE_16)
+        self._keep = []
+        for r in self.regions:
+            buf = self.buffers[r.name]
+            if r.size % 0x1000:
+                self._map_small(r, buf)
+                continue
+            cbuf = (ctypes.c_ubyte * r.size).from_buffer(buf)
+            self._keep.append(cbuf)
+            prot = UC_PROT_READ | UC_PROT_EXEC if r.kind == "rom" else UC_PROT_ALL
+            uc.mem_map_ptr(r.base, r.size, prot, ctypes.addressof(cbuf))
+            if r.base == 0:
+                # A20 wrap: FFFF:0010 and up is 00000 on an 8086's 20 address lines.
+                uc.mem_map_ptr(0x100000, r.size, prot, ctypes.addressof(cbuf))
+        uc.hook_add(UC_HOOK_BLOCK, self._on_block)
+        uc.hook_add(UC_HOOK_INTR, self._on_interrupt)
+        uc.hook_add(UC_HOOK_INSN, self._on_in, None, 1, 0, U.UC_X86_INS_IN)
+        uc.hook_add(UC_HOOK_INSN, self._on_out, None, 1, 0, U.UC_X86_INS_OUT)
+        uc.hook_add(UC_HOOK_MEM_WRITE_PROT, self._on_rom_write)
+        uc.hook_add(UC_HOOK_MEM_UNMAPPED, self._on_unmapped)
+
+    def _map_small(self, r, buf) -> None:
+        """A region smaller than Unicorn's 4 KB page (the 2 KB dual-port RAM):
+        mapped as MMIO over its page, so the rest of the page stays unmapped
+        and is reported like any other hole in the map."""
+        page = r.base & ~0xFFF
+        lo, hi = r.base - page, r.base - page + r.size
+
+        def read(uc, off, size, _):
+            if lo <= off and off + size <= hi:
+                return int.from_bytes(buf[off - lo: off - lo + size], "little")
+            self._fault_at("unmapped-memory", page + off, f"read of {size} byte(s); nothing is mapped here")
+            return (1 << (8 * size)) - 1
+
+        def write(uc, off, size, value, _):
+            if lo <= off and off + size <= hi:
+                buf[off - lo: off - lo + size] = value.to_bytes(size, "little")
+            else:
+                self._fault_at("unmapped-memory", page + off, f"write of {size} byte(s); nothing is mapped here")
+
+        self._keep.append((read, write))
+        self.uc.mmio_map(page, 0x1000, read, None, write, None)
+
+    def _fault_at(self, kind, where, detail) -> None:
+        if self.on_fault:
+            self.on_fault(kind, where, detail)
+
+    def reset(self) -> None:
+        """RESET: CS = FFFFh, IP = 0, flags clear, the other segments 0."""
+        uc = self.uc
+        for r in _REGS.values():
+            uc.reg_write(r, 0)
+        for r in (U.UC_X86_REG_DS, U.UC_X86_REG_ES, U.UC_X86_REG_SS):
+            uc.reg_write(r, 0)
+        uc.reg_write(U.UC_X86_REG_CS, 0xFFFF)
+        uc.reg_write(U.UC_X86_REG_IP, 0)
+        uc.reg_write(U.UC_X86_REG_FLAGS, 0x0002)
+        self.halted = False
+        self._pending = None
+        self._rep_active = None
+
+    # --- registers --------------------------------------------------------
+    def reg(self, name: str) -> int:
+        return self.uc.reg_read(getattr(U, f"UC_X86_REG_{name.upper()}"))
+
+    def set_reg(self, name: str, value: int) -> None:
+        self.uc.reg_write(getattr(U, f"UC_X86_REG_{name.upper()}"), value)
+
+    @property
+    def cs_ip(self):
+        return self.uc.reg_read(U.UC_X86_REG_CS), self.uc.reg_read(U.UC_X86_REG_IP)
+
+    @property
+    def time(self) -> int:
+        """The CPU's own time in master ticks."""
+        return self.cycles * self.tpc
+
+    # --- running ----------------------------------------------------------
+    def run_until(self, horizon: int) -> None:
+        """Run until the CPU's time reaches the clock's horizon (the horizon
+        may move closer while running, when a device schedules an event)."""
+        if self.stopped:
+            self._idle_to(horizon)
+            return
+        while self.time < self.clock.horizon:
+            if self._take_interrupt():
+                self.halted = False
+            if self.halted:
+                self._idle_to(self.clock.horizon)
+                return
+            cs, ip = self.cs_ip
+            self._stop_requested = False
+            try:
+                # Unicorn takes the linear address and derives IP from CS.
+                self.uc.emu_start((cs << 4) + ip, 0x7FFFFFFF)   # `until` never reached: hooks stop it
+            except UcError as e:
+                cs, ip = self.cs_ip
+                self._halt_cpu(f"Unicorn stopped at {cs:04X}:{ip:04X}: {e}")
+                return
+            self._unmap_voids()
+            if self.stopped:
+                return
+            if not self._stop_requested:
+                if self._last_was_hlt():
+                    self.halted = True
+                    self._resolve_pending(self._linear_ip())
+                else:
+                    cs, ip = self.cs_ip
+                    self._halt_cpu(f"execution stopped unexpectedly at {cs:04X}:{ip:04X}")
+                    return
+
+    def _idle_to(self, horizon: int) -> None:
+        target = -(-horizon // self.tpc)
+        if target > self.cycles:
+            self.cycles = target
+
+    def _halt_cpu(self, reason: str) -> None:
+        self.stopped = CPUHalt(reason)
+        if self.on_fault:
+            self.on_fault("cpu-stopped", self._linear_ip(), reason)
+
+    def _linear_ip(self) -> int:
+        cs, ip = self.cs_ip
+        return (cs << 4) + ip
+
+    def _last_was_hlt(self) -> bool:
+        lin = self._linear_ip() - 1
+        try:
+            return self.uc.mem_read(lin & 0xFFFFF, 1)[0] == 0xF4
+        except UcError:
+            return False
+
+    # --- interrupts -------------------------------------------------------
+    def _take_interrupt(self) -> bool:
+        src = self.intr_source
+        if src is None or not src.int_pending:
+            return False
+        uc = self.uc
+        flags = uc.reg_read(U.UC_X86_REG_FLAGS)
+        if not flags & 0x0200:
+            return False
+        self._resolve_pending(self._linear_ip())
+        vector = src.acknowledge()
+        self._vector(vector, self.uc.reg_read(U.UC_X86_REG_IP))
+        self.cycles += INTR_CLOCKS
+        self.busy_cycles += INTR_CLOCKS
+        return True
+
+    def _vector(self, n: int, return_ip: int) -> None:
+        """Push FLAGS, CS, IP; clear IF and TF; CS:IP from the table at 4n."""
+        uc = self.uc
+        flags = (uc.reg_read(U.UC_X86_REG_FLAGS) & 0x0FD5) | 0xF002   # 8086: bits 12-15 read 1
+        cs = uc.reg_read(U.UC_X86_REG_CS)
+        ss = uc.reg_read(U.UC_X86_REG_SS)
+        sp = uc.reg_read(U.UC_X86_REG_SP)
+        for v in (flags, cs, return_ip):
+            sp = (sp - 2) & 0xFFFF
+            uc.mem_write(((ss << 4) + sp) & 0xFFFFF, v.to_bytes(2, "little"))
+        uc.reg_write(U.UC_X86_REG_SP, sp)
+        uc.reg_write(U.UC_X86_REG_FLAGS, flags & ~0x0300)
+        ivt = uc.mem_read(n * 4, 4)
+        uc.reg_write(U.UC_X86_REG_CS, ivt[2] | ivt[3] << 8)
+        uc.reg_write(U.UC_X86_REG_IP, ivt[0] | ivt[1] << 8)
+
+    def _on_interrupt(self, uc, intno, _):
+        cs = uc.reg_read(U.UC_X86_REG_CS)
+        ip = uc.reg_read(U.UC_X86_REG_IP)
+        lin = (cs << 4) + ip
+
+        def byte(a):
+            return uc.mem_read(a & 0xFFFFF, 1)[0]
+        software = (ip >= 2 and byte(lin - 2) == 0xCD and byte(lin - 1) == intno) or \
+                   (intno == 3 and byte(lin - 1) == 0xCC) or (intno == 4 and byte(lin - 1) == 0xCE)
+        if software:
+            self._vector(intno, ip)
+            return
+        if intno == 0:
+            # Divide error: an 8086 pushes the address of the next instruction.
+            code = bytes(uc.mem_read(lin & 0xFFFFF, 8))
+            size = timing8086.decode(code).length
+            self.cycles += DIVIDE_ERROR_CLOCKS
+            self._vector(0, (ip + size) & 0xFFFF)
+            return
+        self._halt_cpu(f"{cs:04X}:{ip:04X}: exception {intno} (an instruction the 8086 "
+                       "does not have; see `scara86 lint`)")
+        uc.emu_stop()
+
+    # --- the clock: one hook per translated block -------------------------
+    def _on_block(self, uc, addr, size, _):
+        if self._pending is not None:
+            self._resolve_pending(addr)
+        if self.cycles * self.tpc >= self.clock.horizon:
+            self._stop_requested = True
+            uc.emu_stop()
+            return
+        blk = self._blocks.get(addr)
+        if blk is None or blk.size != size or (addr < 0xF0000 and blk.code != uc.mem_read(addr, size)):
+            blk = self._decode_block(addr, size)
+        c = blk.static
+        if blk.need:
+            regs = {r: uc.reg_read(_REGS[r]) for r in blk.need}
+            for t, consts in blk.dyn:
+                if consts:
+                    regs.update(consts)
+                c += timing8086.clocks(t, regs) - t.static
+        if blk.rep is not None:
+            c += self._rep_block(addr, blk)
+        else:
+            self._rep_active = None
+        if blk.branch is not None:
+            self._pending = ("branch",) + blk.branch
+        self.cycles += c
+        self.busy_cycles += c
+        self.instructions += blk.count
+
+    def _rep_block(self, addr, blk) -> int:
+        """REP string iterations: Unicorn runs one iteration per block."""
+        rep_addr, t = blk.rep
+        uc = self.uc
+        c = 0
+        if blk.rep_at_start:
+            if self._rep_active != rep_addr:
+                c += 9                                  # a REP's set-up, once
+            self._rep_active = rep_addr
+            regs = {r: uc.reg_read(_REGS[r]) for r in ("cx", "si", "di")}
+            if regs["cx"]:
+                c += timing8086.clocks(t, regs, reps=1) - 9
+            return c
+        self._rep_active = rep_addr
+        cx_known, fall = blk.rep_first
+        if cx_known == "start":
+            cx_known = uc.reg_read(U.UC_X86_REG_CX)
+        self._pending = ("rep-first", rep_addr, t, (cx_known, fall))
+        return 0
+
+    def _resolve_pending(self, next_addr: int) -> None:
+        p, self._pending = self._pending, None
+        if p is None:
+            return
+        if p[0] == "branch":
+            _, fall, extra = p
+            if next_addr != fall:
+                self.cycles += extra
+                self.busy_cycles += extra
+            return
+        _, rep_addr, t, (cx_known, fall) = p
+        uc = self.uc
+        regs = {r: uc.reg_read(_REGS[r]) for r in ("cx", "si", "di")}
+        if next_addr == rep_addr:
+            did = True
+        elif cx_known is not None:
+            did = cx_known > 0
+        else:
+            did = regs["cx"] != 0                       # stopped early by ZF: it did run
+        if did:
+            extra = timing8086.clocks(t, regs, reps=1) - 9
+            self.cycles += extra
+            self.busy_cycles += extra
+
+    def _decode_block(self, addr, size) -> _Block:
+        code = bytes(self.uc.mem_read(addr, size))
+        blk = _Block()
+        blk.size = size
+        blk.code = code
+        insns = list(self._cs.disasm(code, addr))
+        blk.count = len(insns)
+        static = 0
+        need = set()
+        written = set()
+        consts = {}
+        for k, ins in enumerate(insns):
+            t = timing8086.decode(ins.bytes)
+            last = k == len(insns) - 1
+            if t.string and t.rep and last:
+                fall = ins.address + ins.size
+                if k == 0:
+                    blk.rep_at_start = True
+                    static += t.static - 9              # the 9 is charged on first entry only
+                else:
+                    static += t.static
+                    if "cx" not in written:
+                        blk.rep_first = ("start", fall)     # CX at the block's start is CX at the REP
+                    else:
+                        blk.rep_first = (consts.get("cx"), fall)
+                blk.rep = (ins.address, t)
+            else:
+                static += t.static
+                inputs = self._dynamic_inputs(t)
+                if inputs:
+                    known = {r: consts[r] for r in inputs if r in consts}
+                    if t.per_bit and "cl" in consts:
+                        known["cx"] = consts["cl"]
+                    if all(r not in written or r in known for r in inputs):
+                        blk.dyn.append((t, known))
+                        need.update(r for r in inputs if r not in known)
+            if last and t.branch:
+                blk.branch = (ins.address + ins.size, t.taken_extra)
+            # Track what the block has changed, and constants loaded by MOV r, imm.
+            try:
+                _, w = ins.regs_access()
+            except capstone.CsError:
+                w = ()
+            for rid in w:
+                fam = _FAMILY.get(ins.reg_name(rid))
+                if fam:
+                    written.add(fam)
+                    consts.pop(fam, None)
+                    if fam == "cx":
+                        consts.pop("cl", None)
+            op = t.opcode
+            if 0xB8 <= op <= 0xBF and t.length == len(ins.bytes):
+                consts[("ax", "cx", "dx", "bx", "sp", "bp", "si", "di")[op - 0xB8]] = \
+                    int.from_bytes(ins.bytes[-2:], "little")
+            elif op == 0xB1:
+                consts["cl"] = ins.bytes[-1]       # MOV CL, imm8: enough for a shift count
+        if not insns:
+            static = 2
+            blk.count = 0
+        blk.static = static
+        blk.need = tuple(sorted(need))
+        self._blocks[addr] = blk
+        return blk
+
+    @staticmethod
+    def _dynamic_inputs(t) -> tuple:
+        regs = []
+        if t.word and t.ea_xfers and t.ea_regs:
+            regs.extend(t.ea_regs)
+        if t.stack_xfers:
+            regs.append("sp")
+        if t.per_bit:
+            regs.append("cx")
+        if t.port_dx and t.word:
+            regs.append("dx")
+        if t.string and t.word:
+            regs.extend(r for r, k in (("si", "s"), ("di", "d")) if k in t.string[1])
+        return tuple(regs)
+
+    # --- I/O and memory faults --------------------------------------------
+    def _sync_clock(self) -> None:
+        self.clock.now = self.cycles * self.tpc
+
+    def _on_in(self, uc, port, size, _):
+        self._sync_clock()
+        v = self.bus.read(port)
+        if size == 2:
+            v |= self.bus.read((port + 1) & 0xFFFF) << 8
+        return v
+
+    def _on_out(self, uc, port, size, value, _):
+        self._sync_clock()
+        self.bus.write(port, value & 0xFF)
+        if size == 2:
+            self.bus.write((port + 1) & 0xFFFF, (value >> 8) & 0xFF)
+
+    def _on_rom_write(self, uc, access, address, size, value, _):
+        if self.on_fault:
+            self.on_fault("rom-write", address & 0xFFFFF, f"write of {value:0{size * 2}X}h dropped: EPROM")
+        return True                                 # the write is skipped, execution goes on
+
+    def _on_unmapped(self, uc, access, address, size, value, _):
+        address &= 0xFFFFFFFF
+        kind = {19: "read", 20: "write", 21: "fetch"}.get(access, "access")
+        if access == 21 or address >= 0x110000:
+            self._halt_cpu(f"instruction fetch from unmapped address {address:05X}h")
+            return False
+        if self.on_fault:
+            self.on_fault("unmapped-memory", address, f"{kind} of {size} byte(s); nothing is mapped here")
+        # Open bus: map a page of FFh for the retried access, drop it at the next stop.
+        page = address & ~0xFFF
+        uc.mem_map(page, 0x1000)
+        uc.mem_write(page, b"\xff" * 0x1000)
+        self._void_pages.append(page)
+        self._stop_requested = True
+        uc.emu_stop()
+        return True
+
+    def _unmap_voids(self) -> None:
+        for page in self._void_pages:
+            self.uc.mem_unmap(page, 0x1000)
+        self._void_pages.clear()

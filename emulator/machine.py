@@ -1,0 +1,125 @@
+"""Build the controller from the board description and run it.
+
+The machine owns the master clock and hands out time in quanta: every CPU
+runs up to the horizon (the next event or the quantum's end, whichever is
+first), then the events due by then fire in time order.  Devices are wired
+to each other only here, by the pin names of `board.MAIN_IRQS`.
+"""
+from __future__ import annotations
+
+from . import board as B
+from .bus import BusFault, PortBus
+from .chips.doorbell import Doorbell
+from .chips.i8251 import I8251
+from .chips.i8253 import I8253
+from .chips.i8255 import I8255
+from .chips.i8259 import I8259
+from .chips.nvram import NVRAM
+from .clock import MASTER_HZ, Clock
+from .cpu.i8086 import I8086
+from .symbols import SymbolMap
+
+QUANTUM = MASTER_HZ // 1000          # 1 ms: the longest any CPU runs unsynchronised
+
+
+class MainBoard:
+    """The 8086 board: CPU, memories, and the chips of board.md."""
+
+    def __init__(self, clock: Clock, rom: bytes, nvram_path: str | None = None,
+                 symbols: SymbolMap | None = None):
+        self.clock = clock
+        self.symbols = symbols or SymbolMap()
+        self.faults: list[BusFault] = []
+        sizes = {r.name: r.size for r in B.MAIN_MEMORY}
+        self.ram = bytearray(sizes["ram"])
+        self.nvram = NVRAM(sizes["nvram"], nvram_path)
+        self.dpram = bytearray(sizes["dpram"])
+        self.rom = bytearray(rom)
+        if len(self.rom) != sizes["rom"]:
+            raise ValueError(f"ROM image is {len(self.rom)} bytes; the EPROM holds {sizes['rom']}")
+
+        self.pic = I8259("pic")
+        self.pit = I8253(clock, B.PIT_CLK.ticks, "pit")
+        self.console = I8251(clock, self.pit.counters[1].period_ticks, "console")
+        self.pendant = I8251(clock, self.pit.counters[2].period_ticks, "pendant")
+        self.ppi = I8255("ppi")
+        self.ppi.set_input("C", B.PPI_C_ESTOP | 0xE0)   # E-stop chain closed
+        self.doorbell = Doorbell("doorbell")
+        devices = {"pic": self.pic, "pit": self.pit, "ppi": self.ppi, "console": self.console,
+                   "pendant": self.pendant, "doorbell": self.doorbell}
+        self.bus = PortBus(B.MAIN_PORTS, devices)
+        self.bus.on_fault = self._fault
+
+        # IRQ wiring, by the pin names of the board description.
+        pins = {
+            "pit.out0": lambda cb: setattr(self.pit.counters[0], "on_out", cb),
+            "console.rxrdy": lambda cb: setattr(self.console, "on_rxrdy", cb),
+            "pendant.rxrdy": lambda cb: setattr(self.pendant, "on_rxrdy", cb),
+        }
+        for irq, pin in B.MAIN_IRQS.items():
+            if pin in pins:
+                pins[pin](lambda level, n=irq: self.pic.set_irq(n, level))
+
+        buffers = {"ram": self.ram, "nvram": self.nvram.data, "dpram": self.dpram, "rom": self.rom}
+        self.cpu = I8086(clock, B.CPU8086, B.MAIN_MEMORY, buffers, self.bus)
+        self.cpu.intr_source = self.pic
+        self.cpu.on_fault = self._fault
+
+    def _fault(self, kind: str, where: int, detail: str = "") -> None:
+        cs, ip = self.cpu.cs_ip if hasattr(self, "cpu") else (0, 0)
+        cycle = self.cpu.cycles if hasattr(self, "cpu") else 0
+        self.faults.append(BusFault(kind, where, cs, ip, cycle, detail))
+
+    # --- host access to emulated memory, by symbol ---------------------------
+    def read_linear(self, addr: int, size: int) -> bytes:
+        for r, buf in ((B.region("ram"), self.ram), (B.region("nvram"), self.nvram.data),
+                       (B.region("dpram"), self.dpram), (B.region("rom"), self.rom)):
+            if r.base <= addr and addr + size <= r.end:
+                return bytes(buf[addr - r.base: addr - r.base + size])
+        raise ValueError(f"{addr:05X}h+{size} is not inside one memory region")
+
+    def read_symbol(self, name: str, size: int | None = None) -> bytes:
+        return self.read_linear(self.symbols.linear(name), size or self.symbols.size(name))
+
+    def power_off(self) -> None:
+        self.nvram.save()
+
+
+class Machine:
+    """The whole controller on one master clock."""
+
+    def __init__(self, rom: bytes, nvram_path: str | None = None, symbols: SymbolMap | None = None,
+                 quantum: int = QUANTUM):
+        self.clock = Clock()
+        self.quantum = quantum
+        self.main = MainBoard(self.clock, rom, nvram_path, symbols)
+        self.cpus = [self.main.cpu]
+
+    @property
+    def faults(self):
+        return self.main.faults
+
+    def run(self, until: int, stop=None) -> None:
+        """Advance the machine to master tick `until`, or until `stop()` is true
+        (checked after every quantum and event)."""
+        clock = self.clock
+        while clock.now < until:
+            nxt = clock.next_time()
+            horizon = min(until, clock.now + self.quantum)
+            if nxt is not None and nxt < horizon:
+                horizon = nxt
+            clock.horizon = horizon
+            start = clock.now
+            for cpu in self.cpus:
+                clock.now = start
+                cpu.run_until(horizon)
+            clock.now = start
+            clock.fire_due(clock.horizon)
+            if stop is not None and stop():
+                return
+
+    def run_seconds(self, seconds: float, stop=None) -> None:
+        self.run(self.clock.now + int(seconds * MASTER_HZ), stop)
+
+    def power_off(self) -> None:
+        self.main.power_off()

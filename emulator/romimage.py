@@ -1,0 +1,92 @@
+"""EPROM images: loading, checking and sealing.
+
+The main board's EPROM is 64 KB at F0000-FFFFF.  An image is a raw binary
+or Intel HEX; either way it must fill the EPROM exactly, carry a far JMP at
+the reset address FFFF:0000 (image offset FFF0h) that lands inside the
+EPROM, and add up to zero modulo 256 (the last byte is the checksum, as in
+the PC BIOS ROMs of the day).  Each failure names what is wrong and where.
+"""
+from __future__ import annotations
+
+import io
+import os
+
+ROM_SIZE = 0x10000
+ROM_BASE = 0xF0000
+RESET_OFFSET = 0xFFF0
+
+
+class ROMError(ValueError):
+    pass
+
+
+def checksum_fix(image: bytearray) -> None:
+    """Set the last byte so that all bytes add up to 0 modulo 256."""
+    image[-1] = 0
+    image[-1] = (-sum(image)) & 0xFF
+
+
+def _from_hex(path: str, text: str) -> bytearray:
+    from intelhex import IntelHex, IntelHexError
+    ih = IntelHex()
+    try:
+        ih.loadhex(io.StringIO(text))
+    except IntelHexError as e:
+        raise ROMError(f"{path}: not valid Intel HEX: {e}") from None
+    except Exception as e:          # intelhex raises plain errors on some malformed lines
+        raise ROMError(f"{path}: not valid Intel HEX: {e}") from None
+    lo, hi = ih.minaddr(), ih.maxaddr()
+    if lo is None:
+        raise ROMError(f"{path}: the Intel HEX file holds no data")
+    # Addresses may be EPROM offsets (0-FFFF) or 8086 linear addresses (F0000-FFFFF).
+    base = ROM_BASE if lo >= ROM_BASE else 0
+    if hi - base >= ROM_SIZE:
+        raise ROMError(f"{path}: data at {hi:05X}h lies outside the 64 KB EPROM")
+    img = bytearray(b"\xff" * ROM_SIZE)
+    for a in ih.addresses():
+        img[a - base] = ih[a]
+    covered = len(ih.addresses())
+    if covered < ROM_SIZE:
+        raise ROMError(f"{path}: the HEX file covers {covered} of the EPROM's {ROM_SIZE} bytes "
+                       f"(truncated? the last record ends at {hi - base:04X}h)")
+    return img
+
+
+def load(path: str, verify_checksum: bool = True) -> bytearray:
+    """Read and check an EPROM image; raise ROMError with a plain message."""
+    if not os.path.exists(path):
+        raise ROMError(f"{path}: no such ROM image")
+    blob = open(path, "rb").read()
+    if blob[:1] == b":" or path.lower().endswith((".hex", ".ihx")):
+        try:
+            text = blob.decode("ascii")
+        except UnicodeDecodeError:
+            raise ROMError(f"{path}: looks like Intel HEX but holds non-ASCII bytes") from None
+        img = _from_hex(path, text)
+    else:
+        if len(blob) != ROM_SIZE:
+            what = "truncated" if len(blob) < ROM_SIZE else "too long"
+            raise ROMError(f"{path}: {len(blob)} bytes, {what}: the main board's EPROM holds "
+                           f"exactly {ROM_SIZE} bytes (64 KB at F0000h)")
+        img = bytearray(blob)
+    check(img, path, verify_checksum)
+    return img
+
+
+def check(img: bytes, path: str = "image", verify_checksum: bool = True) -> None:
+    if len(img) != ROM_SIZE:
+        raise ROMError(f"{path}: {len(img)} bytes; the EPROM holds {ROM_SIZE}")
+    if img[RESET_OFFSET] != 0xEA:
+        raise ROMError(f"{path}: no far JMP at the reset address FFFF:0000 (image offset "
+                       f"{RESET_OFFSET:04X}h holds {img[RESET_OFFSET]:02X}h, expected EAh)")
+    ip = img[RESET_OFFSET + 1] | img[RESET_OFFSET + 2] << 8
+    cs = img[RESET_OFFSET + 3] | img[RESET_OFFSET + 4] << 8
+    target = (cs << 4) + ip
+    if not ROM_BASE <= target < ROM_BASE + ROM_SIZE:
+        raise ROMError(f"{path}: the reset JMP goes to {cs:04X}:{ip:04X} ({target:05X}h), "
+                       "outside the EPROM")
+    if verify_checksum:
+        s = sum(img) & 0xFF
+        if s:
+            raise ROMError(f"{path}: checksum error: the bytes add up to {s:02X}h, not 00h "
+                           "(a corrupt image; rebuild it, or boot with --no-checksum)")

@@ -1,0 +1,46 @@
+# The main board's EPROM image, built with Debian's bcc / as86 / ld86.
+#
+#   make -C firmware            # images/main.rom and images/main.map.json
+#
+# Sources keep the paper's module names (Table 1): main.c is MAIN.
+# board.h / board.inc are generated from emulator/board.py, the one
+# description of ports and memory.  The images are committed; the tests
+# rebuild them and compare byte for byte.
+
+PY      ?= python3
+TOP     := $(abspath ..)
+BUILD   := $(abspath build)
+BCC     := bcc -0 -ansi
+AS86    := as86 -0
+LD86    := ld86 -0 -i -d -M
+LIBC    := /usr/lib/bcc/libc.a
+
+C_MODS   := main conio
+ASM_MODS := crt0 io
+# crt0 must come first: its `entry _start` roots the link.
+OBJS := $(ASM_MODS:%=$(BUILD)/%.o) $(C_MODS:%=$(BUILD)/%.o)
+
+all: images/main.rom
+
+$(BUILD)/board.h $(BUILD)/board.inc: $(TOP)/emulator/board.py $(TOP)/tools/genheader.py
+	mkdir -p $(BUILD)
+	cd $(TOP) && $(PY) -m tools.genheader $(BUILD)
+
+$(BUILD)/%.o: main/%.c main/*.h $(BUILD)/board.h
+	$(BCC) -I$(BUILD) -Imain -c $< -o $@
+
+# as86 resolves `include board.inc` from the current directory.
+$(BUILD)/%.o: main/%.s $(BUILD)/board.inc
+	cd $(BUILD) && $(AS86) -o $@ $(abspath $<)
+
+$(BUILD)/main.bin $(BUILD)/main.ldmap: $(OBJS)
+	$(LD86) -o $(BUILD)/main.bin $(OBJS) $(LIBC) > $(BUILD)/main.ldmap
+
+images/main.rom: $(BUILD)/main.bin $(BUILD)/main.ldmap $(TOP)/tools/mkrom.py
+	mkdir -p images
+	cd $(TOP) && $(PY) -m tools.mkrom $(BUILD)/main.bin $(BUILD)/main.ldmap firmware/images/main.rom
+
+clean:
+	rm -rf $(BUILD)
+
+.PHONY: all clean

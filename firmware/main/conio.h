@@ -1,0 +1,10 @@
+/* conio.h -- console text output on top of io.s. */
+#ifndef CONIO_H
+#define CONIO_H
+
+void con_puts(char *s);
+void con_putdec(unsigned v);
+void con_puthex(unsigned v, int digits);
+int con_getline(char *buf, int max);
+
+#endif

@@ -1,0 +1,103 @@
+! crt0.s -- reset entry of the main board's EPROM (8086, as86 syntax).
+!
+! The reset vector at FFFF:0000 (written by tools/mkrom.py) jumps here with
+! interrupts off and every segment but CS zero.  We set up the C world of
+! bcc's small model -- DS = SS = ES = DATA_SEG, data copied from the EPROM,
+! bss cleared, a stack at the top of RAM -- fill the interrupt vector table,
+! and call main().  The linker (ld86 -i -d) places the initialised data
+! after the code, __segoff paragraphs from the start of the image.
+
+include board.inc
+
+.text
+entry _start
+export _start
+.globl _main
+.globl __edata
+.globl __end
+.globl __segoff
+.globl _int_tick
+.globl _int_console
+.globl _int_irq_other
+.globl _int_ignore
+.globl _trap_divide
+.globl _trap_step
+.globl _trap_nmi
+.globl _trap_break
+.globl _trap_overflow
+
+_start:
+	cli
+	cld
+	mov	ax,#DATA_SEG
+	mov	ss,ax
+	mov	sp,#STACK_TOP
+	mov	es,ax
+! copy the initialised data from CS:__segoff*16 to DATA_SEG:0
+	mov	ax,cs
+	mov	ds,ax
+	mov	si,#__segoff
+	mov	cl,#4
+	shl	si,cl
+	xor	di,di
+	mov	cx,#__edata
+	rep
+	movsb
+! clear bss
+	mov	ax,es
+	mov	ds,ax
+	mov	di,#__edata
+	mov	cx,#__end
+	sub	cx,di
+	xor	al,al
+	rep
+	stosb
+! the interrupt vector table: everything to int_ignore first ...
+	xor	ax,ax
+	mov	es,ax
+	xor	di,di
+	mov	cx,#256
+fill:
+	mov	ax,#_int_ignore
+	stosw
+	mov	ax,cs
+	stosw
+	loop	fill
+! ... then the 8086's own traps (vectors 0-4) ...
+	mov	di,#0
+	mov	ax,#_trap_divide
+	call	setvec
+	mov	ax,#_trap_step
+	call	setvec
+	mov	ax,#_trap_nmi
+	call	setvec
+	mov	ax,#_trap_break
+	call	setvec
+	mov	ax,#_trap_overflow
+	call	setvec
+! ... and the 8259A's eight inputs at PIC_VECTOR_BASE.
+	mov	di,#PIC_VECTOR_BASE*4
+	mov	ax,#_int_tick
+	call	setvec
+	mov	ax,#_int_console
+	call	setvec
+	mov	bx,#6
+irqs:
+	mov	ax,#_int_irq_other
+	call	setvec
+	dec	bx
+	jnz	irqs
+	mov	ax,#DATA_SEG
+	mov	es,ax
+	call	_main
+dead:
+	cli
+	hlt
+	jmp	dead
+
+! ES:DI -> vector; AX = handler offset in this code segment.
+setvec:
+	stosw
+	mov	ax,cs
+	stosw
+	ret

@@ -1,0 +1,19 @@
+/* io.h -- the 8086 assembly I/O routines of io.s, as seen from C. */
+#ifndef IO_H
+#define IO_H
+
+int inb(int port);
+void outb(int port, int value);
+void irq_enable(void);
+void irq_disable(void);
+void irq_wait(void);
+
+void con_putc(int c);
+int con_getc(void);
+int con_poll(void);
+
+extern unsigned ticks[2];        /* 10 ms ticks since reset, low word first */
+extern unsigned con_errors;      /* console characters lost (overrun, framing, full ring) */
+extern unsigned irq_stray;       /* interrupts on IRQ2-7, not served yet */
+
+#endif

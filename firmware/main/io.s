@@ -1,0 +1,241 @@
+! io.s -- the main board's I/O in 8086 assembly (as the paper did): port
+! access for C, the interrupt handlers, and the console driver.
+!
+! C calling convention of bcc: arguments on the stack (first at [bp+4]),
+! result in AX, SI/DI/BP preserved, caller pops.
+
+include board.inc
+
+CON_RING = 64			! console receive ring, a power of two
+TXRDY = 0x01
+RXRDY = 0x02
+ERRBITS = 0x38			! PE | OE | FE
+USART_CMD = 0x37		! RTS, error reset, RxE, DTR, TxEN
+
+.text
+export _inb
+export _outb
+export _irq_enable
+export _irq_disable
+export _irq_wait
+export _con_putc
+export _con_getc
+export _con_poll
+export _int_tick
+export _int_console
+export _int_irq_other
+export _int_ignore
+export _trap_divide
+export _trap_step
+export _trap_nmi
+export _trap_break
+export _trap_overflow
+
+! int inb(int port)
+_inb:
+	push	bp
+	mov	bp,sp
+	mov	dx,4[bp]
+	in	al,dx
+	xor	ah,ah
+	pop	bp
+	ret
+
+! void outb(int port, int value)
+_outb:
+	push	bp
+	mov	bp,sp
+	mov	dx,4[bp]
+	mov	al,6[bp]
+	out	dx,al
+	pop	bp
+	ret
+
+_irq_enable:
+	sti
+	ret
+
+_irq_disable:
+	cli
+	ret
+
+! void irq_wait(void): sleep until the next interrupt (STI's shadow makes
+! STI; HLT atomic, so a request cannot slip in between).
+_irq_wait:
+	sti
+	hlt
+	ret
+
+! void con_putc(int c): wait for the transmit buffer, send one character.
+_con_putc:
+	push	bp
+	mov	bp,sp
+putc1:
+	in	al,CON_STAT
+	test	al,#TXRDY
+	jz	putc1
+	mov	al,4[bp]
+	out	CON_DATA,al
+	pop	bp
+	ret
+
+! int con_poll(void): the next received character, or -1 if none.
+_con_poll:
+	cli
+	mov	bl,[_con_tail]
+	cmp	bl,[_con_head]
+	je	poll_none
+	xor	bh,bh
+	mov	al,_con_rxbuf[bx]
+	xor	ah,ah
+	inc	bl
+	and	bl,#CON_RING-1
+	mov	[_con_tail],bl
+	sti
+	ret
+poll_none:
+	mov	ax,#-1
+	sti
+	ret
+
+! int con_getc(void): block until a character arrives.  While it sleeps,
+! con_wait is 1: the host's console script types its next line then.
+_con_getc:
+	call	_con_poll
+	cmp	ax,#-1
+	jne	getc_done
+	cli
+	mov	bl,[_con_tail]
+	cmp	bl,[_con_head]
+	jne	getc_again
+	mov	byte ptr [_con_wait],#1
+	sti
+	hlt
+getc_again:
+	sti
+	jmp	_con_getc
+getc_done:
+	mov	byte ptr [_con_wait],#0
+	ret
+
+! IRQ0: the 10 ms system tick.
+_int_tick:
+	push	ax
+	push	ds
+	mov	ax,#DATA_SEG
+	mov	ds,ax
+	add	word ptr [_ticks],#1
+	adc	word ptr [_ticks+2],#0
+	mov	al,#0x20		! OCW2: non-specific EOI
+	out	PIC_CMD,al
+	pop	ds
+	pop	ax
+	iret
+
+! IRQ1: a character from the console; into the ring, or counted as lost.
+_int_console:
+	push	ax
+	push	bx
+	push	ds
+	mov	ax,#DATA_SEG
+	mov	ds,ax
+	in	al,CON_STAT
+	test	al,#ERRBITS
+	jz	con_noerr
+	inc	word ptr [_con_errors]
+	mov	al,#USART_CMD		! error reset
+	out	CON_STAT,al
+	in	al,CON_STAT
+con_noerr:
+	test	al,#RXRDY
+	jz	con_eoi
+	in	al,CON_DATA
+	mov	bl,[_con_head]
+	xor	bh,bh
+	mov	ah,bl
+	inc	ah
+	and	ah,#CON_RING-1
+	cmp	ah,[_con_tail]
+	je	con_full
+	mov	_con_rxbuf[bx],al
+	mov	[_con_head],ah
+	jmp	con_eoi
+con_full:
+	inc	word ptr [_con_errors]
+con_eoi:
+	mov	al,#0x20
+	out	PIC_CMD,al
+	pop	ds
+	pop	bx
+	pop	ax
+	iret
+
+! IRQ2-7: not served yet; acknowledge so that lower levels are not blocked.
+_int_irq_other:
+	push	ax
+	push	ds
+	mov	ax,#DATA_SEG
+	mov	ds,ax
+	inc	word ptr [_irq_stray]
+	mov	al,#0x20
+	out	PIC_CMD,al
+	pop	ds
+	pop	ax
+	iret
+
+_int_ignore:
+	iret
+
+! The 8086's traps: remember which one, carry on.
+_trap_divide:
+	push	ax
+	mov	al,#0
+	jmp	trap
+_trap_step:
+	push	ax
+	mov	al,#1
+	jmp	trap
+_trap_nmi:
+	push	ax
+	mov	al,#2
+	jmp	trap
+_trap_break:
+	push	ax
+	mov	al,#3
+	jmp	trap
+_trap_overflow:
+	push	ax
+	mov	al,#4
+trap:
+	push	ds
+	push	ax
+	mov	ax,#DATA_SEG
+	mov	ds,ax
+	pop	ax
+	mov	[_trap_last],al
+	inc	word ptr [_trap_count]
+	pop	ds
+	pop	ax
+	iret
+
+.data
+export _con_wait
+_con_wait:	.byte 0
+
+.bss
+export _ticks
+export _con_rxbuf
+export _con_head
+export _con_tail
+export _con_errors
+export _irq_stray
+export _trap_last
+export _trap_count
+_ticks:		.blkw 2
+_con_rxbuf:	.blkb CON_RING
+_con_head:	.blkb 1
+_con_tail:	.blkb 1
+_con_errors:	.blkw 1
+_irq_stray:	.blkw 1
+_trap_last:	.blkb 1
+_trap_count:	.blkw 1
