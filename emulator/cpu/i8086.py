@@ -148,7 +148,7 @@ class I8086:
         for r in (U.UC_X86_REG_DS, U.UC_X86_REG_ES, U.UC_X86_REG_SS):
             uc.reg_write(r, 0)
         uc.reg_write(U.UC_X86_REG_CS, 0xFFFF)
-        uc.reg_write(U.UC_X86_REG_IP, 0)
+        uc.reg_write(U.UC_X86_REG_EIP, 0)
         uc.reg_write(U.UC_X86_REG_FLAGS, 0x0002)
         self.halted = False
         self._pending = None
@@ -159,6 +159,11 @@ class I8086:
         return self.uc.reg_read(getattr(U, f"UC_X86_REG_{name.upper()}"))
 
     def set_reg(self, name: str, value: int) -> None:
+        # IP is written as all of EIP: the 386 inside Unicorn keeps EIP's high
+        # half, and a stale one would put the next fetch above 64 KB.
+        if name.lower() == "ip":
+            self.uc.reg_write(U.UC_X86_REG_EIP, value & 0xFFFF)
+            return
         self.uc.reg_write(getattr(U, f"UC_X86_REG_{name.upper()}"), value)
 
     @property
@@ -203,6 +208,28 @@ class I8086:
                     cs, ip = self.cs_ip
                     self._halt_cpu(f"execution stopped unexpectedly at {cs:04X}:{ip:04X}")
                     return
+
+    def step(self) -> None:
+        """Execute exactly one instruction (tests and debuggers; slow: Unicorn
+        retranslates in counting mode)."""
+        cs, ip = self.cs_ip
+        t = timing8086.decode(bytes(self.uc.mem_read(((cs << 4) + ip) & 0xFFFFF, 8)))
+        saved = self.clock.horizon
+        self.clock.horizon = 1 << 62
+        try:
+            for _ in range(0x10002 if t.rep else 1):
+                try:
+                    self.uc.emu_start((cs << 4) + ip, 0x7FFFFFFF, count=1)
+                except UcError as e:
+                    self._halt_cpu(f"Unicorn stopped at {cs:04X}:{ip:04X}: {e}")
+                    break
+                # Unicorn counts each REP iteration (and the final CX = 0
+                # check) as an instruction: go on until IP leaves the REP.
+                if self.cs_ip != (cs, ip) or self.stopped:
+                    break
+        finally:
+            self.clock.horizon = saved
+        self._resolve_pending(self._linear_ip())
 
     def _idle_to(self, horizon: int) -> None:
         target = -(-horizon // self.tpc)
@@ -255,7 +282,7 @@ class I8086:
         uc.reg_write(U.UC_X86_REG_FLAGS, flags & ~0x0300)
         ivt = uc.mem_read(n * 4, 4)
         uc.reg_write(U.UC_X86_REG_CS, ivt[2] | ivt[3] << 8)
-        uc.reg_write(U.UC_X86_REG_IP, ivt[0] | ivt[1] << 8)
+        uc.reg_write(U.UC_X86_REG_EIP, ivt[0] | ivt[1] << 8)
 
     def _on_interrupt(self, uc, intno, _):
         cs = uc.reg_read(U.UC_X86_REG_CS)

@@ -1,0 +1,43 @@
+# scara86 -- the two commands of the README, and what they need.
+#
+#   make demo    boot the controller and run the demonstration
+#   make test    the whole test suite (installs what it needs first)
+#
+# Set-up is part of both: a virtual environment with the Python packages,
+# and for the tests (which rebuild the firmware) Debian's bcc and bin86.
+
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test firmware toolchain bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $@
+
+toolchain:
+	@if ! command -v bcc >/dev/null || ! command -v as86 >/dev/null || ! command -v ld86 >/dev/null; then \
+		echo "installing Debian's bcc and bin86"; \
+		SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+		$$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq bcc bin86; \
+	fi
+
+demo: $(STAMP)
+	$(VENV)/bin/scara86 demo --nvram none
+
+firmware: $(STAMP) toolchain
+	$(MAKE) -C firmware PY=$(abspath $(PY))
+
+test: $(STAMP) toolchain
+	$(PY) -m pytest -q
+
+bench: $(STAMP)
+	for b in benchmarks/*.py; do $(PY) $$b || exit 1; done
+
+clean:
+	$(MAKE) -C firmware clean
+	rm -rf $(VENV)

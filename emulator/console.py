@@ -1,0 +1,76 @@
+"""The far end of the operator console's serial line, on the host.
+
+`ConsoleSession` collects what the firmware transmits and types for the
+operator.  A scripted line is typed when the firmware next waits for input,
+as a person would once the prompt is on the screen: the 8086 sleeps in HLT
+with nothing pending, the transmitter has finished, every typed character
+has been taken, and -- where the ROM's symbol map names them -- the console
+driver's `_con_wait` flag is set and its receive ring is empty.  For a ROM
+without those symbols, a quiet line for 100 ms of emulated time stands in.
+"""
+from __future__ import annotations
+
+from .clock import MASTER_HZ
+
+QUIET_TICKS = MASTER_HZ // 10
+
+
+class ConsoleSession:
+    def __init__(self, machine, echo=None):
+        self.machine = machine
+        self.board = machine.main
+        self.out = bytearray()
+        self.echo = echo                  # callback(byte) for a live terminal
+        self._last_tx = 0
+        self.board.console.on_tx = self._tx
+        syms = self.board.symbols
+        self._flags = all(n in syms for n in ("_con_wait", "_con_head", "_con_tail"))
+
+    def _tx(self, byte: int) -> None:
+        self.out.append(byte)
+        self._last_tx = self.machine.clock.now
+        if self.echo:
+            self.echo(byte)
+
+    def type(self, data: bytes) -> None:
+        self.board.console.receive(data)
+
+    def waiting_for_input(self) -> bool:
+        b = self.board
+        cpu = b.cpu
+        usart = b.console
+        if not (cpu.halted and usart.tx_idle and usart.line_idle) or b.pic.int_pending:
+            return False
+        if usart.read_status() & 0x02:    # RxRDY: a character not yet taken
+            return False
+        if self._flags:
+            wait = b.read_symbol("_con_wait", 1)[0]
+            head = b.read_symbol("_con_head", 1)[0]
+            tail = b.read_symbol("_con_tail", 1)[0]
+            return wait == 1 and head == tail
+        return self.machine.clock.now - self._last_tx >= QUIET_TICKS
+
+    @property
+    def transcript(self) -> str:
+        return self.out.decode("latin-1").replace("\r\n", "\n")
+
+    def run_script(self, lines, limit_ticks: int) -> bool:
+        """Type each line at the next wait for input; return True when the
+        script is done and the machine idles, False if the limit came first
+        or the CPU stopped."""
+        machine = self.machine
+        pending = list(lines)
+        state = {"done": False}
+
+        def stop():
+            if machine.main.cpu.stopped:
+                return True
+            if self.waiting_for_input():
+                if not pending:
+                    state["done"] = True
+                    return True
+                self.type(pending.pop(0).encode("latin-1") + b"\r")
+            return False
+
+        machine.run(limit_ticks, stop)
+        return state["done"]

@@ -1,0 +1,198 @@
+"""The `scara86` command.
+
+    scara86 boot [--rom FILE] [--nvram FILE] [--script FILE] [--seconds S] [--json]
+    scara86 demo [--json]
+    scara86 lint IMAGE
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+from emulator.clock import MASTER_HZ
+from emulator.romimage import ROMError, load
+from emulator.symbols import SymbolMap
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+IMAGES = os.path.join(os.path.dirname(HERE), "firmware", "images")
+MAIN_ROM = os.path.join(IMAGES, "main.rom")
+DEFAULT_NVRAM = "scara86.nvram"
+
+
+def _fail(msg: str) -> int:
+    print(f"scara86: {msg}", file=sys.stderr)
+    return 2
+
+
+def _machine(args):
+    from emulator.chips.nvram import NVRAMError
+    from emulator.machine import Machine
+    rom_path = args.rom or MAIN_ROM
+    rom = load(rom_path, verify_checksum=not args.no_checksum)
+    symbols = SymbolMap.beside(rom_path)
+    nvram = None if args.nvram in ("", "none") else args.nvram
+    try:
+        return Machine(rom, nvram_path=nvram, symbols=symbols)
+    except NVRAMError as e:
+        raise ROMError(str(e)) from None
+
+
+def _report(machine, session, wall: float, done: bool) -> dict:
+    cpu = machine.main.cpu
+    return {
+        "console": session.transcript,
+        "emulated_s": round(machine.clock.now / MASTER_HZ, 6),
+        "wall_s": round(wall, 3),
+        "cycles": {"i8086": cpu.cycles},
+        "busy_cycles": {"i8086": cpu.busy_cycles},
+        "instructions": {"i8086": cpu.instructions},
+        "idle": done,
+        "faults": [str(f) for f in machine.faults],
+    }
+
+
+def run_script(args, lines) -> int:
+    from emulator.console import ConsoleSession
+    machine = _machine(args)
+    session = ConsoleSession(machine)
+    t0 = time.perf_counter()
+    done = session.run_script(lines, int(args.seconds * MASTER_HZ))
+    wall = time.perf_counter() - t0
+    machine.power_off()
+    rep = _report(machine, session, wall, done)
+    if args.json:
+        print(json.dumps(rep, indent=1))
+    else:
+        sys.stdout.write(rep["console"])
+        if not rep["console"].endswith("\n"):
+            sys.stdout.write("\n")
+        for f in rep["faults"]:
+            print(f"scara86: {f}", file=sys.stderr)
+        if not done:
+            print(f"scara86: stopped after {rep['emulated_s']} emulated seconds "
+                  "before the script finished and the machine idled", file=sys.stderr)
+    return 0 if done else 1
+
+
+def run_interactive(args) -> int:
+    """The terminal is the operator console; emulation is paced to real time."""
+    import select
+    import termios
+    import tty
+    from emulator.console import ConsoleSession
+    machine = _machine(args)
+    out = sys.stdout.buffer
+
+    def echo(b):
+        out.write(bytes([b]))
+        out.flush()
+    session = ConsoleSession(machine, echo=echo)
+    fd = sys.stdin.fileno()
+    old = termios.tcgetattr(fd)
+    print("scara86: console on this terminal, paced to real time; Ctrl-] leaves.\r", file=sys.stderr)
+    step = MASTER_HZ // 100
+    limit = int(args.seconds * MASTER_HZ) if args.seconds else None
+    try:
+        tty.setraw(fd)
+        t0 = time.perf_counter()
+        e0 = machine.clock.now
+        while limit is None or machine.clock.now < limit:
+            r, _, _ = select.select([fd], [], [], 0)
+            if r:
+                data = os.read(fd, 64)
+                if b"\x1d" in data:
+                    break
+                session.type(data.replace(b"\n", b"\r"))
+            machine.run(machine.clock.now + step)
+            if machine.main.cpu.stopped:
+                break
+            ahead = (machine.clock.now - e0) / MASTER_HZ - (time.perf_counter() - t0)
+            if ahead > 0:
+                time.sleep(ahead)
+    finally:
+        termios.tcsetattr(fd, termios.TCSADRAIN, old)
+        machine.power_off()
+    print("", file=sys.stderr)
+    for f in machine.faults:
+        print(f"scara86: {f}", file=sys.stderr)
+    return 0
+
+
+def cmd_boot(args) -> int:
+    try:
+        if args.script:
+            try:
+                lines = open(args.script, encoding="latin-1").read().splitlines()
+            except OSError as e:
+                return _fail(f"cannot read script {args.script}: {e.strerror}")
+            return run_script(args, lines)
+        if not sys.stdin.isatty():
+            return run_script(args, sys.stdin.read().splitlines())
+        return run_interactive(args)
+    except ROMError as e:
+        return _fail(str(e))
+
+
+DEMO_SCRIPT = ["HELLO"]
+
+
+def cmd_demo(args) -> int:
+    args.script = None
+    try:
+        return run_script(args, DEMO_SCRIPT)
+    except ROMError as e:
+        return _fail(str(e))
+
+
+def cmd_lint(args) -> int:
+    from tools.lint import lint_image
+    try:
+        img = load(args.image, verify_checksum=not args.no_checksum)
+    except ROMError as e:
+        return _fail(str(e))
+    findings, count = lint_image(img, SymbolMap.beside(args.image))
+    errors = [f for f in findings if f.severity == "error"]
+    for f in findings:
+        print(f)
+    print(f"{args.image}: {count} instructions reachable, {len(errors)} error(s), "
+          f"{len(findings) - len(errors)} warning(s)")
+    return 1 if errors else 0
+
+
+def _machine_args(p):
+    p.add_argument("--rom", help="main board EPROM image (raw 64 KB or Intel HEX); "
+                   "default: the committed firmware/images/main.rom")
+    p.add_argument("--nvram", default=DEFAULT_NVRAM,
+                   help=f"battery-backed RAM file (default ./{DEFAULT_NVRAM}; 'none' = blank, not kept)")
+    p.add_argument("--no-checksum", action="store_true", help="boot an image whose checksum byte is wrong")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the transcript")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="scara86", description="SCARA robot controller emulator")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    p = sub.add_parser("boot", help="boot the controller; the terminal is its console")
+    _machine_args(p)
+    p.add_argument("--script", help="type each line of FILE when the firmware waits for input")
+    p.add_argument("--seconds", type=float, default=None,
+                   help="emulated seconds to run at most (script default 60)")
+    p.set_defaults(fn=cmd_boot)
+    p = sub.add_parser("demo", help="the demonstration run")
+    _machine_args(p)
+    p.add_argument("--seconds", type=float, default=60.0)
+    p.set_defaults(fn=cmd_demo)
+    p = sub.add_parser("lint", help="report instructions an 8086 does not have")
+    p.add_argument("image")
+    p.add_argument("--no-checksum", action="store_true")
+    p.set_defaults(fn=cmd_lint)
+    args = ap.parse_args(argv)
+    if getattr(args, "seconds", 0) is None and args.cmd == "boot" and (args.script or not sys.stdin.isatty()):
+        args.seconds = 60.0
+    return args.fn(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

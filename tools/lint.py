@@ -1,0 +1,127 @@
+"""ROM lint: find instructions an 8086 does not have.
+
+Disassembly is by recursive descent from the reset vector (FFFF:0000),
+following direct jumps, calls and conditional branches; the interrupt
+handlers, which the ROM reaches only through the vector table it fills at
+run time, are added as entry points from the image's symbol map (every
+text symbol).  Capstone decodes as a 386 would, so each decoded instruction
+is checked against what the 8086 really has:
+
+- errors: 386 operand/address-size prefixes (66h, 67h), FS/GS overrides
+  (64h, 65h), two-byte opcodes (0Fh xx; on an 8086 0Fh is POP CS), the
+  80186 additions (60h-6Fh: PUSHA, BOUND, PUSH imm, IMUL imm, INS/OUTS;
+  C0h/C1h shifts by an immediate; C8h/C9h ENTER/LEAVE), and 8087 escapes
+  (D8h-DFh: this board has no coprocessor);
+- warnings: instructions an 8086 runs differently from the 386 inside
+  Unicorn (PUSH SP pushes the decremented SP on an 8086) and undocumented
+  ones (D6h SALC, F1h).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import capstone
+from capstone import x86_const as X
+
+from emulator.romimage import RESET_OFFSET, ROM_BASE, ROM_SIZE
+
+ROM_SEG = ROM_BASE >> 4
+_PREFIX_ERRORS = {0x66: "386 operand-size prefix", 0x67: "386 address-size prefix",
+                  0x64: "FS segment override (386)", 0x65: "GS segment override (386)"}
+_OPCODE_ERRORS = {}
+for _op in range(0x60, 0x70):
+    _OPCODE_ERRORS[_op] = "80186 instruction (on an 8086 this opcode is an alias of a Jcc)"
+_OPCODE_ERRORS.update({0xC0: "80186 shift by immediate (8086: alias of RET imm16)",
+                       0xC1: "80186 shift by immediate (8086: alias of RET)",
+                       0xC8: "80186 ENTER (8086: alias of RETF imm16)",
+                       0xC9: "80186 LEAVE (8086: alias of RETF)",
+                       0x0F: "two-byte opcode of the 286/386 (on an 8086, 0Fh is POP CS)"})
+for _op in range(0xD8, 0xE0):
+    _OPCODE_ERRORS[_op] = "8087 escape: this board has no coprocessor"
+_OPCODE_WARNINGS = {0xD6: "undocumented SALC", 0xF1: "undocumented opcode F1h",
+                    0x54: "PUSH SP: an 8086 pushes SP after the decrement, a 386 (Unicorn) before"}
+_PREFIXES = {0x26, 0x2E, 0x36, 0x3E, 0xF0, 0xF2, 0xF3, 0x64, 0x65, 0x66, 0x67}
+
+
+@dataclass(frozen=True)
+class Finding:
+    offset: int
+    severity: str
+    text: str
+    raw: bytes
+    asm: str
+
+    def __str__(self) -> str:
+        return (f"{ROM_SEG:04X}:{self.offset:04X}  {self.raw.hex(' ').upper():<20} {self.asm:<32} "
+                f"{self.severity}: {self.text}")
+
+
+def _classify(ins):
+    raw = bytes(ins.bytes)
+    i = 0
+    out = []
+    while i < len(raw) and raw[i] in _PREFIXES:
+        if raw[i] in _PREFIX_ERRORS:
+            out.append(("error", _PREFIX_ERRORS[raw[i]]))
+        i += 1
+    if i < len(raw):
+        op = raw[i]
+        if op in _OPCODE_ERRORS:
+            out.append(("error", _OPCODE_ERRORS[op]))
+        elif op in _OPCODE_WARNINGS:
+            out.append(("warning", _OPCODE_WARNINGS[op]))
+    return out
+
+
+def _targets(ins):
+    """Direct control-flow successors: (targets, falls through?)."""
+    groups = set(ins.groups)
+    fall = True
+    targets = []
+    if X.X86_GRP_RET in groups or X.X86_GRP_IRET in groups:
+        fall = False
+    if X.X86_GRP_JUMP in groups or X.X86_GRP_CALL in groups:
+        op = ins.operands[0] if ins.operands else None
+        if op is not None and op.type == X.X86_OP_IMM:
+            targets.append(op.imm & 0xFFFF)
+        if ins.id == X.X86_INS_JMP or ins.id == X.X86_INS_LJMP:
+            fall = False
+    return targets, fall
+
+
+def lint_image(img: bytes, symbols=None) -> tuple[list[Finding], int]:
+    """(findings in address order, number of instructions disassembled)."""
+    cs = capstone.Cs(capstone.CS_ARCH_X86, capstone.CS_MODE_16)
+    cs.detail = True
+    findings = {}
+    seen = set()
+    work = []
+    # The reset vector: a far JMP whose target is the first entry point.
+    reset = list(cs.disasm(bytes(img[RESET_OFFSET:RESET_OFFSET + 5]), 0))
+    if reset and reset[0].id == X.X86_INS_LJMP:
+        seg, off = reset[0].operands[0].imm, reset[0].operands[1].imm
+        work.append((((seg << 4) + off) - ROM_BASE) & 0xFFFF)
+    if symbols is not None:
+        for name, e in symbols.entries.items():
+            if e.get("section") == "text":
+                seg, off = (int(x, 16) for x in e["addr"].split(":"))
+                work.append(((seg << 4) + off - ROM_BASE) & 0xFFFF)
+    while work:
+        pc = work.pop()
+        while 0 <= pc < ROM_SIZE and pc not in seen:
+            seen.add(pc)
+            chunk = bytes(img[pc:pc + 15])
+            try:
+                ins = next(cs.disasm(chunk, pc, 1))
+            except StopIteration:
+                findings[pc] = Finding(pc, "error", "bytes that decode as no instruction",
+                                       chunk[:1], "(undecodable)")
+                break
+            for sev, text in _classify(ins):
+                findings[pc] = Finding(pc, sev, text, bytes(ins.bytes), f"{ins.mnemonic} {ins.op_str}")
+            targets, fall = _targets(ins)
+            work.extend(t for t in targets if t not in seen)
+            if not fall:
+                break
+            pc += ins.size
+    return [findings[k] for k in sorted(findings)], len(seen)
