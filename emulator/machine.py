@@ -67,7 +67,7 @@ class MainBoard:
 
     def _fault(self, kind: str, where: int, detail: str = "") -> None:
         cs, ip = self.cpu.cs_ip if hasattr(self, "cpu") else (0, 0)
-        cycle = self.cpu.cycles if hasattr(self, "cpu") else 0
+        cycle = self.cpu.now_cycles() if hasattr(self, "cpu") else 0
         self.faults.append(BusFault(kind, where, cs, ip, cycle, detail))
 
     # --- host access to emulated memory, by symbol ---------------------------

@@ -9,7 +9,7 @@
 
 PY      ?= python3
 TOP     := $(abspath ..)
-BUILD   := $(abspath build)
+BUILD   := build
 BCC     := bcc -0 -ansi
 AS86    := as86 -0
 LD86    := ld86 -0 -i -d -M
@@ -24,21 +24,22 @@ all: images/main.rom
 
 $(BUILD)/board.h $(BUILD)/board.inc: $(TOP)/emulator/board.py $(TOP)/tools/genheader.py
 	mkdir -p $(BUILD)
-	cd $(TOP) && $(PY) -m tools.genheader $(BUILD)
+	cd $(TOP) && $(PY) -m tools.genheader firmware/$(BUILD)
 
 $(BUILD)/%.o: main/%.c main/*.h $(BUILD)/board.h
 	$(BCC) -I$(BUILD) -Imain -c $< -o $@
 
-# as86 resolves `include board.inc` from the current directory.
+# as86 resolves `include board.inc` from the current directory, and
+# refuses long path names: it runs inside build/ with relative ones.
 $(BUILD)/%.o: main/%.s $(BUILD)/board.inc
-	cd $(BUILD) && $(AS86) -o $@ $(abspath $<)
+	cd $(BUILD) && $(AS86) -o $*.o ../$<
 
 $(BUILD)/main.bin $(BUILD)/main.ldmap: $(OBJS)
 	$(LD86) -o $(BUILD)/main.bin $(OBJS) $(LIBC) > $(BUILD)/main.ldmap
 
 images/main.rom: $(BUILD)/main.bin $(BUILD)/main.ldmap $(TOP)/tools/mkrom.py
 	mkdir -p images
-	cd $(TOP) && $(PY) -m tools.mkrom $(BUILD)/main.bin $(BUILD)/main.ldmap firmware/images/main.rom
+	cd $(TOP) && $(PY) -m tools.mkrom firmware/$(BUILD)/main.bin firmware/$(BUILD)/main.ldmap firmware/images/main.rom
 
 clean:
 	rm -rf $(BUILD)

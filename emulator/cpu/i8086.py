@@ -54,7 +54,7 @@ class CPUHalt(Exception):
 
 class _Block:
     __slots__ = ("size", "count", "static", "dyn", "need", "branch", "rep", "rep_at_start",
-                 "rep_first", "code")
+                 "rep_first", "code", "offsets")
 
     def __init__(self):
         self.dyn = []        # (timing, consts) evaluated with registers at block start
@@ -63,6 +63,7 @@ class _Block:
         self.rep = None      # (address, timing) of a REP string instruction ending the block
         self.rep_at_start = False
         self.rep_first = None  # (timing, cx known at the REP or None, consts)
+        self.offsets = {}      # linear address -> static clocks before that instruction
 
 
 class I8086:
@@ -100,13 +101,18 @@ class I8086:
             if r.size % 0x1000:
                 self._map_small(r, buf)
                 continue
+            if r.kind == "rom":
+                # Unicorn-owned, read-only: a write is reported by the hook and
+                # not applied (on host-pointer memory Unicorn would apply it).
+                uc.mem_map(r.base, r.size, UC_PROT_READ | UC_PROT_EXEC)
+                uc.mem_write(r.base, bytes(buf))
+                continue
             cbuf = (ctypes.c_ubyte * r.size).from_buffer(buf)
             self._keep.append(cbuf)
-            prot = UC_PROT_READ | UC_PROT_EXEC if r.kind == "rom" else UC_PROT_ALL
-            uc.mem_map_ptr(r.base, r.size, prot, ctypes.addressof(cbuf))
+            uc.mem_map_ptr(r.base, r.size, UC_PROT_ALL, ctypes.addressof(cbuf))
             if r.base == 0:
                 # A20 wrap: FFFF:0010 and up is 00000 on an 8086's 20 address lines.
-                uc.mem_map_ptr(0x100000, r.size, prot, ctypes.addressof(cbuf))
+                uc.mem_map_ptr(0x100000, r.size, UC_PROT_ALL, ctypes.addressof(cbuf))
         uc.hook_add(UC_HOOK_BLOCK, self._on_block)
         uc.hook_add(UC_HOOK_INTR, self._on_interrupt)
         uc.hook_add(UC_HOOK_INSN, self._on_in, None, 1, 0, U.UC_X86_INS_IN)
@@ -153,6 +159,8 @@ class I8086:
         self.halted = False
         self._pending = None
         self._rep_active = None
+        self._running = False
+        self._blk = None
 
     # --- registers --------------------------------------------------------
     def reg(self, name: str) -> int:
@@ -190,6 +198,7 @@ class I8086:
                 return
             cs, ip = self.cs_ip
             self._stop_requested = False
+            self._running = True
             try:
                 # Unicorn takes the linear address and derives IP from CS.
                 self.uc.emu_start((cs << 4) + ip, 0x7FFFFFFF)   # `until` never reached: hooks stop it
@@ -197,6 +206,8 @@ class I8086:
                 cs, ip = self.cs_ip
                 self._halt_cpu(f"Unicorn stopped at {cs:04X}:{ip:04X}: {e}")
                 return
+            self._running = False
+            self._blk = None
             self._unmap_voids()
             if self.stopped:
                 return
@@ -318,6 +329,8 @@ class I8086:
         blk = self._blocks.get(addr)
         if blk is None or blk.size != size or (addr < 0xF0000 and blk.code != uc.mem_read(addr, size)):
             blk = self._decode_block(addr, size)
+        self._blk_start = self.cycles
+        self._blk = blk
         c = blk.static
         if blk.need:
             regs = {r: uc.reg_read(_REGS[r]) for r in blk.need}
@@ -393,6 +406,7 @@ class I8086:
         for k, ins in enumerate(insns):
             t = timing8086.decode(ins.bytes)
             last = k == len(insns) - 1
+            blk.offsets[ins.address] = static
             if t.string and t.rep and last:
                 fall = ins.address + ins.size
                 if k == 0:
@@ -424,6 +438,8 @@ class I8086:
                 w = ()
             for rid in w:
                 fam = _FAMILY.get(ins.reg_name(rid))
+                if fam == "sp" and self._keeps_sp_parity(ins, t):
+                    continue
                 if fam:
                     written.add(fam)
                     consts.pop(fam, None)
@@ -444,6 +460,19 @@ class I8086:
         return blk
 
     @staticmethod
+    def _keeps_sp_parity(ins, t) -> bool:
+        """Stack operations move SP by whole words, and so do ADD/SUB SP with
+        an even immediate (bcc's argument pops): SP's parity, all the word
+        penalty needs, survives them."""
+        b = bytes(ins.bytes)
+        if t.stack_xfers:
+            # ... except where SP is also the destination (POP SP, POP r/m = SP).
+            return t.opcode != 0x5C and not (t.opcode == 0x8F and b[-1] == 0xC4)
+        if t.opcode in (0x81, 0x83) and len(b) >= 3 and b[1] in (0xC4, 0xEC):
+            return (b[2] & 1) == 0
+        return False
+
+    @staticmethod
     def _dynamic_inputs(t) -> tuple:
         regs = []
         if t.word and t.ea_xfers and t.ea_regs:
@@ -459,8 +488,17 @@ class I8086:
         return tuple(regs)
 
     # --- I/O and memory faults --------------------------------------------
+    def now_cycles(self) -> int:
+        """The clock at the start of the instruction being executed (inside a
+        hook), or the CPU's time between runs."""
+        blk = getattr(self, "_blk", None)
+        if blk is None or not self._running:
+            return self.cycles
+        off = blk.offsets.get(self._linear_ip())
+        return self.cycles if off is None else self._blk_start + off
+
     def _sync_clock(self) -> None:
-        self.clock.now = self.cycles * self.tpc
+        self.clock.now = self.now_cycles() * self.tpc
 
     def _on_in(self, uc, port, size, _):
         self._sync_clock()
@@ -488,13 +526,13 @@ class I8086:
             return False
         if self.on_fault:
             self.on_fault("unmapped-memory", address, f"{kind} of {size} byte(s); nothing is mapped here")
-        # Open bus: map a page of FFh for the retried access, drop it at the next stop.
+        # Open bus: map a page of FFh for the retried access; it is dropped
+        # when the CPU next stops (within a quantum), so later accesses are
+        # reported again.
         page = address & ~0xFFF
         uc.mem_map(page, 0x1000)
         uc.mem_write(page, b"\xff" * 0x1000)
         self._void_pages.append(page)
-        self._stop_requested = True
-        uc.emu_stop()
         return True
 
     def _unmap_voids(self) -> None:

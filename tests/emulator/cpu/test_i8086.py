@@ -1,0 +1,180 @@
+"""The 8086 core on the main board: interrupts, HLT, memory map, ports and
+clock counting, each shown by a small hand-assembled ROM."""
+import time
+
+from emulator.clock import MASTER_HZ
+from emulator.machine import Machine
+from tests.conftest import make_rom
+
+# Common prologue: DS = SS = 0, SP = 1000h.
+PROLOGUE = bytes([0xB8, 0x00, 0x00, 0x8E, 0xD8, 0x8E, 0xD0, 0xBC, 0x00, 0x10])
+FAR_JMP_CLOCKS = 15          # the reset vector's JMP FAR
+
+
+def machine(code: bytes, extra=None) -> Machine:
+    rom = bytearray(make_rom(code))
+    for at, blob in (extra or {}).items():
+        rom[at:at + len(blob)] = blob
+    from emulator.romimage import checksum_fix
+    checksum_fix(rom)
+    return Machine(bytes(rom))
+
+
+def run_ms(m, ms):
+    m.run(m.clock.now + MASTER_HZ * ms // 1000)
+
+
+def setvec(n, off, seg=0xF000):
+    return bytes([0xC7, 0x06, (n * 4) & 0xFF, (n * 4) >> 8, off & 0xFF, off >> 8,
+                  0xC7, 0x06, (n * 4 + 2) & 0xFF, (n * 4 + 2) >> 8, seg & 0xFF, seg >> 8])
+
+
+def out(port, value):
+    return bytes([0xB0, value, 0xE6, port])
+
+
+TICK_SETUP = (out(0x43, 0x34) + out(0x40, 0xE2) + out(0x40, 0x04)       # ch0 mode 2, 1 ms
+              + out(0x20, 0x13) + out(0x21, 0x20) + out(0x21, 0x01) + out(0x21, 0xFE))
+# IRQ0 handler at F000:0100: INC BYTE [0500h]; EOI; IRET
+HANDLER = {0x100: bytes([0xFE, 0x06, 0x00, 0x05]) + out(0x20, 0x20) + bytes([0xCF])}
+
+
+def test_hardware_interrupts_go_through_the_8259a_and_the_vector_table():
+    code = PROLOGUE + setvec(0x20, 0x100) + TICK_SETUP + bytes([0xFB, 0xF4, 0xEB, 0xFD])
+    m = machine(code, HANDLER)
+    run_ms(m, 20)
+    assert m.main.ram[0x500] in (19, 20)         # one per millisecond
+    assert m.main.pic.isr == 0                    # every one was acknowledged and ended
+    assert not m.faults
+
+
+def test_interrupts_wait_while_if_is_clear():
+    code = PROLOGUE + setvec(0x20, 0x100) + TICK_SETUP + bytes([0xFA, 0xEB, 0xFE])   # CLI; JMP $
+    m = machine(code, HANDLER)
+    run_ms(m, 20)
+    assert m.main.ram[0x500] == 0
+    assert m.main.pic.int_pending                 # requested, not taken
+
+
+def test_hlt_waits_without_spinning():
+    code = PROLOGUE + setvec(0x20, 0x100) + TICK_SETUP + bytes([0xFB, 0xF4, 0xEB, 0xFD])
+    m = machine(code, HANDLER)
+    t0 = time.perf_counter()
+    run_ms(m, 1000)
+    wall = time.perf_counter() - t0
+    cpu = m.main.cpu
+    assert cpu.cycles >= 5_000_000               # a full emulated second went by ...
+    assert cpu.busy_cycles < 0.05 * cpu.cycles   # ... nearly all of it asleep in HLT
+    assert m.main.ram[0x500] in (999 % 256, 1000 % 256)
+    assert wall < 30                             # not a timing target: a guard against spinning
+
+
+def test_software_int_is_vectored_and_returns_after_the_instruction():
+    # INT 60h -> F000:0200: MOV [0502h],SP (the stack after the push); IRET.  Then HLT.
+    code = PROLOGUE + setvec(0x60, 0x200) + bytes([0xCD, 0x60, 0xC6, 0x06, 0x01, 0x05, 0x77, 0xF4])
+    handler = {0x200: bytes([0x89, 0x26, 0x02, 0x05, 0xCF])}
+    m = machine(code, handler)
+    run_ms(m, 1)
+    ram = m.main.ram
+    assert ram[0x501] == 0x77                    # came back and went on
+    assert ram[0x502] | ram[0x503] << 8 == 0x1000 - 6   # FLAGS, CS, IP were pushed
+    assert m.main.cpu.halted
+
+
+def test_divide_error_returns_past_the_div_like_an_8086():
+    # MOV BL,0; DIV BL -> INT 0 handler at F000:0300 sets [0504h]; after IRET, MOV [0505h],1; HLT
+    code = PROLOGUE + setvec(0, 0x300) + bytes([0xB3, 0x00, 0xF6, 0xF3,
+                                                0xC6, 0x06, 0x05, 0x05, 0x01, 0xF4])
+    handler = {0x300: bytes([0xC6, 0x06, 0x04, 0x05, 0x01, 0xCF])}
+    m = machine(code, handler)
+    run_ms(m, 1)
+    assert m.main.ram[0x504] == 1 and m.main.ram[0x505] == 1
+
+
+def test_rom_writes_are_reported_and_dropped():
+    # MOV AX,F000; MOV DS,AX; MOV BYTE [0010h],55h; HLT
+    code = bytes([0xB8, 0x00, 0xF0, 0x8E, 0xD8, 0xC6, 0x06, 0x10, 0x00, 0x55, 0xF4])
+    m = machine(code)
+    before = m.main.rom[0x10]
+    run_ms(m, 1)
+    assert m.main.rom[0x10] == before
+    (f,) = m.faults
+    assert f.kind == "rom-write" and f.where == 0xF0010 and f.cs == 0xF000
+    assert f.cycle > 0 and "F000:" in str(f)
+
+
+def test_addresses_wrap_at_one_megabyte():
+    # MOV AX,FFFF; MOV ES,AX; MOV BYTE [ES:0012h],A5h; HLT  -> linear 100002h = 00002h
+    code = bytes([0xB8, 0xFF, 0xFF, 0x8E, 0xC0, 0x26, 0xC6, 0x06, 0x12, 0x00, 0xA5, 0xF4])
+    m = machine(code)
+    run_ms(m, 1)
+    assert m.main.ram[0x0002] == 0xA5
+    assert not m.faults
+
+
+def test_unmapped_memory_is_reported_and_reads_open_bus():
+    # MOV AX,2000; MOV DS,AX; MOV AL,[0000h]; MOV CX,0; MOV DS,CX; MOV [0500h],AL; HLT
+    code = bytes([0xB8, 0x00, 0x20, 0x8E, 0xD8, 0xA0, 0x00, 0x00,
+                  0xB9, 0x00, 0x00, 0x8E, 0xD9, 0xA2, 0x00, 0x05, 0xF4])
+    m = machine(code)
+    run_ms(m, 1)
+    assert m.main.ram[0x500] == 0xFF
+    (f,) = m.faults
+    assert f.kind == "unmapped-memory" and f.where == 0x20000 and (f.cs, f.ip) == (0xF000, 5)
+
+
+def test_dual_port_ram_window_and_its_unmapped_rest():
+    # MOV AX,E000; MOV DS,AX; MOV BYTE [07FFh],3Ch; MOV BYTE [0800h],1; HLT
+    code = bytes([0xB8, 0x00, 0xE0, 0x8E, 0xD8, 0xC6, 0x06, 0xFF, 0x07, 0x3C,
+                  0xC6, 0x06, 0x00, 0x08, 0x01, 0xF4])
+    m = machine(code)
+    run_ms(m, 1)
+    assert m.main.dpram[0x7FF] == 0x3C
+    assert [f.where for f in m.faults] == [0xE0800]
+
+
+def test_unknown_port_is_reported_with_cs_ip_and_cycle():
+    code = bytes([0xE4, 0x99, 0xF4])               # IN AL,99h; HLT
+    m = machine(code)
+    run_ms(m, 1)
+    (f,) = m.faults
+    assert f.kind == "unknown-port" and f.where == 0x99 and (f.cs, f.ip) == (0xF000, 0)
+    assert f.cycle == FAR_JMP_CLOCKS               # stamped at the start of the IN
+
+
+def test_clock_count_of_a_loop_matches_the_data_sheet():
+    # MOV CX,100; LOOP $; HLT  ->  4 + 99 x 17 + 5 + 2
+    code = bytes([0xB9, 100, 0x00, 0xE2, 0xFE, 0xF4])
+    m = machine(code)
+    run_ms(m, 5)
+    assert m.main.cpu.busy_cycles == FAR_JMP_CLOCKS + 4 + 99 * 17 + 5 + 2
+
+
+def test_clock_count_of_rep_stosb_and_stosw():
+    # MOV CX,50; XOR DI,DI; REP STOSB; MOV CX,10; MOV DI,1; REP STOSW; HLT
+    code = bytes([0xB9, 50, 0x00, 0x31, 0xFF, 0xF3, 0xAA,
+                  0xB9, 10, 0x00, 0xBF, 0x01, 0x00, 0xF3, 0xAB, 0xF4])
+    m = machine(code)
+    run_ms(m, 5)
+    stosb = 9 + 50 * 10
+    stosw_odd = 9 + 10 * (10 + 4)
+    assert m.main.cpu.busy_cycles == FAR_JMP_CLOCKS + 4 + 3 + stosb + 4 + 4 + stosw_odd + 2
+
+
+def test_odd_stack_pointer_costs_the_word_penalty():
+    # MOV SP,1001h; JMP $+2 (a new block reads SP); PUSH AX; PUSH AX; HLT
+    def clocks(sp):
+        m = machine(bytes([0xBC, sp & 0xFF, sp >> 8, 0xEB, 0x00, 0x50, 0x50, 0xF4]))
+        run_ms(m, 1)
+        return m.main.cpu.busy_cycles
+    assert clocks(0x1001) - clocks(0x1000) == 8
+
+
+def test_same_rom_same_cycles():
+    code = PROLOGUE + setvec(0x20, 0x100) + TICK_SETUP + bytes([0xFB, 0xF4, 0xEB, 0xFD])
+    runs = []
+    for _ in range(2):
+        m = machine(code, HANDLER)
+        run_ms(m, 50)
+        runs.append((m.main.cpu.cycles, m.main.cpu.busy_cycles, m.main.cpu.instructions))
+    assert runs[0] == runs[1]

@@ -1,0 +1,49 @@
+"""The port bus: dispatch by the board's port map, faults, watchers."""
+from emulator import board as B
+from emulator.bus import PortBus
+
+
+class Reg:
+    def __init__(self):
+        self.writes = []
+
+    def read(self, off):
+        return 0x10 + off
+
+    def write(self, off, v):
+        self.writes.append((off, v))
+
+
+def test_dispatch_follows_the_port_map():
+    devs = {p.device: Reg() for p in B.MAIN_PORTS}
+    bus = PortBus(B.MAIN_PORTS, devs)
+    assert bus.read(0x43) == 0x13           # pit, register 3
+    bus.write(0x81, 0x37)
+    assert devs["console"].writes == [(1, 0x37)]
+
+
+def test_unknown_port_is_reported_and_reads_open_bus():
+    bus = PortBus(B.MAIN_PORTS, {p.device: Reg() for p in B.MAIN_PORTS})
+    faults = []
+    bus.on_fault = lambda kind, port, detail: faults.append((kind, port))
+    assert bus.read(0x99) == 0xFF
+    bus.write(0x1234, 1)
+    assert faults == [("unknown-port", 0x99), ("unknown-port", 0x1234)]
+
+
+def test_watchers_see_every_access():
+    bus = PortBus(B.MAIN_PORTS, {p.device: Reg() for p in B.MAIN_PORTS})
+    log = []
+    bus.watchers.append(lambda d, port, v: log.append((d, port, v)))
+    bus.write(0x60, 5)
+    bus.read(0x61)
+    assert log == [("w", 0x60, 5), ("r", 0x61, 0x11)]
+
+
+def test_port_map_has_no_overlaps():
+    owners = {}
+    for p in B.MAIN_PORTS:
+        assert len(p.regs) == p.count
+        for port in range(p.base, p.base + p.count):
+            assert port not in owners
+            owners[port] = p.device

@@ -1,0 +1,34 @@
+"""The committed EPROM image is what the sources build, byte for byte."""
+import json
+import shutil
+import subprocess
+import sys
+
+from tests.conftest import MAIN_ROM, ROOT
+
+
+def test_rebuild_is_byte_identical(tmp_path):
+    for tool in ("bcc", "as86", "ld86"):
+        assert shutil.which(tool), f"{tool} is missing: `make test` installs Debian's bcc and bin86"
+    fw = tmp_path / "firmware"
+    shutil.copytree(ROOT / "firmware", fw, ignore=shutil.ignore_patterns("build", "images"))
+    (fw / "images").mkdir()
+    # The firmware Makefile runs the generators from the project's top.
+    top = tmp_path
+    for d in ("emulator", "tools"):
+        shutil.copytree(ROOT / d, top / d, ignore=shutil.ignore_patterns("__pycache__"))
+    r = subprocess.run(["make", "-C", str(fw), f"PY={sys.executable}"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert (fw / "images" / "main.rom").read_bytes() == MAIN_ROM.read_bytes()
+    built_map = json.loads((fw / "images" / "main.map.json").read_text())
+    committed = json.loads(MAIN_ROM.with_suffix(".map.json").read_text())
+    assert built_map == committed
+
+
+def test_symbol_map_names_the_console_driver_and_entry():
+    doc = json.loads(MAIN_ROM.with_suffix(".map.json").read_text())
+    syms = doc["symbols"]
+    assert syms["_start"]["section"] == "text" and syms["_start"]["addr"].startswith("F000:")
+    for name in ("_con_wait", "_con_head", "_con_tail", "_ticks"):
+        assert syms[name]["addr"].startswith("0040:") and syms[name]["size"] > 0
+    assert syms["_con_rxbuf"]["size"] == 64

@@ -1,0 +1,135 @@
+"""`scara86` as its users run it."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from tests.conftest import MAIN_ROM, ROOT, make_rom
+
+
+def scara86(*args, stdin=None):
+    return subprocess.run([sys.executable, "-m", "tools.cli", *args], capture_output=True,
+                          text=True, cwd=ROOT, input=stdin)
+
+
+@pytest.fixture
+def hello(tmp_path):
+    p = tmp_path / "hello.txt"
+    p.write_text("HELLO\n")
+    return str(p)
+
+
+def test_boot_script_json_shows_banner_and_error(hello):
+    r = scara86("boot", "--script", hello, "--json", "--nvram", "none")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    console = out["console"]
+    assert "SCARA86 robot controller" in console
+    assert "> HELLO\n? unknown command: HELLO\n> " in console
+    assert out["cycles"]["i8086"] > 0 and out["emulated_s"] > 0 and "wall_s" in out
+    assert out["idle"] is True and out["faults"] == []
+
+
+def test_two_runs_are_identical_but_for_wall_time(hello):
+    a = json.loads(scara86("boot", "--script", hello, "--json", "--nvram", "none").stdout)
+    b = json.loads(scara86("boot", "--script", hello, "--json", "--nvram", "none").stdout)
+    a.pop("wall_s"), b.pop("wall_s")
+    assert a == b
+
+
+def test_lines_are_typed_when_the_prompt_is_back(tmp_path):
+    p = tmp_path / "s.txt"
+    p.write_text("one\ntwo two\n\nthree\n")
+    out = json.loads(scara86("boot", "--script", str(p), "--json", "--nvram", "none").stdout)
+    c = out["console"]
+    assert c.count("> ") == 5            # four lines typed, each at a fresh prompt, then the last prompt
+    assert "> one\n? unknown command: ONE\n> two two\n? unknown command: TWO\n> \n> three\n" in c
+
+
+def test_backspace_rubs_out(tmp_path):
+    p = tmp_path / "s.txt"
+    p.write_bytes(b"HEX\x08LP\n")
+    out = json.loads(scara86("boot", "--script", str(p), "--json", "--nvram", "none").stdout)
+    assert "? unknown command: HELP" in out["console"]
+    assert "HEX\b \bLP" in out["console"]
+
+
+def test_plain_transcript_and_seconds_limit(hello):
+    r = scara86("boot", "--script", hello, "--nvram", "none", "--seconds", "0.05")
+    assert r.returncode == 1                       # stopped before the script was done
+    assert "before the script finished" in r.stderr
+
+
+def test_stdin_pipe_acts_as_a_script():
+    r = scara86("boot", "--nvram", "none", "--json", stdin="HELLO\n")
+    assert "? unknown command: HELLO" in json.loads(r.stdout)["console"]
+
+
+def test_truncated_rom_is_a_clear_error(tmp_path):
+    bad = tmp_path / "short.rom"
+    bad.write_bytes(MAIN_ROM.read_bytes()[:40000])
+    r = scara86("boot", "--rom", str(bad), "--script", "/dev/null", "--nvram", "none")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "40000 bytes, truncated" in r.stderr
+
+
+def test_corrupt_rom_is_a_clear_error(tmp_path):
+    img = bytearray(MAIN_ROM.read_bytes())
+    img[0x123] ^= 0x40
+    bad = tmp_path / "flipped.rom"
+    bad.write_bytes(img)
+    r = scara86("boot", "--rom", str(bad), "--script", "/dev/null", "--nvram", "none")
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "checksum error" in r.stderr
+
+
+def test_rom_without_reset_jump_is_refused(tmp_path):
+    img = bytearray(make_rom(b"\xf4"))
+    img[0xFFF0] = 0x90
+    bad = tmp_path / "noreset.rom"
+    bad.write_bytes(img)
+    r = scara86("boot", "--rom", str(bad), "--script", "/dev/null", "--nvram", "none")
+    assert r.returncode == 2 and "reset address" in r.stderr
+
+
+def test_intel_hex_rom_boots(tmp_path, hello):
+    from intelhex import IntelHex
+    ih = IntelHex()
+    ih.frombytes(MAIN_ROM.read_bytes(), offset=0xF0000)
+    path = tmp_path / "main.hex"
+    ih.write_hex_file(str(path))
+    r = scara86("boot", "--rom", str(path), "--script", hello, "--json", "--nvram", "none")
+    assert "? unknown command: HELLO" in json.loads(r.stdout)["console"]
+
+
+def test_malformed_intel_hex_is_a_clear_error(tmp_path):
+    path = tmp_path / "bad.hex"
+    path.write_text(":10000000ZZ\n")
+    r = scara86("boot", "--rom", str(path), "--script", "/dev/null", "--nvram", "none")
+    assert r.returncode == 2 and "not valid Intel HEX" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_missing_script_is_a_clear_error():
+    r = scara86("boot", "--script", "/nonexistent/s.txt", "--nvram", "none")
+    assert r.returncode == 2 and "cannot read script" in r.stderr
+
+
+def test_nvram_of_wrong_size_is_refused_untouched(tmp_path, hello):
+    nv = tmp_path / "cmos.bin"
+    nv.write_bytes(b"\1" * 10)
+    r = scara86("boot", "--script", hello, "--nvram", str(nv))
+    assert r.returncode == 2 and "10 bytes" in r.stderr
+    assert nv.read_bytes() == b"\1" * 10
+
+
+def test_nvram_file_is_written_at_power_off(tmp_path, hello):
+    nv = tmp_path / "cmos.bin"
+    r = scara86("boot", "--script", hello, "--nvram", str(nv))
+    assert r.returncode == 0
+    assert nv.stat().st_size == 0x8000
+
+
+def test_demo_runs(tmp_path):
+    r = scara86("demo", "--nvram", "none")
+    assert r.returncode == 0 and "SCARA86 robot controller" in r.stdout and "> " in r.stdout
