@@ -29,6 +29,11 @@ from unicorn import x86_const as U
 
 from . import timing8086
 
+try:    # the C entry point itself: the Python wrapper costs ~4 us per read
+    from unicorn.unicorn_py3.unicorn import uclib as _uclib
+except ImportError:     # pragma: no cover - other binding layouts
+    _uclib = None
+
 # Interrupt response via INTR: 61 clocks (two INTA cycles, three pushes,
 # two vector reads).  Source: iAPX 86/88 User's Manual, interrupt timing.
 INTR_CLOCKS = 61
@@ -54,7 +59,7 @@ class CPUHalt(Exception):
 
 class _Block:
     __slots__ = ("size", "count", "static", "dyn", "need", "branch", "rep", "rep_at_start",
-                 "rep_first", "code", "offsets")
+                 "rep_first", "code", "offsets", "io_offset")
 
     def __init__(self):
         self.dyn = []        # (timing, consts) evaluated with registers at block start
@@ -64,6 +69,7 @@ class _Block:
         self.rep_at_start = False
         self.rep_first = None  # (timing, cx known at the REP or None, consts)
         self.offsets = {}      # linear address -> static clocks before that instruction
+        self.io_offset = None  # the offset of the block's only IN/OUT, if it has one
 
 
 class I8086:
@@ -96,6 +102,16 @@ class I8086:
     def _build(self) -> None:
         uc = self.uc = Uc(UC_ARCH_X86, UC_MODE_16)
         self._keep = []
+        if _uclib is not None:
+            handle, cell = uc._uch, ctypes.c_uint64()
+            ref, read = ctypes.byref(cell), _uclib.uc_reg_read
+
+            def fast(regid):
+                read(handle, regid, ref)
+                return cell.value
+            self._rd = fast
+        else:
+            self._rd = uc.reg_read
         for r in self.regions:
             buf = self.buffers[r.name]
             if r.size % 0x1000:
@@ -176,7 +192,8 @@ class I8086:
 
     @property
     def cs_ip(self):
-        return self.uc.reg_read(U.UC_X86_REG_CS), self.uc.reg_read(U.UC_X86_REG_IP)
+        rd = self._rd
+        return rd(U.UC_X86_REG_CS), rd(U.UC_X86_REG_IP) & 0xFFFF
 
     @property
     def time(self) -> int:
@@ -333,7 +350,8 @@ class I8086:
         self._blk = blk
         c = blk.static
         if blk.need:
-            regs = {r: uc.reg_read(_REGS[r]) for r in blk.need}
+            rd = self._rd
+            regs = {r: rd(_REGS[r]) for r in blk.need}
             for t, consts in blk.dyn:
                 if consts:
                     regs.update(consts)
@@ -357,7 +375,8 @@ class I8086:
             if self._rep_active != rep_addr:
                 c += 9                                  # a REP's set-up, once
             self._rep_active = rep_addr
-            regs = {r: uc.reg_read(_REGS[r]) for r in ("cx", "si", "di")}
+            rd = self._rd
+            regs = {r: rd(_REGS[r]) for r in ("cx", "si", "di")}
             if regs["cx"]:
                 c += timing8086.clocks(t, regs, reps=1) - 9
             return c
@@ -379,8 +398,8 @@ class I8086:
                 self.busy_cycles += extra
             return
         _, rep_addr, t, (cx_known, fall) = p
-        uc = self.uc
-        regs = {r: uc.reg_read(_REGS[r]) for r in ("cx", "si", "di")}
+        rd = self._rd
+        regs = {r: rd(_REGS[r]) for r in ("cx", "si", "di")}
         if next_addr == rep_addr:
             did = True
         elif cx_known is not None:
@@ -451,6 +470,9 @@ class I8086:
                     int.from_bytes(ins.bytes[-2:], "little")
             elif op == 0xB1:
                 consts["cl"] = ins.bytes[-1]       # MOV CL, imm8: enough for a shift count
+        io = [ins.address for ins in insns if ins.id in (X.X86_INS_IN, X.X86_INS_OUT)]
+        if len(io) == 1:
+            blk.io_offset = blk.offsets[io[0]]
         if not insns:
             static = 2
             blk.count = 0
@@ -494,6 +516,8 @@ class I8086:
         blk = getattr(self, "_blk", None)
         if blk is None or not self._running:
             return self.cycles
+        if blk.io_offset is not None:
+            return self._blk_start + blk.io_offset
         off = blk.offsets.get(self._linear_ip())
         return self.cycles if off is None else self._blk_start + off
 
