@@ -1,0 +1,619 @@
+"""The 8085A servo CPU: a cycle-exact core in Python.
+
+Every opcode of `i8085_ops.OPS` becomes a few lines of Python source, and a
+run of straight-line code is compiled into one Python function (a basic
+block) with the registers in local variables, so the core keeps up with a
+real 3.072 MHz 8085 many times over.  Exactness comes first:
+
+- T-states are the data sheet's, charged per instruction, with conditional
+  instructions charged their taken or not-taken figure;
+- a block runs only if it cannot cross the time limit (the next event on
+  the master clock); near the limit the core steps one instruction at a
+  time, so an interrupt raised at T-state n is taken at the first
+  instruction boundary at or after n, as on the chip;
+- memory and I/O accesses that reach a device carry the T-state at which
+  their instruction started.
+
+Interrupts (8085A data sheet): TRAP (non-maskable, edge and level), RST
+7.5 (rising edge, latched, visible to RIM, reset by SIM or acknowledge),
+RST 6.5 and 5.5 (level), INTR (level; the instruction comes from the bus),
+in that priority order; acknowledging any clears IE; EI takes effect after
+the next instruction; HLT waits for an interrupt without spending host time.
+The undocumented flags V (bit 1) and K (bit 5) follow Dehnhardt & Sorensen
+(1979): V is two's-complement overflow, K is S xor V after arithmetic and
+the carry/borrow out of bit 15 for INX/DCX.
+"""
+from __future__ import annotations
+
+import re
+
+from .i8085_ops import OPS
+
+S_, Z_, K_, AC_, P_, V_, CY_ = 0x80, 0x40, 0x20, 0x10, 0x04, 0x02, 0x01
+
+# Acknowledge costs (data sheet): TRAP and the RST x.5 restarts are a
+# 12-T-state restart; INTR runs the instruction on the bus, whose own
+# T-states (RST 12, CALL 18) are charged.
+ACK_RESTART = 12
+
+
+def _szp(v):
+    p = bin(v).count("1") % 2 == 0
+    return (v & 0x80) | (Z_ if v == 0 else 0) | (P_ if p else 0)
+
+
+def _tables():
+    szp = bytes(_szp(v) for v in range(256))
+    add = bytearray(131072)
+    sub = bytearray(131072)
+    for cin in (0, 1):
+        for a in range(256):
+            base = cin << 16 | a << 8
+            for v in range(256):
+                r = a + v + cin
+                res = r & 0xFF
+                fl = szp[res] | (r >> 8)
+                if (a & 15) + (v & 15) + cin > 15:
+                    fl |= AC_
+                if (a ^ res) & (v ^ res) & 0x80:
+                    fl |= V_
+                if bool(fl & S_) != bool(fl & V_):
+                    fl |= K_
+                add[base | v] = fl
+                r = a - v - cin
+                res = r & 0xFF
+                fl = szp[res] | (1 if r < 0 else 0)
+                if (a & 15) + ((~v) & 15) + (1 - cin) > 15:
+                    fl |= AC_
+                if (a ^ v) & (a ^ res) & 0x80:
+                    fl |= V_
+                if bool(fl & S_) != bool(fl & V_):
+                    fl |= K_
+                sub[base | v] = fl
+    inr = bytearray(256)
+    dcr = bytearray(256)
+    andf = bytearray(256)
+    orf = bytearray(256)
+    for v in range(256):
+        r = (v + 1) & 0xFF
+        fl = szp[r] | (AC_ if (v & 15) == 15 else 0) | (V_ if v == 0x7F else 0)
+        inr[v] = fl | (K_ if bool(fl & S_) != bool(fl & V_) else 0)
+        r = (v - 1) & 0xFF
+        fl = szp[r] | (AC_ if (v & 15) != 0 else 0) | (V_ if v == 0x80 else 0)
+        dcr[v] = fl | (K_ if bool(fl & S_) != bool(fl & V_) else 0)
+        andf[v] = szp[v] | AC_ | (K_ if v & 0x80 else 0)     # 8085: ANA sets AC
+        orf[v] = szp[v] | (K_ if v & 0x80 else 0)
+    return szp, bytes(add), bytes(sub), bytes(inr), bytes(dcr), bytes(andf), bytes(orf)
+
+
+SZP, ADDF, SUBF, INRF, DCRF, ANDF, ORF = _tables()
+
+_RNAME = ("b", "c", "d", "e", "h", "l", None, "a")
+_PAIRS = (("b", "c"), ("d", "e"), ("h", "l"))
+_COND = ("not f & 0x40", "f & 0x40", "not f & 0x01", "f & 0x01",
+         "not f & 0x04", "f & 0x04", "not f & 0x80", "f & 0x80")
+_REGS = ("a", "f", "b", "c", "d", "e", "h", "l", "sp")
+_WORD = re.compile(r"\b(a|f|b|c|d|e|h|l|sp)\b")
+
+
+def _rd(dst, addr, off):
+    return [f"x = {addr}", f"{dst} = rd(x, t + {off}) if RK[x >> 8] else mem[x]"]
+
+
+def _wr(addr, val, off):
+    return [f"x = {addr}", f"if WK[x >> 8]: wr(x, {val}, t + {off})", f"else: mem[x] = {val}"]
+
+
+def _push(hi, lo, off):
+    return (["sp = (sp - 1) & 0xFFFF"] + _wr("sp", hi, off) +
+            ["sp = (sp - 1) & 0xFFFF"] + _wr("sp", lo, off))
+
+
+def _pop(hi, lo, off):
+    return _rd(lo, "sp", off) + ["sp = (sp + 1) & 0xFFFF"] + _rd(hi, "sp", off) + ["sp = (sp + 1) & 0xFFFF"]
+
+
+def _get_rp(i):
+    if i == 3:
+        return "sp"
+    hi, lo = _PAIRS[i]
+    return f"({hi} << 8 | {lo})"
+
+
+def _set_rp(i, expr):
+    if i == 3:
+        return [f"sp = {expr}"]
+    hi, lo = _PAIRS[i]
+    return [f"w = {expr}", f"{hi} = w >> 8", f"{lo} = w & 0xFF"]
+
+
+def _alu(k, v):
+    """Accumulator operation k (ADD ADC SUB SBB ANA XRA ORA CMP) with operand v."""
+    if k == 0:
+        return [f"v = {v}", "f = ADDF[a << 8 | v]", "a = (a + v) & 0xFF"]
+    if k == 1:
+        return [f"v = {v}", "cy = f & 1", "f = ADDF[cy << 16 | a << 8 | v]", "a = (a + v + cy) & 0xFF"]
+    if k == 2:
+        return [f"v = {v}", "f = SUBF[a << 8 | v]", "a = (a - v) & 0xFF"]
+    if k == 3:
+        return [f"v = {v}", "cy = f & 1", "f = SUBF[cy << 16 | a << 8 | v]", "a = (a - v - cy) & 0xFF"]
+    if k == 4:
+        return [f"a &= {v}", "f = ANDF[a]"]
+    if k == 5:
+        return [f"a ^= {v}", "f = ORF[a]"]
+    if k == 6:
+        return [f"a |= {v}", "f = ORF[a]"]
+    return [f"f = SUBF[a << 8 | {v}]"]
+
+
+def gen(op, pc, b1, b2, off):
+    """Python lines for one instruction at `pc` (operand bytes b1, b2), its
+    start `off` T-states into the block.  Returns (lines, ends_block); an
+    ending instruction sets `npc` and `dt` (T-states of the block so far
+    plus its own) itself."""
+    fam, args = op.family, op.args
+    nxt = (pc + op.size) & 0xFFFF
+    imm16 = b1 | b2 << 8
+    end_t = off + op.t
+    jmp_t = off + op.t_taken
+
+    def ret_end(lines):
+        return lines, True
+
+    if fam == "nop":
+        return [], False
+    if fam == "lxi":
+        return _set_rp(args[0], str(imm16)), False
+    if fam == "inx":
+        i = args[0]
+        return ([f"w = {_get_rp(i)} + 1", "f = (f & 0xDF) | (0x20 if w > 0xFFFF else 0)"]
+                + _set_rp(i, "w & 0xFFFF")), False
+    if fam == "dcx":
+        i = args[0]
+        return ([f"w = {_get_rp(i)} - 1", "f = (f & 0xDF) | (0x20 if w < 0 else 0)"]
+                + _set_rp(i, "w & 0xFFFF")), False
+    if fam == "dad":
+        return ([f"w = (h << 8 | l) + {_get_rp(args[0])}", "f = (f & 0xFE) | (w >> 16)"]
+                + _set_rp(2, "w & 0xFFFF")), False
+    if fam == "stax":
+        return _wr(_get_rp(args[0]), "a", off), False
+    if fam == "ldax":
+        return _rd("a", _get_rp(args[0]), off), False
+    if fam in ("inr", "dcr"):
+        table, delta = ("INRF", "+ 1") if fam == "inr" else ("DCRF", "- 1")
+        i = args[0]
+        if i == 6:
+            return (_rd("v", "h << 8 | l", off) + [f"f = (f & 1) | {table}[v]", f"v = (v {delta}) & 0xFF"]
+                    + ["if WK[x >> 8]: wr(x, v, t + %d)" % off, "else: mem[x] = v"]), False
+        r = _RNAME[i]
+        return [f"f = (f & 1) | {table}[{r}]", f"{r} = ({r} {delta}) & 0xFF"], False
+    if fam == "mvi":
+        i = args[0]
+        if i == 6:
+            return _wr("h << 8 | l", str(b1), off), False
+        return [f"{_RNAME[i]} = {b1}"], False
+    if fam == "rlc":
+        return ["f = (f & 0xFE) | (a >> 7)", "a = ((a << 1) | (a >> 7)) & 0xFF"], False
+    if fam == "rrc":
+        return ["f = (f & 0xFE) | (a & 1)", "a = ((a >> 1) | (a << 7)) & 0xFF"], False
+    if fam == "ral":
+        return ["w = (a << 1) | (f & 1)", "f = (f & 0xFE) | (w >> 8)", "a = w & 0xFF"], False
+    if fam == "rar":
+        return ["w = (a >> 1) | ((f & 1) << 7)", "f = (f & 0xFE) | (a & 1)", "a = w"], False
+    if fam == "shld":
+        return _wr(str(imm16), "l", off) + _wr(str((imm16 + 1) & 0xFFFF), "h", off), False
+    if fam == "lhld":
+        return _rd("l", str(imm16), off) + _rd("h", str((imm16 + 1) & 0xFFFF), off), False
+    if fam == "sta":
+        return _wr(str(imm16), "a", off), False
+    if fam == "lda":
+        return _rd("a", str(imm16), off), False
+    if fam == "daa":
+        return ["a, f = DAA[(f & 0x11) << 8 | a]"], False
+    if fam == "cma":
+        return ["a ^= 0xFF"], False
+    if fam == "stc":
+        return ["f |= 1"], False
+    if fam == "cmc":
+        return ["f ^= 1"], False
+    if fam == "rim":
+        return ["a = cpu.read_rim()"], False
+    if fam == "sim":
+        return ret_end([f"cpu.write_sim(a)", f"npc = {nxt}", f"dt = {end_t}"])
+    if fam == "hlt":
+        return ret_end(["cpu.halted = True", f"npc = {nxt}", f"dt = {end_t}"])
+    if fam == "mov":
+        d, s = args
+        if s == 6:
+            return _rd(_RNAME[d], "h << 8 | l", off), False
+        if d == 6:
+            return _wr("h << 8 | l", _RNAME[s], off), False
+        if d == s:
+            return [], False
+        return [f"{_RNAME[d]} = {_RNAME[s]}"], False
+    if fam == "alu":
+        k, s = args
+        if s == 6:
+            return _rd("m", "h << 8 | l", off) + _alu(k, "m"), False
+        return _alu(k, _RNAME[s]), False
+    if fam == "alui":
+        return _alu(args[0], str(b1)), False
+    if fam == "jmp":
+        return ret_end([f"npc = {imm16}", f"dt = {end_t}"])
+    if fam == "jcc":
+        return ret_end([f"if {_COND[args[0]]}: npc = {imm16}; dt = {jmp_t}",
+                        f"else: npc = {nxt}; dt = {end_t}"])
+    if fam == "jk":
+        cond = "f & 0x20" if args[0] else "not f & 0x20"
+        return ret_end([f"if {cond}: npc = {imm16}; dt = {jmp_t}", f"else: npc = {nxt}; dt = {end_t}"])
+    if fam == "call":
+        return ret_end(_push(str(nxt >> 8), str(nxt & 0xFF), off) + [f"npc = {imm16}", f"dt = {end_t}"])
+    if fam == "ccc":
+        body = _push(str(nxt >> 8), str(nxt & 0xFF), off) + [f"npc = {imm16}", f"dt = {jmp_t}"]
+        return ret_end([f"if {_COND[args[0]]}:"] + ["    " + x for x in body]
+                       + ["else:", f"    npc = {nxt}", f"    dt = {end_t}"])
+    if fam == "ret":
+        return ret_end(_pop("hi", "lo", off) + ["npc = hi << 8 | lo", f"dt = {end_t}"])
+    if fam == "rcc":
+        body = _pop("hi", "lo", off) + ["npc = hi << 8 | lo", f"dt = {jmp_t}"]
+        return ret_end([f"if {_COND[args[0]]}:"] + ["    " + x for x in body]
+                       + ["else:", f"    npc = {nxt}", f"    dt = {end_t}"])
+    if fam == "rst":
+        return ret_end(_push(str(nxt >> 8), str(nxt & 0xFF), off) + [f"npc = {args[0] * 8}", f"dt = {end_t}"])
+    if fam == "rstv":
+        body = _push(str(nxt >> 8), str(nxt & 0xFF), off) + ["npc = 0x40", f"dt = {jmp_t}"]
+        return ret_end(["if f & 0x02:"] + ["    " + x for x in body]
+                       + ["else:", f"    npc = {nxt}", f"    dt = {end_t}"])
+    if fam == "pop":
+        i = args[0]
+        if i == 3:
+            return _pop("a", "f", off) + ["f &= 0xF7"], False
+        hi, lo = _PAIRS[i]
+        return _pop(hi, lo, off), False
+    if fam == "push":
+        i = args[0]
+        hi, lo = ("a", "f") if i == 3 else _PAIRS[i]
+        return _push(hi, lo, off), False
+    if fam == "out":
+        return ret_end([f"cpu.io_out({b1}, a, t + {off})", f"npc = {nxt}", f"dt = {end_t}"])
+    if fam == "in":
+        return [f"a = cpu.io_in({b1}, t + {off}) & 0xFF"], False
+    if fam == "xthl":
+        return (_rd("lo", "sp", off) + _rd("hi", "(sp + 1) & 0xFFFF", off) + _wr("sp", "l", off)
+                + _wr("(sp + 1) & 0xFFFF", "h", off) + ["h = hi", "l = lo"]), False
+    if fam == "pchl":
+        return ret_end(["npc = h << 8 | l", f"dt = {end_t}"])
+    if fam == "xchg":
+        return ["d, h = h, d", "e, l = l, e"], False
+    if fam == "di":
+        return ["cpu.ie = False"], False
+    if fam == "ei":
+        return ret_end(["cpu.ei_pending = True", f"npc = {nxt}", f"dt = {end_t}"])
+    if fam == "sphl":
+        return ["sp = h << 8 | l"], False
+    if fam == "dsub":
+        return (["hl = h << 8 | l", "bc = b << 8 | c", "w = hl - bc", "r = w & 0xFFFF",
+                 "fl = (r >> 8) & 0x80 | (0x40 if r == 0 else 0) | (SZP[r & 0xFF] & 0x04) | (1 if w < 0 else 0)",
+                 "fl |= 0x10 if (hl & 0xFFF) < (bc & 0xFFF) else 0",
+                 "fl |= 0x02 if (hl ^ bc) & (hl ^ r) & 0x8000 else 0",
+                 "fl |= 0x20 if bool(fl & 0x80) != bool(fl & 0x02) else 0",
+                 "f = fl", "h = r >> 8", "l = r & 0xFF"]), False
+    if fam == "arhl":
+        return ["f = (f & 0xFE) | (l & 1)", "w = (h << 8 | l)", "w = (w >> 1) | (w & 0x8000)",
+                "h = w >> 8", "l = w & 0xFF"], False
+    if fam == "rdel":
+        return ["w = (d << 8 | e)", "r = ((w << 1) | (f & 1)) & 0xFFFF",
+                "f = (f & 0xFC) | (w >> 15) | (0x02 if (w ^ r) & 0x8000 else 0)",
+                "d = r >> 8", "e = r & 0xFF"], False
+    if fam == "ldhi":
+        return _set_rp(1, f"((h << 8 | l) + {b1}) & 0xFFFF"), False
+    if fam == "ldsi":
+        return _set_rp(1, f"(sp + {b1}) & 0xFFFF"), False
+    if fam == "shlx":
+        return _wr("d << 8 | e", "l", off) + _wr("((d << 8 | e) + 1) & 0xFFFF", "h", off), False
+    if fam == "lhlx":
+        return _rd("lo", "d << 8 | e", off) + _rd("h", "((d << 8 | e) + 1) & 0xFFFF", off) + ["l = lo"], False
+    raise AssertionError(fam)
+
+
+def _daa_table():
+    out = []
+    for key in range(0x1200):
+        fl, a = key >> 8, key & 0xFF
+        cy, ac = fl & 1, fl & 0x10
+        corr = 0
+        if (a & 15) > 9 or ac:
+            corr |= 0x06
+        if a > 0x99 or cy or (a >> 4 >= 9 and (a & 15) > 9):
+            corr |= 0x60
+        if a > 0x99 or cy:
+            cy = 1
+        r = (a + corr) & 0xFF
+        f = SZP[r] | cy | (AC_ if (a & 15) + (corr & 15) > 15 else 0)
+        if (a ^ r) & (corr ^ r) & 0x80:
+            f |= V_
+        if bool(f & S_) != bool(f & V_):
+            f |= K_
+        out.append((r, f))
+    return tuple(out)
+
+
+DAA = _daa_table()
+MAX_BLOCK = 24
+
+
+class Block:
+    __slots__ = ("fn", "tmax", "pages", "count", "source")
+
+
+class I8085:
+    """The core.  `mem` is the 64 KB address space as one bytearray; pages
+    marked in `rk` / `wk` (one byte per 256-byte page, nonzero = slow) go
+    through `on_read(addr, t)` / `on_write(addr, value, t)` instead."""
+
+    def __init__(self, mem=None, on_read=None, on_write=None, on_in=None, on_out=None):
+        self.mem = mem if mem is not None else bytearray(0x10000)
+        self.rk = bytearray(256)
+        self.wk = bytearray(256)
+        self.on_read = on_read or (lambda addr, t: 0xFF)
+        self.on_write = on_write or (lambda addr, value, t: None)
+        self.on_in = on_in or (lambda port, t: 0xFF)
+        self.on_out = on_out or (lambda port, value, t: None)
+        self.on_sod = None           # callback(level)
+        self.intr_vector = None      # callback() -> instruction bytes put on the bus by INTA
+        self._blocks = {}
+        self._singles = {}
+        self._code_pages = {}
+        self.reset()
+
+    # --- state ------------------------------------------------------------
+    def reset(self) -> None:
+        self.a = self.f = self.b = self.c = self.d = self.e = self.h = self.l = 0
+        self.sp = 0
+        self.pc = 0
+        self.t = 0                   # T-states since power-on
+        self.icount = 0
+        self.limit = 0
+        self.ie = False
+        self.ei_pending = False
+        self.halted = False
+        self.masks = 0x07            # M7.5 M6.5 M5.5 set after RESET
+        self.r75 = False             # the RST 7.5 latch
+        self.pins = {"trap": False, "rst75": False, "rst65": False, "rst55": False, "intr": False}
+        self._trap_latch = False
+        self._ie_before_trap = None
+        self.sid = 0
+        self.sod = 0
+
+    def regs(self) -> dict:
+        return {r: getattr(self, r) for r in ("a", "f", "b", "c", "d", "e", "h", "l", "sp", "pc")}
+
+    # --- memory helpers for the generated code ----------------------------
+    def rd(self, addr, t):
+        return self.on_read(addr, t) & 0xFF
+
+    def wr(self, addr, value, t):
+        page = addr >> 8
+        if page in self._code_pages:
+            plain = self.wk[page] == 2               # RAM that only holds compiled code
+            self._invalidate_page(page)
+            if plain:
+                self.mem[addr] = value
+                return
+        self.on_write(addr, value, t)
+
+    def io_in(self, port, t):
+        return self.on_in(port, t)
+
+    def io_out(self, port, value, t):
+        self.on_out(port, value, t)
+
+    def write_memory(self, addr: int, data: bytes) -> None:
+        """Host-side write (loading programs): drops compiled code it covers."""
+        for i, byte in enumerate(data):
+            a = (addr + i) & 0xFFFF
+            if (a >> 8) in self._code_pages:
+                self._invalidate_page(a >> 8)
+            self.mem[a] = byte
+
+    # --- interrupts -------------------------------------------------------
+    def set_pin(self, name: str, level: bool) -> None:
+        was = self.pins[name]
+        self.pins[name] = bool(level)
+        if name == "rst75" and level and not was:
+            self.r75 = True
+        if name == "trap":
+            if level and not was:
+                self._trap_latch = True
+            elif not level:
+                self._trap_latch = False
+
+    def read_rim(self) -> int:
+        ie = self.ie
+        if self._ie_before_trap is not None:       # the first RIM after TRAP tells the old IE
+            ie, self._ie_before_trap = self._ie_before_trap, None
+        return ((self.sid & 1) << 7 | (0x40 if self.r75 else 0) | (0x20 if self.pins["rst65"] else 0)
+                | (0x10 if self.pins["rst55"] else 0) | (0x08 if ie else 0) | self.masks)
+
+    def write_sim(self, a: int) -> None:
+        if a & 0x08:
+            self.masks = a & 0x07
+        if a & 0x10:
+            self.r75 = False
+        if a & 0x40:
+            self.sod = a >> 7
+            if self.on_sod:
+                self.on_sod(self.sod)
+
+    def _pending(self):
+        """The interrupt the core would take now, by priority, or None."""
+        if self._trap_latch and self.pins["trap"]:
+            return "trap"
+        if not self.ie:
+            return None
+        m = self.masks
+        if self.r75 and not m & 4:
+            return "rst75"
+        if self.pins["rst65"] and not m & 2:
+            return "rst65"
+        if self.pins["rst55"] and not m & 1:
+            return "rst55"
+        if self.pins["intr"]:
+            return "intr"
+        return None
+
+    def _take(self, which) -> None:
+        self.halted = False
+        if which == "trap":
+            self._trap_latch = False
+            self._ie_before_trap = self.ie
+            self.ie = False
+            self._restart(0x24)
+            return
+        self.ie = False
+        if which == "rst75":
+            self.r75 = False
+            self._restart(0x3C)
+        elif which == "rst65":
+            self._restart(0x34)
+        elif which == "rst55":
+            self._restart(0x2C)
+        else:
+            code = bytes(self.intr_vector()) if self.intr_vector else b"\xff"   # open bus: RST 7
+            op = OPS[code[0]]
+            if op.family == "rst":
+                self._restart(op.args[0] * 8)
+            elif op.family == "call":
+                self._push_pc()
+                self.pc = code[1] | code[2] << 8
+                self.t += op.t
+            else:
+                raise ValueError(f"INTA: the bus supplied {op.mnemonic}; the 8085 expects RST n or CALL")
+
+    def _push_pc(self) -> None:
+        for byte in (self.pc >> 8, self.pc & 0xFF):
+            self.sp = (self.sp - 1) & 0xFFFF
+            if self.wk[self.sp >> 8]:
+                self.wr(self.sp, byte, self.t)
+            else:
+                self.mem[self.sp] = byte
+
+    def _restart(self, vector: int) -> None:
+        self._push_pc()
+        self.pc = vector
+        self.t += ACK_RESTART
+
+    # --- running ----------------------------------------------------------
+    def run(self, limit: int) -> None:
+        """Run until T-state `limit` (which a device may lower by setting
+        `self.limit` while the core runs)."""
+        self.limit = limit
+        blocks = self._blocks
+        while self.t < self.limit:
+            if self.ei_pending:
+                self.ei_pending = False
+                self._single(self.pc).fn(self)       # the instruction after EI is shielded
+                self.ie = True
+                continue
+            which = self._pending()
+            if which is not None:
+                self._take(which)
+                continue
+            if self.halted:
+                self.t = self.limit                  # nothing to do until an interrupt
+                return
+            blk = blocks.get(self.pc)
+            if blk is None:
+                blk = self._compile(self.pc, MAX_BLOCK)
+                blocks[self.pc] = blk
+            if self.t + blk.tmax > self.limit:
+                blk = self._single(self.pc)
+            blk.fn(self)
+
+    def step(self) -> None:
+        """Exactly one instruction (or one interrupt acknowledge)."""
+        if self.ei_pending:
+            self.ei_pending = False
+            self._single(self.pc).fn(self)
+            self.ie = True
+            return
+        which = self._pending()
+        if which is not None:
+            self._take(which)
+            return
+        if not self.halted:
+            self._single(self.pc).fn(self)
+
+    def _single(self, pc):
+        blk = self._singles.get(pc)
+        if blk is None:
+            blk = self._compile(pc, 1)
+            self._singles[pc] = blk
+        return blk
+
+    # --- the block compiler -----------------------------------------------
+    def _compile(self, pc: int, max_len: int) -> Block:
+        mem = self.mem
+        lines = []
+        off = 0
+        tmax = 0
+        n = 0
+        p = pc
+        ended = False
+        pages = set()
+        while n < max_len:
+            op = OPS[mem[p]]
+            b1, b2 = mem[(p + 1) & 0xFFFF], mem[(p + 2) & 0xFFFF]
+            for k in range(op.size):
+                pages.add(((p + k) & 0xFFFF) >> 8)
+            body, ended = gen(op, p, b1, b2, off)
+            lines.extend(body)
+            n += 1
+            tmax = off + max(op.t, op.t_taken)
+            off += op.t
+            p = (p + op.size) & 0xFFFF
+            if ended:
+                break
+        if not ended:
+            lines += [f"npc = {p}", f"dt = {off}"]
+        used = sorted(set(_WORD.findall("\n".join(lines))), key=_REGS.index)
+        src = ["def block(cpu):"]
+        src += [f"    {r} = cpu.{r}" for r in used]
+        src += ["    t = cpu.t", "    mem = cpu.mem", "    RK = cpu.rk", "    WK = cpu.wk",
+                "    rd = cpu.rd", "    wr = cpu.wr"]
+        src += ["    " + x for x in lines]
+        src += [f"    cpu.{r} = {r}" for r in used]
+        src += ["    cpu.pc = npc", "    cpu.t = t + dt", f"    cpu.icount += {n}"]
+        code = "\n".join(src)
+        env = {"SZP": SZP, "ADDF": ADDF, "SUBF": SUBF, "INRF": INRF, "DCRF": DCRF,
+               "ANDF": ANDF, "ORF": ORF, "DAA": DAA}
+        exec(compile(code, f"<8085 block {pc:04X}>", "exec"), env)
+        blk = Block()
+        blk.fn = env["block"]
+        blk.tmax = tmax
+        blk.count = n
+        blk.source = code
+        blk.pages = pages
+        for page in pages:
+            self._code_pages.setdefault(page, set()).add(pc)
+            if self.wk[page] == 0:
+                self.wk[page] = 2                    # a write here must drop this code
+        return blk
+
+    def _invalidate_page(self, page: int) -> None:
+        for start in self._code_pages.pop(page, ()):
+            self._blocks.pop(start, None)
+            self._singles.pop(start, None)
+        if self.wk[page] == 2:
+            self.wk[page] = 0
+
+
+def disassemble(code: bytes, pc: int = 0) -> str:
+    op = OPS[code[0]]
+    text = op.mnemonic
+    if "d16" in text or "a16" in text:
+        v = code[1] | code[2] << 8
+        text = text.replace("d16", f"{v:04X}h").replace("a16", f"{v:04X}h")
+    elif "d8" in text or "p8" in text:
+        text = text.replace("d8", f"{code[1]:02X}h").replace("p8", f"{code[1]:02X}h")
+    return text
