@@ -1,0 +1,144 @@
+"""asm85: syntax, expressions, directives, errors, outputs, and a routine
+whose T-states match a hand count from the data sheet."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from emulator.cpu.i8085 import I8085
+from emulator.cpu.i8085_ops import OPS
+from tests.conftest import ROOT
+from tools.asm85 import AsmError, assemble
+
+
+def code(src):
+    r = assemble(src)
+    return r.image()
+
+
+def test_every_opcode_assembles_from_its_mnemonic():
+    for op in OPS:
+        text = op.mnemonic.replace("d16", "1234H").replace("a16", "1234H")
+        text = text.replace("d8", "56H").replace("p8", "56H")
+        img = code(f" {text}")
+        assert img[0] == op.code, op.mnemonic
+        assert len(img) == op.size
+        if op.size == 3:
+            assert img[1:] == b"\x34\x12"
+        elif op.size == 2:
+            assert img[1] == 0x56
+
+
+def test_numbers_and_expressions():
+    src = """
+    ORG 10H
+X   EQU 0FFH - 1010B - 17O + 'A' - 100
+    DB X, HIGH 1234H, LOW(1234H), 7 * 3 / 2, -1, (2 + 3) * 4, 'a'
+    DW $, X + 1
+"""
+    r = assemble(src)
+    assert r.symbols["X"] == 255 - 10 - 15 + 65 - 100
+    assert r.image() == bytes([0xC3, 0x12, 0x34, 10, 0xFF, 20, 0x61]) + \
+        (0x17).to_bytes(2, "little") + (0xC4).to_bytes(2, "little")
+
+
+def test_labels_forward_references_set_and_ds():
+    r = assemble("""
+        ORG 2000H
+START:  JMP LATER
+N       SET 1
+        DB N
+N       SET N + 1
+        DB N
+BUF:    DS 3
+LATER:  LXI H,BUF
+        END
+        DB 99      ; after END: ignored
+""")
+    assert r.symbols["LATER"] == 0x2000 + 3 + 2 + 3
+    img = r.image()
+    assert img[:3] == bytes([0xC3, 0x08, 0x20]) and img[3:5] == b"\x01\x02"
+    assert img[8:11] == bytes([0x21, 0x05, 0x20]) and len(img) == 11
+
+
+def test_strings_in_db():
+    assert code(" DB 'it''s', 0") == b"it's\x00"
+    assert code(" DB 'a;b'  ; a comment") == b"a;b"
+
+
+def test_rst_and_register_pairs():
+    assert code(" RST 5\n PUSH PSW\n POP B\n LXI SP,0") == bytes([0xEF, 0xF5, 0xC1, 0x31, 0, 0])
+
+
+@pytest.mark.parametrize("src,message", [
+    (" FOO A", "1: error: unknown mnemonic FOO"),
+    (" MOV A", "operands do not fit"),
+    (" MVI A,300", "does not fit in a byte"),
+    (" JMP NOWHERE", "undefined symbol NOWHERE"),
+    ("X: NOP\nX: NOP", "2: error: X is defined twice"),
+    (" RST 9", "must be 0-7"),
+    (" DB 1 +", "missing operand"),
+    (" LXI H,(1", "missing ')'"),
+    (" ORG 10H\n NOP\n ORG 10H\n NOP", "overlaps code already at 0010h"),
+    ("X EQU 1\nX SET 2", "SET cannot change it"),
+    (" MVI A,12G", "unexpected"),
+])
+def test_errors_name_line_and_problem(src, message):
+    with pytest.raises(AsmError) as e:
+        assemble(src, "prog.asm")
+    assert message in str(e.value) and "prog.asm:" in str(e.value)
+
+
+def test_command_line_outputs(tmp_path):
+    src = tmp_path / "p.asm"
+    src.write_text(" ORG 0\nGO: MVI A,1\n JNZ GO\n INCLUDE 'inc.asm'\n")
+    (tmp_path / "inc.asm").write_text("EXTRA: HLT\n")
+    out = tmp_path / "p.bin"
+    r = subprocess.run([sys.executable, "-m", "tools.asm85", str(src), "-o", str(out), "--hex",
+                        str(tmp_path / "p.hex"), "--lst", str(tmp_path / "p.lst"), "--map",
+                        str(tmp_path / "p.map.json"), "--size", "16"], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert out.read_bytes() == bytes([0x3E, 1, 0xC2, 0, 0, 0x76]) + b"\xff" * 10
+    lst = (tmp_path / "p.lst").read_text()
+    assert "0002  C2 00 00      7/10" in lst and "EXTRA" in lst
+    assert json.loads((tmp_path / "p.map.json").read_text())["symbols"]["EXTRA"]["addr"] == "0005"
+    assert (tmp_path / "p.hex").read_text().startswith(":06000000")
+
+
+def test_command_line_error_exit(tmp_path):
+    src = tmp_path / "bad.asm"
+    src.write_text(" NOP\n MOV Q,A\n")
+    r = subprocess.run([sys.executable, "-m", "tools.asm85", str(src), "-o", str(tmp_path / "x")],
+                       cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 1 and "bad.asm:2: error:" in r.stderr
+
+
+def run_mul16(bc, de):
+    r = assemble(f"""
+        ORG 0
+        LXI SP,8000H
+        LXI B,{bc}
+        LXI D,{de}
+CALLAT: CALL MUL16
+DONE:   HLT
+        INCLUDE 'mul16.asm'
+""", str(ROOT / "firmware" / "servo" / "main.asm"))
+    c = I8085()
+    c.write_memory(0, r.image(base=0))
+    while c.pc != r.symbols["CALLAT"]:
+        c.step()
+    t0 = c.t
+    while c.pc != r.symbols["DONE"]:
+        c.step()
+    return c.h << 8 | c.l, c.t - t0
+
+
+@pytest.mark.parametrize("bc,de", [(0x1234, 0x00FF), (3, 5), (0xFFFF, 0xFFFF), (1000, 0)])
+def test_mul16_t_states_match_the_hand_count(bc, de):
+    product, t = run_mul16(bc, de)
+    assert product == (bc * de) & 0xFFFF
+    k = bin(de).count("1")
+    # CALL 18; LXI 10; MVI 7; per bit: DAD 10, XCHG 4, DAD 10, XCHG 4, JNC 10 (no add)
+    # or JNC 7 + DAD B 10 (add), DCR 4, JNZ 10 (7 the last time); RET 10.
+    assert t == 18 + 10 + 7 + 16 * 52 + 7 * k - 3 + 10

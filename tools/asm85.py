@@ -1,0 +1,529 @@
+"""asm85: a two-pass 8085 assembler in Intel syntax.
+
+    python -m tools.asm85 SOURCE.asm -o OUT.bin [--hex OUT.hex] [--lst OUT.lst]
+                          [--map OUT.map.json] [--size N]
+
+Source lines are `[label:] [mnemonic [operands]] [; comment]`, or
+`name EQU expr` / `name SET expr`.  Every 8085 mnemonic is known, the ten
+undocumented ones included (the opcode table is `emulator.cpu.i8085_ops`).
+Directives: ORG, EQU, SET, DB (numbers and 'strings'), DW, DS, END, and
+INCLUDE 'file' (relative to the including file).
+Numbers: decimal, 0FFH / 0FFh hex, 1010B binary, 17O / 17Q octal, 'c'
+characters, `$` (this line's address).  Expressions: + - * / with the
+usual precedence, unary -, parentheses, HIGH x and LOW x.  Every error
+names the file, the line and what is wrong.  Outputs: a binary image, Intel
+HEX, a listing with addresses, bytes and T-states, and a JSON symbol map.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import sys
+from dataclasses import dataclass, field
+
+from emulator.cpu.i8085_ops import BY_MNEMONIC, OPS
+
+REGS8 = {"B", "C", "D", "E", "H", "L", "M", "A"}
+REGS16 = {"B", "D", "H", "SP", "PSW"}
+DIRECTIVES = {"ORG", "EQU", "SET", "DB", "DW", "DS", "END"}
+_NAME = re.compile(r"[A-Za-z_?@][A-Za-z0-9_?@]*")
+
+
+class AsmError(Exception):
+    def __init__(self, errors):
+        self.errors = errors
+        super().__init__("\n".join(errors))
+
+
+@dataclass
+class Line:
+    file: str
+    number: int
+    text: str
+    label: str | None = None
+    op: str | None = None
+    operands: list = field(default_factory=list)
+    addr: int = 0
+    size: int = 0
+    code: bytes = b""
+    opcode: object = None
+
+
+@dataclass
+class Result:
+    memory: dict            # address -> byte
+    symbols: dict           # name -> value
+    lines: list
+    origin: int
+    end: int                # one past the highest byte
+
+    def image(self, size: int | None = None, base: int | None = None, fill: int = 0xFF) -> bytes:
+        base = self.origin if base is None else base
+        size = (self.end - base) if size is None else size
+        img = bytearray([fill]) * size
+        for a, v in self.memory.items():
+            if not base <= a < base + size:
+                raise AsmError([f"byte at {a:04X}h lies outside the {size}-byte image at {base:04X}h"])
+            img[a - base] = v
+        return bytes(img)
+
+    def listing(self) -> str:
+        out = []
+        for ln in self.lines:
+            t = ""
+            if ln.opcode is not None:
+                o = ln.opcode
+                t = f"{o.t}/{o.t_taken}" if o.t_taken else str(o.t)
+            chunks = [ln.code[i:i + 4].hex(" ").upper() for i in range(0, len(ln.code), 4)] or [""]
+            if ln.op in ("EQU", "SET"):
+                value = self.symbols.get(ln.label)
+                addr = f"{value & 0xFFFF:04X}" if value is not None else "    "
+            else:
+                addr = f"{ln.addr:04X}" if (ln.code or ln.op or ln.label) else "    "
+            out.append(f"{addr}  {chunks[0]:<12} {t:>5}  {ln.number:5d}  {ln.text}")
+            for more in chunks[1:]:
+                out.append(f"      {more:<12}")
+        out.append("")
+        out.append("Symbols:")
+        for k in sorted(self.symbols):
+            out.append(f"  {k:<16} {self.symbols[k] & 0xFFFF:04X}h")
+        return "\n".join(out) + "\n"
+
+
+# --- expressions --------------------------------------------------------------
+_TOKEN = re.compile(r"\s*(?:(\d[0-9A-Fa-f]*[HhBbOoQqDd]?)|('(?:[^']|'')*')|([A-Za-z_?@][A-Za-z0-9_?@]*)|(\$)|(.))")
+
+
+def _number(tok: str) -> int:
+    t = tok.upper()
+    try:
+        if t.endswith("H"):
+            return int(t[:-1], 16)
+        if t.endswith(("O", "Q")):
+            return int(t[:-1], 8)
+        if t.endswith("B") and all(ch in "01" for ch in t[:-1]):
+            return int(t[:-1], 2)
+        if t.endswith("D"):
+            return int(t[:-1], 10)
+        return int(t, 10)
+    except ValueError:
+        raise ValueError(f"bad number {tok!r}") from None
+
+
+class _Expr:
+    def __init__(self, text, symbols, here, strict):
+        self.toks = []
+        for m in _TOKEN.finditer(text):
+            num, string, name, dollar, other = m.groups()
+            if num:
+                self.toks.append(("n", _number(num)))
+            elif string:
+                s = string[1:-1].replace("''", "'")
+                if len(s) == 1:
+                    self.toks.append(("n", ord(s)))
+                elif len(s) == 2:
+                    self.toks.append(("n", ord(s[0]) << 8 | ord(s[1])))
+                else:
+                    raise ValueError(f"string {string} is not a number (only in DB)")
+            elif name:
+                up = name.upper()
+                self.toks.append(("op", up) if up in ("HIGH", "LOW") else ("name", name))
+            elif dollar:
+                self.toks.append(("n", here))
+            elif other and other.strip():
+                if other not in "+-*/()":
+                    raise ValueError(f"unexpected {other!r} in expression")
+                self.toks.append(("op", other))
+        self.i = 0
+        self.symbols = symbols
+        self.strict = strict
+        self.undefined = False
+
+    def peek(self):
+        return self.toks[self.i] if self.i < len(self.toks) else (None, None)
+
+    def take(self):
+        tok = self.peek()
+        self.i += 1
+        return tok
+
+    def parse(self):
+        if not self.toks:
+            raise ValueError("missing expression")
+        v = self.sum()
+        if self.i != len(self.toks):
+            raise ValueError(f"unexpected {self.toks[self.i][1]!r} in expression")
+        return v
+
+    def sum(self):
+        v = self.product()
+        while self.peek() in (("op", "+"), ("op", "-")):
+            op = self.take()[1]
+            r = self.product()
+            v = v + r if op == "+" else v - r
+        return v
+
+    def product(self):
+        v = self.unary()
+        while self.peek() in (("op", "*"), ("op", "/")):
+            op = self.take()[1]
+            r = self.unary()
+            if op == "*":
+                v *= r
+            else:
+                if r == 0:
+                    if self.undefined:
+                        return 0
+                    raise ValueError("division by zero")
+                v = int(v / r)
+        return v
+
+    def unary(self):
+        kind, val = self.peek()
+        if (kind, val) == ("op", "-"):
+            self.take()
+            return -self.unary()
+        if (kind, val) == ("op", "+"):
+            self.take()
+            return self.unary()
+        if kind == "op" and val in ("HIGH", "LOW"):
+            self.take()
+            v = self.unary()
+            return (v >> 8) & 0xFF if val == "HIGH" else v & 0xFF
+        return self.atom()
+
+    def atom(self):
+        kind, val = self.take()
+        if kind == "n":
+            return val
+        if kind == "name":
+            key = val.upper()
+            if key in self.symbols:
+                return self.symbols[key]
+            if self.strict:
+                raise ValueError(f"undefined symbol {val}")
+            self.undefined = True
+            return 0
+        if (kind, val) == ("op", "("):
+            v = self.sum()
+            if self.take() != ("op", ")"):
+                raise ValueError("missing ')'")
+            return v
+        raise ValueError("missing operand in expression" if kind is None else f"unexpected {val!r}")
+
+
+def evaluate(text, symbols, here=0, strict=True):
+    return _Expr(text, symbols, here, strict).parse()
+
+
+# --- source lines ---------------------------------------------------------------
+def _split_operands(s: str) -> list:
+    out, cur, quote = [], "", False
+    for ch in s:
+        if ch == "'":
+            quote = not quote
+        if ch == "," and not quote:
+            out.append(cur.strip())
+            cur = ""
+        else:
+            cur += ch
+    if cur.strip() or out:
+        out.append(cur.strip())
+    return out
+
+
+def _strip_comment(s: str) -> str:
+    quote = False
+    for i, ch in enumerate(s):
+        if ch == "'":
+            quote = not quote
+        elif ch == ";" and not quote:
+            return s[:i]
+    return s
+
+
+def parse_line(file, number, text) -> Line:
+    ln = Line(file, number, text.rstrip("\n"))
+    s = _strip_comment(ln.text).strip()
+    if not s:
+        return ln
+    m = re.match(r"^([A-Za-z_?@][A-Za-z0-9_?@]*)\s*:\s*(.*)$", s)
+    if m:
+        ln.label, s = m.group(1).upper(), m.group(2)
+    parts = s.split(None, 1)
+    if not parts:
+        return ln
+    # `name EQU expr` / `name SET expr`: the name has no colon.
+    if len(parts) == 2 and ln.label is None:
+        sub = parts[1].split(None, 1)
+        if sub and sub[0].upper() in ("EQU", "SET"):
+            ln.label = parts[0].upper()
+            ln.op = sub[0].upper()
+            ln.operands = [sub[1].strip()] if len(sub) > 1 else []
+            return ln
+    ln.op = parts[0].upper()
+    ln.operands = _split_operands(parts[1]) if len(parts) > 1 else []
+    return ln
+
+
+def _match(ln: Line):
+    """(Op, immediate operand text or None) for an instruction line."""
+    cands = BY_MNEMONIC.get(ln.op)
+    if cands is None:
+        raise ValueError(f"unknown mnemonic {ln.op}")
+    if ln.op == "RST":
+        if len(ln.operands) != 1:
+            raise ValueError("RST takes one operand, 0-7")
+        return None, ln.operands[0]
+    src = [o.upper() for o in ln.operands]
+    for op in cands:
+        pat = op.mnemonic.split(None, 1)
+        pat = pat[1].split(",") if len(pat) > 1 else []
+        if len(pat) != len(src):
+            continue
+        imm = None
+        ok = True
+        for p, s, raw in zip(pat, src, ln.operands):
+            if p in ("d8", "d16", "a16", "p8"):
+                if s in REGS8 or s in REGS16:
+                    ok = False
+                    break
+                imm = raw
+            elif p != s:
+                ok = False
+                break
+        if ok:
+            return op, imm
+    forms = ", ".join(o.mnemonic for o in cands)
+    raise ValueError(f"{ln.op} {','.join(ln.operands)}: operands do not fit ({forms})")
+
+
+def _read_lines(text, file, errors, depth=0):
+    out = []
+    for i, t in enumerate(text.splitlines()):
+        ln = parse_line(file, i + 1, t)
+        if ln.op == "INCLUDE":
+            name = ln.operands[0].strip("'\"") if ln.operands else ""
+            path = os.path.join(os.path.dirname(file), name)
+            if depth > 8:
+                errors.append(f"{file}:{i + 1}: error: INCLUDE nested too deep")
+                continue
+            try:
+                inner = open(path, encoding="latin-1").read()
+            except OSError as e:
+                errors.append(f"{file}:{i + 1}: error: cannot include {name!r}: {e.strerror}")
+                continue
+            out.append(Line(file, i + 1, ln.text))
+            out.extend(_read_lines(inner, path, errors, depth + 1))
+            continue
+        out.append(ln)
+    return out
+
+
+def assemble(text: str, file: str = "<source>") -> Result:
+    errors = []
+    lines = _read_lines(text, file, errors)
+    symbols = {}
+    fixed = set()
+
+    def err(ln, msg):
+        errors.append(f"{ln.file}:{ln.number}: error: {msg}")
+
+    def define(ln, name, value, redefinable=False):
+        if name in REGS8 or name in REGS16:
+            err(ln, f"{name} is a register name, not a label")
+            return
+        if name in fixed and not redefinable:
+            err(ln, f"{name} is defined twice")
+            return
+        if name in fixed and redefinable and name not in settable:
+            err(ln, f"{name} was defined with EQU or as a label; SET cannot change it")
+            return
+        symbols[name] = value
+        if not redefinable:
+            fixed.add(name)
+
+    settable = set()
+    # Pass 1: addresses and sizes.
+    pc = 0
+    ended = False
+    for ln in lines:
+        if ended:
+            break
+        ln.addr = pc
+        if ln.op in ("EQU", "SET"):
+            if not ln.operands:
+                err(ln, f"{ln.op} needs a value")
+                continue
+            try:
+                v = evaluate(ln.operands[0], symbols, pc, strict=False)
+            except ValueError as e:
+                err(ln, str(e))
+                continue
+            if ln.op == "SET":
+                if ln.label in fixed and ln.label not in settable:
+                    err(ln, f"{ln.label} was defined with EQU or as a label; SET cannot change it")
+                    continue
+                settable.add(ln.label)
+                fixed.add(ln.label)
+                symbols[ln.label] = v
+            else:
+                define(ln, ln.label, v)
+            continue
+        if ln.label:
+            define(ln, ln.label, pc)
+        if ln.op is None:
+            continue
+        try:
+            if ln.op == "ORG":
+                pc = evaluate(ln.operands[0] if ln.operands else "", symbols, pc) & 0xFFFF
+                ln.addr = pc
+                continue
+            if ln.op == "END":
+                ended = True
+                continue
+            if ln.op == "DS":
+                n = evaluate(ln.operands[0] if ln.operands else "", symbols, pc)
+                if n < 0:
+                    raise ValueError("DS needs a size of 0 or more")
+                ln.size = n
+            elif ln.op == "DB":
+                if not ln.operands:
+                    raise ValueError("DB needs at least one value")
+                size = 0
+                for o in ln.operands:
+                    if len(o) >= 2 and o[0] == "'" and o[-1] == "'":
+                        size += len(o[1:-1].replace("''", "'"))
+                    else:
+                        size += 1
+                ln.size = size
+            elif ln.op == "DW":
+                if not ln.operands:
+                    raise ValueError("DW needs at least one value")
+                ln.size = 2 * len(ln.operands)
+            else:
+                op, _ = _match(ln)
+                ln.size = op.size if op is not None else 1
+        except ValueError as e:
+            err(ln, str(e))
+            continue
+        pc = (pc + ln.size) & 0x1FFFF
+        if pc > 0x10000:
+            err(ln, "code runs past FFFFh")
+            pc &= 0xFFFF
+    # Pass 2: values.
+    memory = {}
+    ended = False
+    for ln in lines:
+        if ended:
+            break
+        if ln.op in (None, "EQU", "SET", "ORG"):
+            if ln.op == "SET":
+                try:
+                    symbols[ln.label] = evaluate(ln.operands[0], symbols, ln.addr)
+                except (ValueError, IndexError):
+                    pass
+            continue
+        if ln.op == "END":
+            ended = True
+            continue
+        try:
+            code = bytearray()
+            if ln.op == "DS":
+                pass
+            elif ln.op == "DB":
+                for o in ln.operands:
+                    if len(o) >= 2 and o[0] == "'" and o[-1] == "'":
+                        code += o[1:-1].replace("''", "'").encode("latin-1")
+                    else:
+                        code.append(_byte(evaluate(o, symbols, ln.addr), o))
+            elif ln.op == "DW":
+                for o in ln.operands:
+                    code += _word(evaluate(o, symbols, ln.addr), o).to_bytes(2, "little")
+            else:
+                op, imm = _match(ln)
+                if op is None:                       # RST n
+                    n = evaluate(imm, symbols, ln.addr)
+                    if not 0 <= n <= 7:
+                        raise ValueError(f"RST {n}: the restart number must be 0-7")
+                    op = OPS[0xC7 | n << 3]
+                    code.append(op.code)
+                else:
+                    code.append(op.code)
+                    if op.size == 2:
+                        code.append(_byte(evaluate(imm, symbols, ln.addr), imm))
+                    elif op.size == 3:
+                        code += _word(evaluate(imm, symbols, ln.addr), imm).to_bytes(2, "little")
+                ln.opcode = op
+            ln.code = bytes(code)
+            for i, b in enumerate(code):
+                a = ln.addr + i
+                if a in memory:
+                    raise ValueError(f"overlaps code already at {a:04X}h")
+                memory[a] = b
+        except ValueError as e:
+            err(ln, str(e))
+    if errors:
+        raise AsmError(errors)
+    lo = min(memory) if memory else 0
+    hi = max(memory) + 1 if memory else 0
+    return Result(memory, dict(symbols), lines, lo, hi)
+
+
+def _byte(v, text):
+    if not -128 <= v <= 255:
+        raise ValueError(f"{text} = {v} does not fit in a byte")
+    return v & 0xFF
+
+
+def _word(v, text):
+    if not -32768 <= v <= 65535:
+        raise ValueError(f"{text} = {v} does not fit in 16 bits")
+    return v & 0xFFFF
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="asm85", description="two-pass 8085 assembler")
+    ap.add_argument("source")
+    ap.add_argument("-o", "--output", help="binary image")
+    ap.add_argument("--hex", help="Intel HEX output")
+    ap.add_argument("--lst", help="listing")
+    ap.add_argument("--map", help="symbol map (JSON)")
+    ap.add_argument("--size", type=lambda s: int(s, 0), help="pad the binary to this size (FFh)")
+    ap.add_argument("--base", type=lambda s: int(s, 0), default=None, help="address of the image's first byte")
+    args = ap.parse_args(argv)
+    try:
+        text = open(args.source, encoding="latin-1").read()
+    except OSError as e:
+        print(f"asm85: {args.source}: {e.strerror}", file=sys.stderr)
+        return 2
+    try:
+        res = assemble(text, args.source)
+        if args.output:
+            with open(args.output, "wb") as f:
+                f.write(res.image(args.size, 0 if args.size and args.base is None else args.base))
+        if args.hex:
+            from intelhex import IntelHex
+            ih = IntelHex()
+            for a, v in sorted(res.memory.items()):
+                ih[a] = v
+            ih.write_hex_file(args.hex)
+        if args.lst:
+            with open(args.lst, "w") as f:
+                f.write(res.listing())
+        if args.map:
+            with open(args.map, "w") as f:
+                json.dump({"symbols": {k: {"addr": f"{v & 0xFFFF:04X}"} for k, v in sorted(res.symbols.items())}},
+                          f, indent=1)
+                f.write("\n")
+    except AsmError as e:
+        for line in e.errors:
+            print(line, file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
