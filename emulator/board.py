@@ -95,6 +95,55 @@ PPI_C_ESTOP = 0x10        # in: 1 = E-stop chain closed (machine may run)
 FIRMWARE_CONSTANTS.update(PPI_C_GRIPPER=PPI_C_GRIPPER, PPI_C_BRAKE=PPI_C_BRAKE, PPI_C_ESTOP=PPI_C_ESTOP)
 
 
+# --- servo board (8085A) ----------------------------------------------------
+SERVO_MEMORY = (
+    Region("rom", 0x0000, 0x2000, "rom", "8 KB EPROM; reset at 0000h"),
+    Region("ram8155", 0x2000, 0x0100, "ram", "the 8155's 256 bytes"),
+    Region("ram", 0x2800, 0x0800, "ram", "2 KB static RAM"),
+    Region("dpram", 0x8000, 0x0800, "dpram", "the dual-port RAM (E0000h on the main board)"),
+    Region("servo_io", 0xC000, 0x0100, "mmio", "servo I/O block: encoders, DACs, switches, amplifiers"),
+)
+
+SERVO_PORTS = (
+    PortRange(0x20, 6, "i8155", ("S55_CMD", "S55_PA", "S55_PB", "S55_PC", "S55_TLO", "S55_THI"),
+              "8155 command/status, ports A-C, timer"),
+)
+
+# 8085 interrupt inputs and what drives them.
+SERVO_INTERRUPTS = {
+    "trap": "estop",                  # the E-stop chain
+    "rst75": "i8155.timer_out",       # the 2 ms servo tick
+    "rst65": "servo_io.doorbell",     # the main board rang (port C0h)
+    "rst55": None,                    # spare
+}
+
+SERVO_TICK_COUNT = 6144               # 3.072 MHz / 6144 = 500 Hz (2 ms)
+
+# The dual-port RAM's layout (offsets; docs/dpram.md).
+DPRAM_LAYOUT = {
+    "DP_CMD": 0x000,                  # 8086 -> 8085: command byte, then arguments
+    "DP_ARGS": 0x001,
+    "DP_REPLY": 0x010,                # 8085 -> 8086: command | 80h when answered, then data
+    "DP_REPLY_DATA": 0x011,
+    "DP_TICKS": 0x020,                # 2 ms ticks counted by the 8085 (16 bits)
+}
+CMD_PING = 0x01
+REPLY_DONE = 0x80
+
+SERVO_CONSTANTS = {
+    "SERVO_TICK_COUNT": SERVO_TICK_COUNT,
+    "SERVO_IO": 0xC000,
+    "SIO_SLOT": 16,
+    "SIO_DOORBELL": 0xC0F0,
+    "SIO_IRQ_MAIN": 0xC0F1,
+    "DPRAM": 0x8000,
+    "STACK85": 0x3000,
+    "CMD_PING": CMD_PING,
+    "REPLY_DONE": REPLY_DONE,
+}
+FIRMWARE_CONSTANTS.update({k: v for k, v in DPRAM_LAYOUT.items()}, CMD_PING=CMD_PING, REPLY_DONE=REPLY_DONE)
+
+
 def region(name: str, memory=MAIN_MEMORY) -> Region:
     for r in memory:
         if r.name == name:

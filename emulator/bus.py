@@ -17,11 +17,15 @@ class BusFault:
     ip: int
     cycle: int
     detail: str = ""
+    cpu: str = "i8086"
 
     def __str__(self) -> str:
         what = {"unknown-port": f"port {self.where:04X}h", "device-error": f"port {self.where:04X}h"}.get(
-            self.kind, f"address {self.where:05X}h")
-        text = f"{self.kind} at {what} from {self.cs:04X}:{self.ip:04X}, cycle {self.cycle}"
+            self.kind, f"address {self.where:05X}h" if self.cpu == "i8086" else f"address {self.where:04X}h")
+        if self.cpu == "i8086":
+            text = f"{self.kind} at {what} from {self.cs:04X}:{self.ip:04X}, cycle {self.cycle}"
+        else:
+            text = f"{self.kind} at {what} from the {self.cpu} block at {self.ip:04X}h, T-state {self.cycle}"
         return f"{text}: {self.detail}" if self.detail else text
 
 

@@ -19,21 +19,26 @@ from .clock import MASTER_HZ, Clock
 from .cpu.i8086 import I8086
 from .symbols import SymbolMap
 
-QUANTUM = MASTER_HZ // 1000          # 1 ms: the longest any CPU runs unsynchronised
+# The longest any CPU runs unsynchronised: 1 ms for the main board alone,
+# 200 us (a tenth of the servo tick) when both boards run.  Signals between
+# the boards are events at the sender's time; dual-port RAM contents are
+# seen by the other CPU within one quantum.
+QUANTUM = MASTER_HZ // 1000
+LOCKSTEP_QUANTUM = MASTER_HZ // 5000
 
 
 class MainBoard:
     """The 8086 board: CPU, memories, and the chips of board.md."""
 
     def __init__(self, clock: Clock, rom: bytes, nvram_path: str | None = None,
-                 symbols: SymbolMap | None = None):
+                 symbols: SymbolMap | None = None, dpram=None):
         self.clock = clock
         self.symbols = symbols or SymbolMap()
         self.faults: list[BusFault] = []
         sizes = {r.name: r.size for r in B.MAIN_MEMORY}
         self.ram = bytearray(sizes["ram"])
         self.nvram = NVRAM(sizes["nvram"], nvram_path)
-        self.dpram = bytearray(sizes["dpram"])
+        self.dpram = dpram if dpram is not None else bytearray(sizes["dpram"])
         self.rom = bytearray(rom)
         if len(self.rom) != sizes["rom"]:
             raise ValueError(f"ROM image is {len(self.rom)} bytes; the EPROM holds {sizes['rom']}")
@@ -86,18 +91,39 @@ class MainBoard:
 
 
 class Machine:
-    """The whole controller on one master clock."""
+    """The whole controller on one master clock: the main board, and the
+    servo board when a servo ROM is given."""
 
     def __init__(self, rom: bytes, nvram_path: str | None = None, symbols: SymbolMap | None = None,
-                 quantum: int = QUANTUM):
+                 servo_rom: bytes | None = None, quantum: int | None = None):
         self.clock = Clock()
-        self.quantum = quantum
-        self.main = MainBoard(self.clock, rom, nvram_path, symbols)
+        self.servo = None
+        dpram = None
+        faults = []
+        if servo_rom is not None:
+            from .servoboard import ServoBoard
+            self.servo = ServoBoard(self.clock, servo_rom, faults)
+            dpram = self.servo.dpram
+        self.main = MainBoard(self.clock, rom, nvram_path, symbols, dpram=dpram)
+        self.main.faults = faults
         self.cpus = [self.main.cpu]
+        if self.servo is not None:
+            self.cpus.append(self.servo.cpu)
+            clock, pic = self.clock, self.main.pic
+            # Board to board: each signal is an event at the sender's time.
+            self.main.doorbell.on_ring = lambda: clock.schedule(clock.now, self.servo.io.ring)
+            self.servo.io.on_irq_main = lambda: clock.schedule(clock.now, pic.pulse_irq, 3)
+        self.quantum = quantum or (LOCKSTEP_QUANTUM if self.servo else QUANTUM)
 
     @property
     def faults(self):
         return self.main.faults
+
+    def cycles(self) -> dict:
+        out = {"i8086": self.main.cpu.cycles}
+        if self.servo is not None:
+            out["i8085"] = self.servo.cpu.cycles
+        return out
 
     def run(self, until: int, stop=None) -> None:
         """Advance the machine to master tick `until`, or until `stop()` is true

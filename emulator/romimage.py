@@ -13,6 +13,7 @@ import os
 
 ROM_SIZE = 0x10000
 ROM_BASE = 0xF0000
+SERVO_ROM_SIZE = 0x2000
 RESET_OFFSET = 0xFFF0
 
 
@@ -26,7 +27,7 @@ def checksum_fix(image: bytearray) -> None:
     image[-1] = (-sum(image)) & 0xFF
 
 
-def _from_hex(path: str, text: str) -> bytearray:
+def _from_hex(path: str, text: str, size: int = ROM_SIZE, base: int = ROM_BASE) -> bytearray:
     from intelhex import IntelHex, IntelHexError
     ih = IntelHex()
     try:
@@ -38,21 +39,27 @@ def _from_hex(path: str, text: str) -> bytearray:
     lo, hi = ih.minaddr(), ih.maxaddr()
     if lo is None:
         raise ROMError(f"{path}: the Intel HEX file holds no data")
-    # Addresses may be EPROM offsets (0-FFFF) or 8086 linear addresses (F0000-FFFFF).
-    base = ROM_BASE if lo >= ROM_BASE else 0
-    if hi - base >= ROM_SIZE:
-        raise ROMError(f"{path}: data at {hi:05X}h lies outside the 64 KB EPROM")
-    img = bytearray(b"\xff" * ROM_SIZE)
+    # Addresses may be EPROM offsets or CPU addresses (F0000-FFFFF on the main board).
+    base = base if base and lo >= base else 0
+    if hi - base >= size:
+        raise ROMError(f"{path}: data at {hi:05X}h lies outside the {size // 1024} KB EPROM")
+    img = bytearray(b"\xff" * size)
     for a in ih.addresses():
         img[a - base] = ih[a]
     covered = len(ih.addresses())
-    if covered < ROM_SIZE:
-        raise ROMError(f"{path}: the HEX file covers {covered} of the EPROM's {ROM_SIZE} bytes "
+    if covered < size:
+        raise ROMError(f"{path}: the HEX file covers {covered} of the EPROM's {size} bytes "
                        f"(truncated? the last record ends at {hi - base:04X}h)")
     return img
 
 
-def load(path: str, verify_checksum: bool = True) -> bytearray:
+def load_servo(path: str, verify_checksum: bool = True) -> bytearray:
+    """The servo board's 8 KB EPROM (reset at 0000h): raw or Intel HEX."""
+    return load(path, verify_checksum, size=SERVO_ROM_SIZE, base=0, board="servo board's")
+
+
+def load(path: str, verify_checksum: bool = True, size: int = ROM_SIZE, base: int = ROM_BASE,
+         board: str = "main board's") -> bytearray:
     """Read and check an EPROM image; raise ROMError with a plain message."""
     if not os.path.exists(path):
         raise ROMError(f"{path}: no such ROM image")
@@ -62,15 +69,25 @@ def load(path: str, verify_checksum: bool = True) -> bytearray:
             text = blob.decode("ascii")
         except UnicodeDecodeError:
             raise ROMError(f"{path}: looks like Intel HEX but holds non-ASCII bytes") from None
-        img = _from_hex(path, text)
+        img = _from_hex(path, text, size, base)
     else:
-        if len(blob) != ROM_SIZE:
-            what = "truncated" if len(blob) < ROM_SIZE else "too long"
-            raise ROMError(f"{path}: {len(blob)} bytes, {what}: the main board's EPROM holds "
-                           f"exactly {ROM_SIZE} bytes (64 KB at F0000h)")
+        if len(blob) != size:
+            what = "truncated" if len(blob) < size else "too long"
+            raise ROMError(f"{path}: {len(blob)} bytes, {what}: the {board} EPROM holds "
+                           f"exactly {size} bytes ({size // 1024} KB at {base:05X}h)")
         img = bytearray(blob)
-    check(img, path, verify_checksum)
+    if size == ROM_SIZE:
+        check(img, path, verify_checksum)
+    elif verify_checksum:
+        _checksum(img, path)
     return img
+
+
+def _checksum(img, path):
+    s = sum(img) & 0xFF
+    if s:
+        raise ROMError(f"{path}: checksum error: the bytes add up to {s:02X}h, not 00h "
+                       "(a corrupt image; rebuild it, or boot with --no-checksum)")
 
 
 def check(img: bytes, path: str = "image", verify_checksum: bool = True) -> None:
@@ -86,7 +103,4 @@ def check(img: bytes, path: str = "image", verify_checksum: bool = True) -> None
         raise ROMError(f"{path}: the reset JMP goes to {cs:04X}:{ip:04X} ({target:05X}h), "
                        "outside the EPROM")
     if verify_checksum:
-        s = sum(img) & 0xFF
-        if s:
-            raise ROMError(f"{path}: checksum error: the bytes add up to {s:02X}h, not 00h "
-                           "(a corrupt image; rebuild it, or boot with --no-checksum)")
+        _checksum(img, path)

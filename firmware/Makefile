@@ -15,14 +15,14 @@ AS86    := as86 -0
 LD86    := ld86 -0 -i -d -M
 LIBC    := /usr/lib/bcc/libc.a
 
-C_MODS   := main conio
+C_MODS   := main conio servo
 ASM_MODS := crt0 io
 # crt0 must come first: its `entry _start` roots the link.
 OBJS := $(ASM_MODS:%=$(BUILD)/%.o) $(C_MODS:%=$(BUILD)/%.o)
 
-all: images/main.rom
+all: images/main.rom images/servo.rom
 
-$(BUILD)/board.h $(BUILD)/board.inc: $(TOP)/emulator/board.py $(TOP)/tools/genheader.py
+$(BUILD)/board.h $(BUILD)/board.inc $(BUILD)/servo.inc: $(TOP)/emulator/board.py $(TOP)/tools/genheader.py
 	mkdir -p $(BUILD)
 	cd $(TOP) && $(PY) -m tools.genheader firmware/$(BUILD)
 
@@ -40,6 +40,14 @@ $(BUILD)/main.bin $(BUILD)/main.ldmap: $(OBJS)
 images/main.rom: $(BUILD)/main.bin $(BUILD)/main.ldmap $(TOP)/tools/mkrom.py
 	mkdir -p images
 	cd $(TOP) && $(PY) -m tools.mkrom firmware/$(BUILD)/main.bin firmware/$(BUILD)/main.ldmap firmware/images/main.rom
+
+# The servo board's 8 KB EPROM, by the project's own 8085 assembler.
+SERVO_SRCS := $(wildcard servo/*.asm)
+images/servo.rom: $(SERVO_SRCS) $(BUILD)/servo.inc $(TOP)/tools/asm85.py
+	mkdir -p images
+	cd $(TOP) && $(PY) -m tools.asm85 firmware/servo/servo.asm -I firmware/$(BUILD) \
+		-o firmware/images/servo.rom --size 0x2000 --checksum \
+		--lst firmware/$(BUILD)/servo.lst --map firmware/images/servo.map.json
 
 clean:
 	rm -rf $(BUILD)

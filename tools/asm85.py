@@ -300,13 +300,16 @@ def _match(ln: Line):
     raise ValueError(f"{ln.op} {','.join(ln.operands)}: operands do not fit ({forms})")
 
 
-def _read_lines(text, file, errors, depth=0):
+def _read_lines(text, file, errors, include=(), depth=0):
     out = []
     for i, t in enumerate(text.splitlines()):
         ln = parse_line(file, i + 1, t)
         if ln.op == "INCLUDE":
             name = ln.operands[0].strip("'\"") if ln.operands else ""
             path = os.path.join(os.path.dirname(file), name)
+            for d in include:
+                if not os.path.exists(path):
+                    path = os.path.join(d, name)
             if depth > 8:
                 errors.append(f"{file}:{i + 1}: error: INCLUDE nested too deep")
                 continue
@@ -316,15 +319,15 @@ def _read_lines(text, file, errors, depth=0):
                 errors.append(f"{file}:{i + 1}: error: cannot include {name!r}: {e.strerror}")
                 continue
             out.append(Line(file, i + 1, ln.text))
-            out.extend(_read_lines(inner, path, errors, depth + 1))
+            out.extend(_read_lines(inner, path, errors, include, depth + 1))
             continue
         out.append(ln)
     return out
 
 
-def assemble(text: str, file: str = "<source>") -> Result:
+def assemble(text: str, file: str = "<source>", include=()) -> Result:
     errors = []
-    lines = _read_lines(text, file, errors)
+    lines = _read_lines(text, file, errors, tuple(include))
     symbols = {}
     fixed = set()
 
@@ -420,11 +423,16 @@ def assemble(text: str, file: str = "<source>") -> Result:
         if ended:
             break
         if ln.op in (None, "EQU", "SET", "ORG"):
-            if ln.op == "SET":
+            if ln.op in ("SET", "EQU") and ln.operands:
+                # Again, strictly: a name still undefined is an error now.
                 try:
-                    symbols[ln.label] = evaluate(ln.operands[0], symbols, ln.addr)
-                except (ValueError, IndexError):
-                    pass
+                    value = evaluate(ln.operands[0], symbols, ln.addr)
+                except ValueError as e:
+                    err(ln, str(e))
+                    continue
+                if ln.op == "EQU" and symbols.get(ln.label) != value:
+                    err(ln, f"{ln.label} EQU depends on a name defined later; define that first")
+                symbols[ln.label] = value
             continue
         if ln.op == "END":
             ended = True
@@ -488,11 +496,14 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="asm85", description="two-pass 8085 assembler")
     ap.add_argument("source")
     ap.add_argument("-o", "--output", help="binary image")
+    ap.add_argument("-I", "--include", action="append", default=[], help="another folder for INCLUDE files")
     ap.add_argument("--hex", help="Intel HEX output")
     ap.add_argument("--lst", help="listing")
     ap.add_argument("--map", help="symbol map (JSON)")
     ap.add_argument("--size", type=lambda s: int(s, 0), help="pad the binary to this size (FFh)")
     ap.add_argument("--base", type=lambda s: int(s, 0), default=None, help="address of the image's first byte")
+    ap.add_argument("--checksum", action="store_true",
+                    help="set the image's last byte so that all bytes add up to 0 mod 256 (an EPROM seal)")
     args = ap.parse_args(argv)
     try:
         text = open(args.source, encoding="latin-1").read()
@@ -500,10 +511,17 @@ def main(argv=None) -> int:
         print(f"asm85: {args.source}: {e.strerror}", file=sys.stderr)
         return 2
     try:
-        res = assemble(text, args.source)
+        res = assemble(text, args.source, args.include)
         if args.output:
+            img = bytearray(res.image(args.size, 0 if args.size and args.base is None else args.base))
+            if args.checksum:
+                if len(img) - 1 in res.memory:
+                    raise AsmError([f"{args.source}: the last byte ({len(img) - 1:04X}h) holds code; "
+                                    "--checksum needs it free"])
+                img[-1] = 0
+                img[-1] = (-sum(img)) & 0xFF
             with open(args.output, "wb") as f:
-                f.write(res.image(args.size, 0 if args.size and args.base is None else args.base))
+                f.write(img)
         if args.hex:
             from intelhex import IntelHex
             ih = IntelHex()

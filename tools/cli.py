@@ -13,12 +13,13 @@ import sys
 import time
 
 from emulator.clock import MASTER_HZ
-from emulator.romimage import ROMError, load
+from emulator.romimage import ROMError, load, load_servo
 from emulator.symbols import SymbolMap
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 IMAGES = os.path.join(os.path.dirname(HERE), "firmware", "images")
 MAIN_ROM = os.path.join(IMAGES, "main.rom")
+SERVO_ROM = os.path.join(IMAGES, "servo.rom")
 DEFAULT_NVRAM = "scara86.nvram"
 
 
@@ -33,9 +34,12 @@ def _machine(args):
     rom_path = args.rom or MAIN_ROM
     rom = load(rom_path, verify_checksum=not args.no_checksum)
     symbols = SymbolMap.beside(rom_path)
+    servo = None
+    if args.servo_rom != "none":
+        servo = load_servo(args.servo_rom or SERVO_ROM, verify_checksum=not args.no_checksum)
     nvram = None if args.nvram in ("", "none") else args.nvram
     try:
-        return Machine(rom, nvram_path=nvram, symbols=symbols)
+        return Machine(rom, nvram_path=nvram, symbols=symbols, servo_rom=servo)
     except NVRAMError as e:
         raise ROMError(str(e)) from None
 
@@ -46,9 +50,9 @@ def _report(machine, session, wall: float, done: bool) -> dict:
         "console": session.transcript,
         "emulated_s": round(machine.clock.now / MASTER_HZ, 6),
         "wall_s": round(wall, 3),
-        "cycles": {"i8086": cpu.cycles},
+        "cycles": machine.cycles(),
         "busy_cycles": {"i8086": cpu.busy_cycles},
-        "instructions": {"i8086": cpu.instructions},
+        "instructions": {c.name: c.instructions for c in machine.cpus},
         "idle": done,
         "faults": [str(f) for f in machine.faults],
     }
@@ -167,6 +171,8 @@ def _machine_args(p):
                    "default: the committed firmware/images/main.rom")
     p.add_argument("--nvram", default=DEFAULT_NVRAM,
                    help=f"battery-backed RAM file (default ./{DEFAULT_NVRAM}; 'none' = blank, not kept)")
+    p.add_argument("--servo-rom", help="servo board EPROM image (raw 8 KB or Intel HEX); default: the "
+                   "committed firmware/images/servo.rom; 'none' leaves the servo board out")
     p.add_argument("--no-checksum", action="store_true", help="boot an image whose checksum byte is wrong")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the transcript")
 

@@ -28,6 +28,22 @@ def items():
     return out
 
 
+def servo_inc() -> str:
+    """EQUs for the servo firmware (asm85 syntax)."""
+    lines = [f"; servo.inc: {HEADER}"]
+    for p in B.SERVO_PORTS:
+        for i, reg in enumerate(p.regs):
+            lines.append(f"{reg:<16} EQU 0{p.base + i:04X}H")
+    for r in B.SERVO_MEMORY:
+        lines.append(f"{('M_' + r.name.upper()):<16} EQU 0{r.base:04X}H\t; {r.doc}")
+    for k, v in B.SERVO_CONSTANTS.items():
+        lines.append(f"{k:<16} EQU 0{v:04X}H")
+    for k, v in B.DPRAM_LAYOUT.items():
+        lines.append(f"{k:<16} EQU {0x8000 + v:04X}H\t; dual-port RAM")
+    lines.append("")
+    return "\n".join(lines)
+
+
 def board_h() -> str:
     lines = [f"/* board.h: {HEADER} */", "#ifndef BOARD_H", "#define BOARD_H"]
     for name, value, doc in items():
@@ -50,7 +66,7 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     out = argv[0] if argv else "."
     os.makedirs(out, exist_ok=True)
-    for name, text in (("board.h", board_h()), ("board.inc", board_inc())):
+    for name, text in (("board.h", board_h()), ("board.inc", board_inc()), ("servo.inc", servo_inc())):
         with open(os.path.join(out, name), "w") as f:
             f.write(text)
     return 0

@@ -19,6 +19,7 @@ export _start
 .globl _int_tick
 .globl _int_console
 .globl _int_irq_other
+.globl _int_servo
 .globl _int_ignore
 .globl _trap_divide
 .globl _trap_step
@@ -81,7 +82,11 @@ fill:
 	call	setvec
 	mov	ax,#_int_console
 	call	setvec
-	mov	bx,#6
+	mov	ax,#_int_irq_other	! IRQ2: the pendant (not served yet)
+	call	setvec
+	mov	ax,#_int_servo		! IRQ3: the servo board
+	call	setvec
+	mov	bx,#4
 irqs:
 	mov	ax,#_int_irq_other
 	call	setvec

@@ -12,8 +12,13 @@ void con_putc(int c);
 int con_getc(void);
 int con_poll(void);
 
+int dp_peek(int offset);
+void dp_poke(int offset, int value);
+void servo_ring(void);
+
 extern unsigned ticks[2];        /* 10 ms ticks since reset, low word first */
 extern unsigned con_errors;      /* console characters lost (overrun, framing, full ring) */
-extern unsigned irq_stray;       /* interrupts on IRQ2-7, not served yet */
+extern unsigned irq_stray;       /* interrupts on IRQ2, IRQ4-7, not served yet */
+extern unsigned servo_irqs;      /* IRQ3s from the servo board */
 
 #endif

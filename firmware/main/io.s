@@ -24,6 +24,10 @@ export _con_poll
 export _int_tick
 export _int_console
 export _int_irq_other
+export _int_servo
+export _dp_peek
+export _dp_poke
+export _servo_ring
 export _int_ignore
 export _trap_divide
 export _trap_step
@@ -170,7 +174,55 @@ con_eoi:
 	pop	ax
 	iret
 
-! IRQ2-7: not served yet; acknowledge so that lower levels are not blocked.
+! int dp_peek(int offset): a byte of the dual-port RAM (at DPRAM_SEG:0).
+_dp_peek:
+	push	bp
+	mov	bp,sp
+	push	es
+	mov	ax,#DPRAM_SEG
+	mov	es,ax
+	mov	bx,4[bp]
+	seg	es
+	mov	al,[bx]
+	xor	ah,ah
+	pop	es
+	pop	bp
+	ret
+
+! void dp_poke(int offset, int value)
+_dp_poke:
+	push	bp
+	mov	bp,sp
+	push	es
+	mov	ax,#DPRAM_SEG
+	mov	es,ax
+	mov	bx,4[bp]
+	mov	al,6[bp]
+	seg	es
+	mov	[bx],al
+	pop	es
+	pop	bp
+	ret
+
+! void servo_ring(void): the doorbell, RST 6.5 on the servo board.
+_servo_ring:
+	out	DOORBELL,al
+	ret
+
+! IRQ3: the servo board has answered (or reports a fault).
+_int_servo:
+	push	ax
+	push	ds
+	mov	ax,#DATA_SEG
+	mov	ds,ax
+	inc	word ptr [_servo_irqs]
+	mov	al,#0x20
+	out	PIC_CMD,al
+	pop	ds
+	pop	ax
+	iret
+
+! IRQ2, IRQ4-7: not served yet; acknowledge so that lower levels are not blocked.
 _int_irq_other:
 	push	ax
 	push	ds
@@ -229,6 +281,7 @@ export _con_head
 export _con_tail
 export _con_errors
 export _irq_stray
+export _servo_irqs
 export _trap_last
 export _trap_count
 _ticks:		.blkw 2
@@ -237,5 +290,6 @@ _con_head:	.blkb 1
 _con_tail:	.blkb 1
 _con_errors:	.blkw 1
 _irq_stray:	.blkw 1
+_servo_irqs:	.blkw 1
 _trap_last:	.blkb 1
 _trap_count:	.blkw 1

@@ -5,6 +5,7 @@
 #include "board.h"
 #include "io.h"
 #include "conio.h"
+#include "servo.h"
 
 #define LINE_MAX 72
 
@@ -52,11 +53,12 @@ static void init_chips()
     outb(PPI_C, 0);
 
     /* 8259A: ICW1 edge triggered, single, ICW4 follows; ICW2 vector base;
-     * ICW4 8086 mode, normal EOI; OCW1 unmasks the tick and the console. */
+     * ICW4 8086 mode, normal EOI; OCW1 unmasks the tick, the console and
+     * the servo board. */
     outb(PIC_CMD, 0x13);
     outb(PIC_DATA, PIC_VECTOR_BASE);
     outb(PIC_DATA, 0x01);
-    outb(PIC_DATA, ~((1 << IRQ_PIT) | (1 << IRQ_CONSOLE)) & 0xFF);
+    outb(PIC_DATA, ~((1 << IRQ_PIT) | (1 << IRQ_CONSOLE) | (1 << IRQ_SERVO)) & 0xFF);
 }
 
 static void banner()
@@ -108,6 +110,7 @@ void main()
     init_chips();
     irq_enable();
     banner();
+    servo_report();
     for (;;) {
         con_puts("> ");
         con_getline(line, LINE_MAX);

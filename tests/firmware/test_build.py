@@ -19,10 +19,20 @@ def test_rebuild_is_byte_identical(tmp_path):
         shutil.copytree(ROOT / d, top / d, ignore=shutil.ignore_patterns("__pycache__"))
     r = subprocess.run(["make", "-C", str(fw), f"PY={sys.executable}"], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
-    assert (fw / "images" / "main.rom").read_bytes() == MAIN_ROM.read_bytes()
-    built_map = json.loads((fw / "images" / "main.map.json").read_text())
-    committed = json.loads(MAIN_ROM.with_suffix(".map.json").read_text())
-    assert built_map == committed
+    for image in ("main.rom", "servo.rom"):
+        committed = MAIN_ROM.with_name(image)
+        assert (fw / "images" / image).read_bytes() == committed.read_bytes(), image
+        built_map = json.loads((fw / "images" / image).with_suffix(".map.json").read_text())
+        assert built_map == json.loads(committed.with_suffix(".map.json").read_text()), image
+
+
+def test_servo_image_is_sealed_and_starts_at_reset():
+    from emulator.romimage import load_servo
+    img = load_servo(str(MAIN_ROM.with_name("servo.rom")))
+    assert len(img) == 0x2000 and sum(img) % 256 == 0
+    assert img[0] == 0xC3                     # JMP START at the 8085's reset address
+    syms = json.loads(MAIN_ROM.with_name("servo.map.json").read_text())["symbols"]
+    assert {"START", "TICK", "BELL", "ESTOP"} <= set(syms)
 
 
 def test_symbol_map_names_the_console_driver_and_entry():

@@ -83,6 +83,7 @@ def test_rst_and_register_pairs():
     (" ORG 10H\n NOP\n ORG 10H\n NOP", "overlaps code already at 0010h"),
     ("X EQU 1\nX SET 2", "SET cannot change it"),
     (" MVI A,12G", "unexpected"),
+    ("X EQU NOPE + 1", "undefined symbol NOPE"),
 ])
 def test_errors_name_line_and_problem(src, message):
     with pytest.raises(AsmError) as e:

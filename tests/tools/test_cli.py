@@ -28,7 +28,29 @@ def test_boot_script_json_shows_banner_and_error(hello):
     assert "SCARA86 robot controller" in console
     assert "> HELLO\n? unknown command: HELLO\n> " in console
     assert out["cycles"]["i8086"] > 0 and out["emulated_s"] > 0 and "wall_s" in out
+    # Both CPUs ran for the same emulated time, each in its own clock.
+    assert out["cycles"]["i8086"] / 5_000_000 == pytest.approx(out["emulated_s"], abs=1e-4)
+    assert out["cycles"]["i8085"] / 3_072_000 == pytest.approx(out["emulated_s"], abs=1e-4)
+    assert "Servo board: 8085 answered PING" in console
     assert out["idle"] is True and out["faults"] == []
+
+
+def test_without_the_servo_board_the_firmware_says_so(hello):
+    out = json.loads(scara86("boot", "--script", hello, "--json", "--nvram", "none",
+                             "--servo-rom", "none").stdout)
+    assert "Servo board: no answer to PING" in out["console"] and "i8085" not in out["cycles"]
+
+
+def test_corrupt_servo_rom_is_a_clear_error(tmp_path):
+    img = bytearray(MAIN_ROM.with_name("servo.rom").read_bytes())
+    img[0x40] ^= 1
+    bad = tmp_path / "servo.rom"
+    bad.write_bytes(img)
+    r = scara86("boot", "--servo-rom", str(bad), "--script", "/dev/null", "--nvram", "none")
+    assert r.returncode == 2 and "checksum error" in r.stderr and "Traceback" not in r.stderr
+    bad.write_bytes(img[:100])
+    r = scara86("boot", "--servo-rom", str(bad), "--script", "/dev/null", "--nvram", "none")
+    assert r.returncode == 2 and "servo board's EPROM holds exactly 8192 bytes" in r.stderr
 
 
 def test_two_runs_are_identical_but_for_wall_time(hello):

@@ -1,0 +1,115 @@
+"""The servo board's memory-mapped I/O block at C000h-C0FFh.
+
+Five axis slots of 16 bytes (axis n at C000h + 16n: 0 J1, 1 J2, 2 Z,
+3 J4, 4 gripper), then the board's control bytes:
+
+    +0  R  encoder count, low byte; reading it latches all 16 bits (as the
+           HCTL-2016 does), so the high byte read next belongs to it
+    +1  R  encoder count, high byte (from the latch)
+    +2  W  DAC, low 8 bits (held)
+    +3  W  DAC, high 4 bits: the 12-bit code goes to the converter now
+           (offset binary: 000h = -10 V, 800h = 0 V, FFFh = +10 V - 1 LSB)
+    +4  R  switches: bit 0 home, bit 1 lower limit, bit 2 upper limit (1 = made)
+    +5  RW amplifier: bit 0 enable, bit 1 brake released
+    +6  W  clear the encoder count (the HCTL-2016's reset)
+
+    C0F0h  R  doorbell latch (bit 0); W  any value clears it (RST 6.5 drops)
+    C0F1h  W  pulse the main board's IRQ3 (motion done / fault)
+
+The plain Python side -- `set_encoder`, `dac_volts`, `set_switches`,
+`amplifier` -- is what the physics bridge of a later issue drives.
+Anything else in the page reads FFh and is reported.
+"""
+from __future__ import annotations
+
+AXES = ("J1", "J2", "Z", "J4", "GRIP")
+SLOT = 16
+DOORBELL_LATCH = 0xF0
+IRQ_TO_MAIN = 0xF1
+DAC_ZERO = 0x800
+VOLTS_PER_LSB = 10.0 / 2048
+
+
+class ServoIO:
+    def __init__(self, name: str = "servo_io"):
+        self.name = name
+        self.count = [0] * len(AXES)           # the quadrature counters (16 bits, wrapping)
+        self._latched = [0] * len(AXES)
+        self._dac_low = [0] * len(AXES)
+        self.dac = [DAC_ZERO] * len(AXES)
+        self.switches = [0] * len(AXES)
+        self.amp = [0] * len(AXES)
+        self.doorbell = False
+        self.on_doorbell = None                # callback(level): RST 6.5
+        self.on_irq_main = None                # callback(): a pulse on the main board's IRQ3
+        self.on_dac = None                     # callback(axis, code)
+        self.on_fault = None                   # callback(offset, detail)
+
+    # --- the physics side -------------------------------------------------
+    def set_encoder(self, axis: int, count: int) -> None:
+        self.count[axis] = count & 0xFFFF
+
+    def dac_volts(self, axis: int) -> float:
+        return (self.dac[axis] - DAC_ZERO) * VOLTS_PER_LSB
+
+    def set_switches(self, axis: int, home=False, lower=False, upper=False) -> None:
+        self.switches[axis] = (1 if home else 0) | (2 if lower else 0) | (4 if upper else 0)
+
+    def amplifier(self, axis: int) -> dict:
+        return {"enabled": bool(self.amp[axis] & 1), "brake_released": bool(self.amp[axis] & 2)}
+
+    def ring(self) -> None:
+        """The main board's doorbell (port C0h) sets the latch."""
+        self.doorbell = True
+        if self.on_doorbell:
+            self.on_doorbell(True)
+
+    # --- the 8085 side ------------------------------------------------------
+    def read(self, offset: int) -> int:
+        if offset == DOORBELL_LATCH:
+            return 1 if self.doorbell else 0
+        axis, reg = divmod(offset, SLOT)
+        if axis < len(AXES):
+            if reg == 0:
+                self._latched[axis] = self.count[axis]
+                return self._latched[axis] & 0xFF
+            if reg == 1:
+                return self._latched[axis] >> 8
+            if reg == 4:
+                return self.switches[axis]
+            if reg == 5:
+                return self.amp[axis]
+        self._fault(offset, "read: no register here")
+        return 0xFF
+
+    def write(self, offset: int, value: int) -> None:
+        if offset == DOORBELL_LATCH:
+            self.doorbell = False
+            if self.on_doorbell:
+                self.on_doorbell(False)
+            return
+        if offset == IRQ_TO_MAIN:
+            if self.on_irq_main:
+                self.on_irq_main()
+            return
+        axis, reg = divmod(offset, SLOT)
+        if axis < len(AXES):
+            if reg == 2:
+                self._dac_low[axis] = value
+                return
+            if reg == 3:
+                self.dac[axis] = (value & 0x0F) << 8 | self._dac_low[axis]
+                if self.on_dac:
+                    self.on_dac(axis, self.dac[axis])
+                return
+            if reg == 5:
+                self.amp[axis] = value & 3
+                return
+            if reg == 6:
+                self.count[axis] = 0
+                return
+        self._fault(offset, f"write {value:02X}h: no register here")
+
+    def _fault(self, offset, detail):
+        if self.on_fault:
+            self.on_fault(offset, detail)

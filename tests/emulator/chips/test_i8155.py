@@ -1,0 +1,100 @@
+"""8155: ports, the 14-bit timer in its four modes, status latch."""
+import pytest
+
+from emulator.board import CPU8085
+from emulator.chips.i8155 import I8155, I8155ModeError
+from emulator.clock import Clock
+
+TPC = CPU8085.ticks
+
+
+def setup():
+    clock = Clock()
+    chip = I8155(clock, TPC)
+    edges = []
+    chip.on_timer_out = lambda lv: edges.append((clock.now // TPC, lv))
+    return clock, chip, edges
+
+
+def load(chip, n, mode):
+    chip.write(4, n & 0xFF)
+    chip.write(5, (n >> 8) | mode << 6)
+    chip.write(0, 0xC0)                       # TM = 11: start
+
+
+def at(clock, clk):
+    clock.fire_due(clk * TPC)
+    clock.now = clk * TPC
+
+
+def test_continuous_pulse_every_6144_clocks_is_the_2ms_tick():
+    clock, chip, edges = setup()
+    load(chip, 6144, 3)
+    at(clock, 6144 * 4 + 10)
+    rises = [t for t, lv in edges if lv]
+    assert [b - a for a, b in zip(rises, rises[1:])] == [6144] * 3
+    falls = [t for t, lv in edges if not lv]
+    assert all(r - f == 1 for f, r in zip(falls, rises))     # low for one clock at TC
+    assert clock.seconds(6144 * TPC) == pytest.approx(0.002)
+
+
+def test_continuous_square_wave_halves():
+    clock, chip, edges = setup()
+    load(chip, 9, 1)
+    at(clock, 40)
+    assert edges[:4] == [(6, False), (10, True), (15, False), (19, True)]   # high 5, low 4
+
+
+def test_single_modes_stop_after_terminal_count():
+    clock, chip, edges = setup()
+    load(chip, 10, 2)                          # single pulse
+    at(clock, 100)
+    assert edges == [(10, False), (11, True)]
+    clock2, chip2, edges2 = setup()
+    load(chip2, 10, 0)                         # single square wave
+    at(clock2, 100)
+    assert edges2 == [(6, False), (11, True)]
+    assert chip2.read(0) & 0x40                # TIMER status latched ...
+    assert not chip2.read(0) & 0x40            # ... and cleared by the read
+
+
+def test_stop_immediately_and_after_tc():
+    clock, chip, edges = setup()
+    load(chip, 100, 3)
+    at(clock, 50)
+    chip.write(0, 0x40)                        # stop now
+    at(clock, 500)
+    assert edges == []
+    chip.write(0, 0xC0)
+    at(clock, 550)
+    chip.write(0, 0x80)                        # stop after TC
+    at(clock, 1000)
+    assert [lv for _, lv in edges] == [False, True]
+
+
+def test_count_and_mode_read_back():
+    clock, chip, _ = setup()
+    load(chip, 0x1234, 3)
+    at(clock, 0x35)
+    lo, hi = chip.read(4), chip.read(5)
+    assert hi >> 6 == 3
+    assert ((hi & 0x3F) << 8 | lo) == 0x1234 - 0x34
+
+
+def test_ports_directions_and_port_c():
+    clock, chip, _ = setup()
+    chip.write(0, 0x0D)                        # A out, B in, C all outputs (ALT 2)
+    chip.pins["B"] = 0x5A
+    chip.write(1, 0xA5)
+    chip.write(3, 0xFF)
+    assert chip.read(1) == 0xA5 and chip.read(2) == 0x5A and chip.read(3) == 0x3F
+
+
+def test_refused_configurations():
+    clock, chip, _ = setup()
+    with pytest.raises(I8155ModeError, match="strobed"):
+        chip.write(0, 0x04)
+    chip.write(4, 1)
+    chip.write(5, 0)
+    with pytest.raises(I8155ModeError, match="minimum of 2"):
+        chip.write(0, 0xC0)

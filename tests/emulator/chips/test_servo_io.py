@@ -1,0 +1,70 @@
+"""The servo I/O block: encoder latching, DAC volts, switches, doorbell."""
+import pytest
+
+from emulator.chips.servo_io import ServoIO
+
+
+def test_low_byte_read_latches_the_count():
+    io = ServoIO()
+    io.set_encoder(1, 0x12FF)
+    lo = io.read(0x10)
+    io.set_encoder(1, 0x1300)              # the count moves between the two reads
+    hi = io.read(0x11)
+    assert (hi << 8 | lo) == 0x12FF         # still one consistent reading
+    assert io.read(0x10) == 0x00 and io.read(0x11) == 0x13
+
+
+def test_encoder_wraps_at_16_bits():
+    io = ServoIO()
+    io.set_encoder(0, -1)
+    assert io.read(0x00) == 0xFF and io.read(0x01) == 0xFF
+
+
+def test_dac_is_offset_binary_and_double_buffered():
+    io = ServoIO()
+    seen = []
+    io.on_dac = lambda axis, code: seen.append((axis, code))
+    io.write(0x22, 0x00)
+    assert io.dac_volts(2) == 0.0           # nothing converted until the high byte
+    io.write(0x23, 0x0C)                    # C00h
+    assert io.dac_volts(2) == pytest.approx(5.0)
+    io.write(0x22, 0x00)
+    io.write(0x23, 0x00)
+    assert io.dac_volts(2) == pytest.approx(-10.0)
+    io.write(0x22, 0xFF)
+    io.write(0x23, 0x0F)
+    assert io.dac_volts(2) == pytest.approx(10.0 - 10.0 / 2048)
+    assert seen == [(2, 0xC00), (2, 0x000), (2, 0xFFF)]
+
+
+def test_switches_amplifier_and_reset():
+    io = ServoIO()
+    io.set_switches(3, home=True, upper=True)
+    assert io.read(0x34) == 0b101
+    io.write(0x35, 0x03)
+    assert io.amplifier(3) == {"enabled": True, "brake_released": True} and io.read(0x35) == 3
+    io.set_encoder(3, 500)
+    io.write(0x36, 0)
+    assert io.count[3] == 0
+
+
+def test_doorbell_latch_and_irq_to_main():
+    io = ServoIO()
+    levels, pulses = [], []
+    io.on_doorbell = levels.append
+    io.on_irq_main = lambda: pulses.append(1)
+    io.ring()
+    assert io.read(0xF0) == 1
+    io.write(0xF0, 0)
+    assert io.read(0xF0) == 0 and levels == [True, False]
+    io.write(0xF1, 0)
+    assert pulses == [1]
+
+
+def test_holes_are_reported():
+    io = ServoIO()
+    faults = []
+    io.on_fault = lambda off, detail: faults.append(off)
+    assert io.read(0x80) == 0xFF
+    io.write(0x0F, 1)
+    assert faults == [0x80, 0x0F]
