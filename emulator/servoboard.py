@@ -55,6 +55,8 @@ class ServoCPU:
         self.clock.now = t * self.tpc
 
     def after_access(self) -> None:
+        if self.clock.horizon <= self.clock.now:
+            return                       # no run under way on this clock (a bare board)
         lim = self.limit()
         if lim < self.core.limit:
             self.core.limit = lim
@@ -99,12 +101,10 @@ class ServoBoard:
 
     # --- the core's slow paths ----------------------------------------------
     def _read(self, addr, t):
-        kind = self._kind[addr >> 8]
-        if kind == "mmio":
-            self.cpu.sync(t)
-            v = self.io.read(addr & 0xFF)
-            self.cpu.after_access()
-            return v
+        if self._kind[addr >> 8] == "mmio":
+            # Reads of the I/O block schedule nothing: no need to re-check the horizon.
+            self.clock.now = t * self.cpu.tpc
+            return self.io.read(addr & 0xFF)
         self._fault("unmapped-memory", addr, "read; nothing is mapped here")
         return 0xFF
 

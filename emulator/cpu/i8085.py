@@ -275,9 +275,9 @@ def gen(op, pc, b1, b2, off):
         hi, lo = ("a", "f") if i == 3 else _PAIRS[i]
         return _push(hi, lo, off), False
     if fam == "out":
-        return ret_end([f"cpu.io_out({b1}, a, t + {off})", f"npc = {nxt}", f"dt = {end_t}"])
+        return ret_end([f"cpu.on_out({b1}, a, t + {off})", f"npc = {nxt}", f"dt = {end_t}"])
     if fam == "in":
-        return [f"a = cpu.io_in({b1}, t + {off}) & 0xFF"], False
+        return [f"a = cpu.on_in({b1}, t + {off})"], False
     if fam == "xthl":
         return (_rd("lo", "sp", off) + _rd("hi", "(sp + 1) & 0xFFFF", off) + _wr("sp", "l", off)
                 + _wr("(sp + 1) & 0xFFFF", "h", off) + ["h = hi", "l = lo"]), False
@@ -355,6 +355,8 @@ class I8085:
         self.mem = mem if mem is not None else bytearray(0x10000)
         self.rk = bytearray(256)
         self.wk = bytearray(256)
+        # The generated code calls these directly (no wrapper in between);
+        # on_read and on_in must answer 0-255.
         self.on_read = on_read or (lambda addr, t: 0xFF)
         self.on_write = on_write or (lambda addr, value, t: None)
         self.on_in = on_in or (lambda port, t: 0xFF)
@@ -389,9 +391,6 @@ class I8085:
         return {r: getattr(self, r) for r in ("a", "f", "b", "c", "d", "e", "h", "l", "sp", "pc")}
 
     # --- memory helpers for the generated code ----------------------------
-    def rd(self, addr, t):
-        return self.on_read(addr, t) & 0xFF
-
     def wr(self, addr, value, t):
         page = addr >> 8
         if page in self._code_pages:
@@ -401,12 +400,6 @@ class I8085:
                 self.mem[addr] = value
                 return
         self.on_write(addr, value, t)
-
-    def io_in(self, port, t):
-        return self.on_in(port, t)
-
-    def io_out(self, port, value, t):
-        self.on_out(port, value, t)
 
     def write_memory(self, addr: int, data: bytes) -> None:
         """Host-side write (loading programs): drops compiled code it covers."""
@@ -580,7 +573,7 @@ class I8085:
         src = ["def block(cpu):"]
         src += [f"    {r} = cpu.{r}" for r in used]
         src += ["    t = cpu.t", "    mem = cpu.mem", "    RK = cpu.rk", "    WK = cpu.wk",
-                "    rd = cpu.rd", "    wr = cpu.wr"]
+                "    rd = cpu.on_read", "    wr = cpu.wr"]
         src += ["    " + x for x in lines]
         src += [f"    cpu.{r} = {r}" for r in used]
         src += ["    cpu.pc = npc", "    cpu.t = t + dt", f"    cpu.icount += {n}"]
