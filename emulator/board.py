@@ -71,8 +71,11 @@ MAIN_IRQS = {
 
 # Firmware conventions fixed by the board (the ROM's crt0 follows them).
 PIC_VECTOR_BASE = 0x20    # ICW2: IRQ0 -> INT 20h, keeps clear of 8086 exceptions 0-4
-DATA_SEGMENT = 0x0040     # DS = SS = ES: just above the vector table
-STACK_TOP = 0xFC00        # SP at DS:FC00 = linear 10000h, the top of RAM
+# DS = SS = ES at 0800h (linear 08000h): the data segment spans the upper
+# 32 KB of static RAM and the 32 KB CMOS RAM right above it, so small-model
+# C reaches the battery-backed store with near pointers (DS:8000h).
+DATA_SEGMENT = 0x0800
+STACK_TOP = 0x8000        # SP at DS:8000 = linear 10000h, the top of static RAM
 PIT_TICK_COUNT = 12500    # ch0 mode 2: 1.25 MHz / 12500 = 100 Hz (10 ms)
 CONSOLE_BAUD_DIVISOR = 130  # ch1 mode 3: 1.25 MHz / 130 = 9615 baud with the 8251A's x1 clock
 PENDANT_BAUD_DIVISOR = 130
@@ -82,6 +85,7 @@ FIRMWARE_CONSTANTS = {
     "PIC_VECTOR_BASE": PIC_VECTOR_BASE,
     "DATA_SEG": DATA_SEGMENT,
     "STACK_TOP": STACK_TOP,
+    "NV_OFFSET": 0x10000 - DATA_SEGMENT * 16,   # DS offset of the CMOS RAM
     "PIT_TICK_COUNT": PIT_TICK_COUNT,
     "CON_BAUD_DIV": CONSOLE_BAUD_DIVISOR,
     "PND_BAUD_DIV": PENDANT_BAUD_DIVISOR,

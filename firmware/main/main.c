@@ -6,10 +6,9 @@
 #include "io.h"
 #include "conio.h"
 #include "servo.h"
+#include "lang.h"
 
-#define LINE_MAX 72
-
-static char line[LINE_MAX + 1];
+char line[LINE_MAX + 1];
 
 /* 8251A: the data sheet's safe reset -- three dummy control writes, then
  * internal reset -- then mode (async, x1 clock, 8 data bits, no parity,
@@ -74,6 +73,20 @@ int c;
     return c == ' ' || c == '\t';
 }
 
+char *skip_spaces(s)
+char *s;
+{
+    while (is_space(*s))
+        s++;
+    return s;
+}
+
+int at_end(s)
+char *s;
+{
+    return !*skip_spaces(s);
+}
+
 /* Split off the command word, upper-cased in place; returns the rest. */
 static char *command_word(s)
 char *s;
@@ -90,16 +103,100 @@ char *s;
     return s;
 }
 
+static void upcase(s)
+char *s;
+{
+    for (; *s; s++)
+        if (*s >= 'a' && *s <= 'z')
+            *s -= 'a' - 'A';
+}
+
+static void mon_edit(args)
+char *args;
+{
+    char name[NAME_MAX + 1];
+    int n = 0;
+    char *p = args;
+    if (!is_letter(*p)) {
+        con_puts("? EDIT name: expected a program name (letters only)\n");
+        return;
+    }
+    while (is_letter(*p) || is_digit(*p)) {
+        if (is_digit(*p) || n == NAME_MAX) {
+            con_puts(is_digit(*p) ? "? EDIT: a name is letters only: no digits\n"
+                                  : "? EDIT: a name has at most 5 letters\n");
+            return;
+        }
+        name[n++] = *p++;
+    }
+    name[n] = 0;
+    if (!at_end(p)) {
+        con_puts("? EDIT name: one name only\n");
+        return;
+    }
+    editor(name);
+}
+
+static void needs_servo(args)
+char *args;
+{
+    con_puts("? this command needs the servo system and execution mode (not in this firmware yet)\n");
+}
+
+static void mon_llimit(args)
+char *args;
+{
+    mcom_limit(args, 0);
+}
+
+static void mon_ulimit(args)
+char *args;
+{
+    mcom_limit(args, 1);
+}
+
+/* The 14 monitor commands of the paper. */
+struct moncmd {
+    char *name;
+    void (*run)();
+};
+
+static struct moncmd moncmds[] = {
+    {"EDIT", mon_edit},          {"INITIAL", mcom_initial},
+    {"SPEED", mcom_speed},       {"RUN", needs_servo},
+    {"HERE", needs_servo},       {"TEACH", needs_servo},
+    {"LDIR", mcom_ldir},         {"LSET", mcom_lset},
+    {"LLIMIT", mon_llimit},      {"ULIMIT", mon_ulimit},
+    {"LDELETE", mcom_ldelete},   {"ZERO-RETURN", needs_servo},
+    {"FDIR", mcom_fdir},         {"FDEL", mcom_fdel},
+    {0, 0}
+};
+
+static int same(a, b)
+char *a;
+char *b;
+{
+    while (*a && *a == *b)
+        a++, b++;
+    return *a == *b;
+}
+
 static void monitor_command(s)
 char *s;
 {
-    char *word;
-    while (is_space(*s))
-        s++;
+    char *word, *args;
+    int i;
+    s = skip_spaces(s);
     if (!*s)
         return;
     word = s;
-    command_word(s);
+    args = command_word(s);
+    upcase(args);
+    for (i = 0; moncmds[i].name; i++)
+        if (same(moncmds[i].name, word)) {
+            (*moncmds[i].run)(args);
+            return;
+        }
     con_puts("? unknown command: ");
     con_puts(word);
     con_puts("\n");
@@ -110,6 +207,7 @@ void main()
     init_chips();
     irq_enable();
     banner();
+    store_open();
     servo_report();
     for (;;) {
         con_puts("> ");

@@ -1,0 +1,331 @@
+/* MCOM-10 -- monitor-mode command execution (the paper's Table 1):
+ * SPEED, the location commands LDIR, LSET, LDELETE, the soft limits
+ * LLIMIT / ULIMIT, and the program directory FDIR / FDEL. */
+#include "board.h"
+#include "io.h"
+#include "conio.h"
+#include "lang.h"
+
+#define REACH_MIN 50L        /* mm: |450 - 400| */
+#define REACH_MAX 850L       /* mm: 450 + 400 */
+
+static char *axis_name[4] = {"J1", "J2", "Z", "J4"};
+static char *axis_unit[4] = {"deg", "deg", "mm", "deg"};
+
+/* A name for a monitor command: letters only, at most 5. */
+static int monitor_name(pp, out, what)
+char **pp;
+char *out;
+char *what;
+{
+    char *p = skip_spaces(*pp);
+    int n = 0;
+    if (!is_letter(*p)) {
+        con_puts("? ");
+        con_puts(what);
+        con_puts(": expected a name (letters only)\n");
+        return -1;
+    }
+    while (is_letter(*p) || is_digit(*p)) {
+        if (is_digit(*p)) {
+            con_puts("? ");
+            con_puts(what);
+            con_puts(": a name is letters only: no digits\n");
+            return -1;
+        }
+        if (n == NAME_MAX) {
+            con_puts("? ");
+            con_puts(what);
+            con_puts(": a name has at most 5 letters\n");
+            return -1;
+        }
+        out[n++] = *p++;
+    }
+    out[n] = 0;
+    *pp = p;
+    return 0;
+}
+
+void mcom_speed(args)
+char *args;
+{
+    long v;
+    char *p = args;
+    if (at_end(p)) {
+        con_puts("SPEED ");
+        con_putdec((unsigned char)store[ST_SPEED]);
+        con_puts(" %\n");
+        return;
+    }
+    if (parse_fixed(&p, &v, 0) || !at_end(p) || v < 1 || v > 100) {
+        con_puts("? SPEED n: n is 1..100 (%)\n");
+        return;
+    }
+    store[ST_SPEED] = (int)v;
+    con_puts("SPEED ");
+    put_long(v);
+    con_puts(" %\n");
+}
+
+static void put_col(v, unit)
+long v;
+char *unit;
+{
+    long a = v < 0 ? -v : v;
+    if (a < 100000L)
+        con_putc(' ');
+    if (a < 10000L)
+        con_putc(' ');
+    if (a < 1000L)
+        con_putc(' ');
+    con_putc(v < 0 ? '-' : ' ');
+    put_fixed(a, 2);
+    con_puts(unit);
+}
+
+void mcom_ldir(args)
+char *args;
+{
+    int i, n = 0;
+    char *l;
+    if (!at_end(args)) {
+        con_puts("? LDIR takes no arguments\n");
+        return;
+    }
+    for (i = 0; i < NLOCS; i++) {
+        l = LOC(i);
+        if (!l[0])
+            continue;
+        n++;
+        con_puts(l);
+        con_puts("      " + str_len(l));
+        if (!loc_defined(i)) {
+            con_puts("(named in a program, not yet set)\n");
+            continue;
+        }
+        con_puts("X");
+        put_col(get32(l + LOC_POSE), " mm  Y");
+        put_col(get32(l + LOC_POSE + 4), " mm  Z");
+        put_col(get32(l + LOC_POSE + 8), " mm  R");
+        put_col(get32(l + LOC_POSE + 12), " deg\n");
+    }
+    if (!n)
+        con_puts("no locations\n");
+}
+
+/* LSET loc = x, y, z, r   (mm and degrees, signed, two decimals) */
+void mcom_lset(args)
+char *args;
+{
+    char name[NAME_MAX + 1];
+    char *p = args;
+    long v[4];
+    long xm, ym, r2;
+    int i;
+    if (monitor_name(&p, name, "LSET loc = x, y, z, r"))
+        return;
+    p = skip_spaces(p);
+    if (*p != '=') {
+        con_puts("? LSET loc = x, y, z, r: expected '=' after the name\n");
+        return;
+    }
+    p++;
+    for (i = 0; i < 4; i++) {
+        if (i) {
+            p = skip_spaces(p);
+            if (*p != ',') {
+                con_puts("? LSET loc = x, y, z, r: expected four numbers, ',' between\n");
+                return;
+            }
+            p++;
+        }
+        if (parse_fixed(&p, &v[i], 2)) {
+            con_puts("? LSET loc = x, y, z, r: expected a number (mm or degrees, two decimals)\n");
+            return;
+        }
+    }
+    if (!at_end(p)) {
+        con_puts("? LSET: unexpected text after the roll angle\n");
+        return;
+    }
+    xm = v[0] / 100;
+    ym = v[1] / 100;
+    r2 = xm * xm + ym * ym;
+    if (r2 > REACH_MAX * REACH_MAX || r2 < REACH_MIN * REACH_MIN) {
+        con_puts("? LSET: x, y out of reach: the arm covers 50..850 mm from its axis\n");
+        return;
+    }
+    if (v[2] < 0 || v[2] > 20000L) {
+        con_puts("? LSET: z is the quill's travel, 0..200 mm\n");
+        return;
+    }
+    if (v[3] < -18000L || v[3] > 18000L) {
+        con_puts("? LSET: the roll is -180..180 deg\n");
+        return;
+    }
+    i = loc_find(name);
+    if (i < 0) {
+        for (i = 0; i < NLOCS; i++)
+            if (!LOC(i)[0])
+                break;
+        if (i == NLOCS) {
+            con_puts("? LSET: the location table is full (50)\n");
+            return;
+        }
+        mem_set(LOC(i), 0, LOC_SIZE);
+        mem_move(LOC(i), name, NAME_MAX + 1);
+    }
+    put32(LOC(i) + LOC_POSE, v[0]);
+    put32(LOC(i) + LOC_POSE + 4, v[1]);
+    put32(LOC(i) + LOC_POSE + 8, v[2]);
+    put32(LOC(i) + LOC_POSE + 12, v[3]);
+    LOC(i)[LOC_FLAGS] |= 1;
+    con_puts(name);
+    con_puts(" set\n");
+}
+
+void mcom_ldelete(args)
+char *args;
+{
+    char name[NAME_MAX + 1];
+    char *p = args;
+    int i;
+    if (monitor_name(&p, name, "LDELETE loc") )
+        return;
+    if (!at_end(p)) {
+        con_puts("? LDELETE loc: one name only\n");
+        return;
+    }
+    i = loc_find(name);
+    if (i < 0 || !loc_defined(i)) {
+        con_puts("? LDELETE: no location ");
+        con_puts(name);
+        con_puts("\n");
+        return;
+    }
+    /* The name keeps its slot: records in stored programs refer to it by index. */
+    LOC(i)[LOC_FLAGS] &= ~1;
+    mem_set(LOC(i) + LOC_POSE, 0, 16);
+    con_puts(name);
+    con_puts(" deleted\n");
+}
+
+static void list_limits()
+{
+    int a;
+    for (a = 0; a < 4; a++) {
+        con_putdec(a + 1);
+        con_puts(" ");
+        con_puts(axis_name[a]);
+        con_puts(a == 2 ? "   lower" : "  lower");
+        put_col(get32(ST(ST_LIMITS + 8 * a)), " ");
+        con_puts(axis_unit[a]);
+        con_puts("  upper");
+        put_col(get32(ST(ST_LIMITS + 8 * a + 4)), " ");
+        con_puts(axis_unit[a]);
+        con_puts("\n");
+    }
+}
+
+/* LLIMIT axis, value / ULIMIT axis, value; alone: the table. */
+void mcom_limit(args, upper)
+char *args;
+int upper;
+{
+    long axis, v, lo, hi;
+    char *p = args;
+    char *cmd = upper ? "ULIMIT" : "LLIMIT";
+    if (at_end(p)) {
+        list_limits();
+        return;
+    }
+    if (parse_fixed(&p, &axis, 0) || axis < 1 || axis > 4) {
+        con_puts("? ");
+        con_puts(cmd);
+        con_puts(" axis, value: axis is 1..4 (J1, J2, Z, J4)\n");
+        return;
+    }
+    p = skip_spaces(p);
+    if (*p != ',' || (p++, parse_fixed(&p, &v, 2)) || !at_end(p)) {
+        con_puts("? ");
+        con_puts(cmd);
+        con_puts(" axis, value: expected ', value' (degrees or mm, two decimals)\n");
+        return;
+    }
+    lo = get32(ST(ST_LIMITS + 8 * (int)(axis - 1)));
+    hi = get32(ST(ST_LIMITS + 8 * (int)(axis - 1) + 4));
+    {
+        static long mech[8] = {-12000L, 12000L, -14500L, 14500L, 0L, 20000L, -18000L, 18000L};
+        long mlo = mech[2 * (int)(axis - 1)], mhi = mech[2 * (int)(axis - 1) + 1];
+        if (v < mlo || v > mhi) {
+            con_puts("? ");
+            con_puts(cmd);
+            con_puts(": beyond the axis' mechanical range (");
+            put_fixed(mlo, 2);
+            con_puts("..");
+            put_fixed(mhi, 2);
+            con_puts(")\n");
+            return;
+        }
+    }
+    if (upper ? v <= lo : v >= hi) {
+        con_puts("? ");
+        con_puts(cmd);
+        con_puts(": the lower limit must stay below the upper\n");
+        return;
+    }
+    put32(ST(ST_LIMITS + 8 * (int)(axis - 1) + (upper ? 4 : 0)), v);
+    list_limits();
+}
+
+void mcom_fdir(args)
+char *args;
+{
+    int i, n = 0;
+    unsigned used = 0;
+    if (!at_end(args)) {
+        con_puts("? FDIR takes no arguments\n");
+        return;
+    }
+    for (i = 0; i < NPROGS; i++) {
+        char *d = DIRENT(i);
+        if (!d[0])
+            continue;
+        n++;
+        con_puts(d);
+        con_puts("      " + str_len(d));
+        con_putdec(get16(d + DIR_LINES));
+        con_puts(" lines  ");
+        con_putdec(get16(d + DIR_BYTES));
+        con_puts(" bytes\n");
+        used += get16(d + DIR_BYTES);
+    }
+    if (!n)
+        con_puts("no programs\n");
+    con_putdec(ST_END - ST_HEAP - used);
+    con_puts(" bytes free\n");
+}
+
+void mcom_fdel(args)
+char *args;
+{
+    char name[NAME_MAX + 1];
+    char *p = args;
+    int i;
+    if (monitor_name(&p, name, "FDEL name"))
+        return;
+    if (!at_end(p)) {
+        con_puts("? FDEL name: one name only\n");
+        return;
+    }
+    i = prog_find(name);
+    if (i < 0) {
+        con_puts("? FDEL: no program ");
+        con_puts(name);
+        con_puts("\n");
+        return;
+    }
+    prog_delete(i);
+    con_puts(name);
+    con_puts(" deleted\n");
+}

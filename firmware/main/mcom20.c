@@ -1,0 +1,160 @@
+/* MCOM-20 -- monitor-mode command execution and data initialisation (the
+ * paper's Table 1): the CMOS store's format, its program directory, and
+ * INITIAL. */
+#include "board.h"
+#include "io.h"
+#include "conio.h"
+#include "lang.h"
+
+char *store = (char *)NV_BASE;
+
+/* Default soft limits: the arm's mechanical ranges (board.md), 0.01 units. */
+static long default_limits[8] = {
+    -12000L, 12000L,        /* J1: +-120 deg */
+    -14500L, 14500L,        /* J2: +-145 deg */
+    0L, 20000L,             /* Z: 0..200 mm */
+    -18000L, 18000L         /* J4: +-180 deg */
+};
+
+static int magic_ok()
+{
+    return store[0] == 'S' && store[1] == 'C' && store[2] == '8' && store[3] == '6' &&
+           store[4] == ST_VERSION;
+}
+
+void store_format()
+{
+    int i;
+    mem_set(store, 0, ST_HEAP);
+    for (i = 0; i < 8; i++)
+        put32(ST(ST_LIMITS + 4 * i), default_limits[i]);
+    store[ST_SPEED] = 100;
+    store[0] = 'S';
+    store[1] = 'C';
+    store[2] = '8';
+    store[3] = '6';
+    store[4] = ST_VERSION;
+}
+
+/* At power-on: keep what the battery kept, or start a fresh store. */
+void store_open()
+{
+    if (!magic_ok()) {
+        store_format();
+        con_puts("CMOS store: blank, formatted\n");
+        return;
+    }
+    con_puts("CMOS store: kept, ");
+    {
+        int i, n = 0;
+        for (i = 0; i < NPROGS; i++)
+            if (DIRENT(i)[0])
+                n++;
+        con_putdec(n);
+    }
+    con_puts(" programs\n");
+}
+
+int prog_find(name)
+char *name;
+{
+    int i;
+    for (i = 0; i < NPROGS; i++)
+        if (DIRENT(i)[0] && name_eq(DIRENT(i), name))
+            return i;
+    return -1;
+}
+
+static unsigned heap_end()
+{
+    int i;
+    unsigned end = ST_HEAP, e;
+    for (i = 0; i < NPROGS; i++)
+        if (DIRENT(i)[0]) {
+            e = get16(DIRENT(i) + DIR_OFFSET) + get16(DIRENT(i) + DIR_BYTES);
+            if (e > end)
+                end = e;
+        }
+    return end;
+}
+
+/* Remove program i and close the gap behind it. */
+void prog_delete(i)
+int i;
+{
+    unsigned off = get16(DIRENT(i) + DIR_OFFSET);
+    unsigned bytes = get16(DIRENT(i) + DIR_BYTES);
+    unsigned end = heap_end();
+    int k;
+    mem_move(ST(off), ST(off + bytes), end - off - bytes);
+    mem_set(DIRENT(i), 0, DIR_SIZE);
+    for (k = 0; k < NPROGS; k++)
+        if (DIRENT(k)[0] && get16(DIRENT(k) + DIR_OFFSET) > off)
+            put16(DIRENT(k) + DIR_OFFSET, get16(DIRENT(k) + DIR_OFFSET) - bytes);
+}
+
+/* Save an image under `name`; the old version goes only once the new one
+ * is sure to fit.  0, or -1 with the reason printed. */
+int prog_save(name, img, bytes)
+char *name;
+char *img;
+int bytes;
+{
+    int i = prog_find(name), k;
+    unsigned room = ST_END - heap_end();
+    if (i >= 0)
+        room += get16(DIRENT(i) + DIR_BYTES);
+    if ((unsigned)bytes > room) {
+        con_puts("? the CMOS store is full: ");
+        con_putdec(room);
+        con_puts(" bytes free, ");
+        con_putdec(bytes);
+        con_puts(" needed; nothing saved\n");
+        return -1;
+    }
+    if (i < 0) {
+        for (k = 0; k < NPROGS; k++)
+            if (!DIRENT(k)[0])
+                break;
+        if (k == NPROGS) {
+            con_puts("? the program directory is full (16); nothing saved\n");
+            return -1;
+        }
+    } else {
+        prog_delete(i);
+        k = i;
+    }
+    i = heap_end();
+    mem_move(ST(i), img, bytes);
+    mem_set(DIRENT(k), 0, DIR_SIZE);
+    mem_move(DIRENT(k), name, NAME_MAX + 1);
+    put16(DIRENT(k) + DIR_LINES, get16(img));
+    put16(DIRENT(k) + DIR_OFFSET, i);
+    put16(DIRENT(k) + DIR_BYTES, bytes);
+    return 0;
+}
+
+int ask_yes(question)
+char *question;
+{
+    char *p;
+    con_puts(question);
+    con_getline(line, LINE_MAX);
+    p = skip_spaces(line);
+    return (*p == 'Y' || *p == 'y') && at_end(p + 1);
+}
+
+void mcom_initial(args)
+char *args;
+{
+    if (!at_end(args)) {
+        con_puts("? INITIAL takes no arguments\n");
+        return;
+    }
+    if (!ask_yes("INITIAL: erase all programs, locations and variables? (Y/N) ")) {
+        con_puts("INITIAL cancelled: nothing erased\n");
+        return;
+    }
+    store_format();
+    con_puts("INITIAL: store erased, default limits restored\n");
+}

@@ -1,0 +1,50 @@
+/* store.h -- the battery-backed store: programs, variables, locations,
+ * limits, in the 32 KB CMOS RAM.  The board puts the CMOS RAM right above
+ * the 32 KB of static RAM that holds the data segment, so the C code
+ * reaches it with near pointers at DS:8000h (linear 10000h).  Offsets are
+ * from the store's start; the host's tools/icode.py parses these defines.
+ * 16-bit numbers in the store are little-endian (the 8086's own order);
+ * inside intermediate-code records they are high byte first (the paper's). */
+#ifndef STORE_H
+#define STORE_H
+
+#define NV_BASE      NV_OFFSET   /* DS offset of the CMOS RAM (board.h) */
+#define NV_SIZE      0x8000
+
+#define ST_MAGIC     0x0000   /* "SC86" and a layout version byte */
+#define ST_VERSION   1
+#define ST_SPEED     0x0006   /* monitor speed, 1..100 % (1 byte) */
+#define ST_LIMITS    0x0010   /* 4 joints x (lower, upper): long, 0.01 deg or 0.01 mm */
+
+#define ST_VARS      0x0040   /* the variable table */
+#define NVARS        50
+#define VAR_SIZE     10       /* name[6] (NUL padded; "" = free), value (int), set flag, spare */
+#define VAR_VALUE    6
+#define VAR_SET      8
+
+#define ST_LOCS      0x0240   /* the location table */
+#define NLOCS        50
+#define LOC_SIZE     24       /* name[6], flags (bit 0 defined), spare, x y z r: long, 0.01 mm / 0.01 deg */
+#define LOC_FLAGS    6
+#define LOC_POSE     8
+
+#define ST_DIR       0x0740   /* the program directory */
+#define NPROGS       16
+#define DIR_SIZE     16       /* name[6] ("" = free), lines, image offset, image bytes, spare */
+#define DIR_LINES    6
+#define DIR_OFFSET   8
+#define DIR_BYTES    10
+
+#define ST_HEAP      0x0840   /* program images, packed in directory order */
+#define ST_END       0x8000
+
+/* A program image: [lines: 2][the label table: NLABELS x 2 (label numbers,
+ * FFFFh = free)], then per line [source length: 1][source][the record]. */
+#define NLABELS      50
+#define IMG_LABELS   2
+#define IMG_LINES    (2 + 2 * NLABELS)
+#define LABEL_FREE   0xFFFFu
+
+#define NAME_MAX     5
+
+#endif
