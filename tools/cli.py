@@ -67,6 +67,14 @@ def run_script(args, lines) -> int:
     wall = time.perf_counter() - t0
     machine.power_off()
     rep = _report(machine, session, wall, done)
+    if getattr(args, "dump_icode", None):
+        from tools import icode
+        try:
+            rep["icode"] = icode.dump(machine.main, args.dump_icode.upper())
+        except KeyError:
+            print(f"scara86: --dump-icode: no program {args.dump_icode.upper()} in the store "
+                  "(saved with E?)", file=sys.stderr)
+            return 2
     if args.json:
         print(json.dumps(rep, indent=1))
     else:
@@ -140,7 +148,10 @@ def cmd_boot(args) -> int:
         return _fail(str(e))
 
 
-DEMO_SCRIPT = ["HELLO"]
+# Until execution mode arrives, the demo shows the monitor, the editor's
+# syntax check and the store.
+DEMO_SCRIPT = ["HELLO", "EDIT PICK", "FOR I = 1 TO 10", "10 MOVE PICK", "FOR J = 1 T0 3", "NEXT I",
+               "L", "E", "FDIR", "RUN PICK"]
 
 
 def cmd_demo(args) -> int:
@@ -149,6 +160,26 @@ def cmd_demo(args) -> int:
         return run_script(args, DEMO_SCRIPT)
     except ROMError as e:
         return _fail(str(e))
+
+
+def cmd_icode(args) -> int:
+    """Boot the main board with the CMOS file until the monitor waits, then
+    decode the program from emulated memory."""
+    from emulator.console import ConsoleSession
+    from tools import icode
+    if not os.path.exists(args.nvram):
+        return _fail(f"no CMOS RAM file {args.nvram} (give --nvram)")
+    try:
+        machine = _machine(args)
+    except ROMError as e:
+        return _fail(str(e))
+    machine.main.nvram.path = None                     # read only: nothing is written back
+    ConsoleSession(machine).run_script([], 10 * MASTER_HZ)
+    try:
+        sys.stdout.write(icode.table_text(machine.main, args.name.upper()))
+    except KeyError:
+        return _fail(f"no program {args.name.upper()} in {args.nvram}")
+    return 0
 
 
 def cmd_lint(args) -> int:
@@ -185,7 +216,16 @@ def main(argv=None) -> int:
     p.add_argument("--script", help="type each line of FILE when the firmware waits for input")
     p.add_argument("--seconds", type=float, default=None,
                    help="emulated seconds to run at most (script default 60)")
+    p.add_argument("--dump-icode", metavar="NAME",
+                   help="after the script, read program NAME's records from emulated memory (with --json)")
     p.set_defaults(fn=cmd_boot)
+    p = sub.add_parser("icode", help="a stored program's intermediate code, decoded")
+    p.add_argument("name")
+    p.add_argument("--rom", help=argparse.SUPPRESS)
+    p.add_argument("--servo-rom", default="none", help=argparse.SUPPRESS)
+    p.add_argument("--nvram", default=DEFAULT_NVRAM, help=f"the CMOS RAM file (default ./{DEFAULT_NVRAM})")
+    p.add_argument("--no-checksum", action="store_true")
+    p.set_defaults(fn=cmd_icode)
     p = sub.add_parser("demo", help="the demonstration run")
     _machine_args(p)
     p.add_argument("--seconds", type=float, default=60.0)

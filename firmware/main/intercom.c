@@ -16,7 +16,7 @@ unsigned char rec[REC_MAX];
 int line_label;
 int err_col;
 char *err_msg;
-char err_text[48];
+char err_text[64];
 
 static char *src;           /* the line being parsed (upper case) */
 static int pos;             /* where, 0-based */
@@ -54,9 +54,9 @@ char *msg;
 char *word;
 {
     char *d = err_text;
-    while (*msg && d < err_text + 30)
+    while (*msg && d < err_text + 48)
         *d++ = *msg++;
-    while (*word && d < err_text + 46)
+    while (*word && d < err_text + 62)
         *d++ = *word++;
     *d = 0;
     return fail(col, err_text);
@@ -459,38 +459,38 @@ static int no_operands()
     return end_line();
 }
 
-static int inter_cl()  { return no_operands(); }   /* CLOSE, CLOSEI */
-static int inter_opa() { return no_operands(); }   /* OPEN */
-static int inter_opi() { return no_operands(); }   /* OPENI */
-static int inter_pau() { return no_operands(); }   /* PAUSE */
-static int inter_rdy() { return no_operands(); }   /* READY */
-static int inter_rtn() { return no_operands(); }   /* RETURN */
-static int inter_stp() { return no_operands(); }   /* STOP */
+int inter_cl()  { return no_operands(); }   /* CLOSE, CLOSEI */
+int inter_opa() { return no_operands(); }   /* OPEN */
+int inter_opi() { return no_operands(); }   /* OPENI */
+int inter_pau() { return no_operands(); }   /* PAUSE */
+int inter_rdy() { return no_operands(); }   /* READY */
+int inter_rtn() { return no_operands(); }   /* RETURN */
+int inter_stp() { return no_operands(); }   /* STOP */
 
-static int inter_rem()                             /* REMARK text: the text stays in the source */
+int inter_rem()                             /* REMARK text: the text stays in the source */
 {
     while (src[pos])
         pos++;
     return 0;
 }
 
-static int inter_dly()                             /* DELAY t (x 10 ms) */
+int inter_dly()                             /* DELAY t (x 10 ms) */
 {
     return any_val() || end_line();
 }
 
-static int inter_dwn()                             /* DOWN d (x 0.1 mm) */
+int inter_dwn()                             /* DOWN d (x 0.1 mm) */
 {
     return val(0, 2000, "the quill travels 0..200 mm: 0..2000") || end_line();
 }
 
-static int inter_up()                              /* UP d (x 0.1 mm) */
+int inter_up()                              /* UP d (x 0.1 mm) */
 {
     return val(0, 2000, "the quill travels 0..200 mm: 0..2000") || end_line();
 }
 
 /* FOR <var1> = <var2> TO <var3> [STEP <var4>]: the paper's Fig. 3. */
-static int inter_for()
+int inter_for()
 {
     int v = var_operand();
     if (v < 0)
@@ -506,32 +506,32 @@ static int inter_for()
     return end_line();
 }
 
-static int inter_gan()                             /* GAIN axis, kp, ki, kd */
+int inter_gan()                             /* GAIN axis, kp, ki, kd */
 {
     return val(1, 4, "axes are 1..4 (J1, J2, Z, J4)") || expect_char(',', "expected ','") ||
            any_val() || expect_char(',', "expected ','") || any_val() ||
            expect_char(',', "expected ','") || any_val() || end_line();
 }
 
-static int inter_get() { return loc_operand() || end_line(); }   /* GETP loc */
-static int inter_mov() { return loc_operand() || end_line(); }   /* MOVE loc */
-static int inter_mvp() { return loc_operand() || end_line(); }   /* MOVEP loc */
-static int inter_mvs() { return loc_operand() || end_line(); }   /* MOVES loc */
-static int inter_vpt() { return loc_operand() || end_line(); }   /* VPNT loc */
-static int inter_gos() { return label_operand() || end_line(); } /* GOSUB label */
-static int inter_got() { return label_operand() || end_line(); } /* GOTO label */
+int inter_get() { return loc_operand() || end_line(); }   /* GETP loc */
+int inter_mov() { return loc_operand() || end_line(); }   /* MOVE loc */
+int inter_mvp() { return loc_operand() || end_line(); }   /* MOVEP loc */
+int inter_mvs() { return loc_operand() || end_line(); }   /* MOVES loc */
+int inter_vpt() { return loc_operand() || end_line(); }   /* VPNT loc */
+int inter_gos() { return label_operand() || end_line(); } /* GOSUB label */
+int inter_got() { return label_operand() || end_line(); } /* GOTO label */
 
-static int inter_goa()                             /* GOTO(A) n: an absolute line number */
+int inter_goa()                             /* GOTO(A) n: an absolute line number */
 {
     return val(1, INT_MAX_LIT, "line numbers start at 1") || end_line();
 }
 
-static int inter_goi()                             /* GOTO(I) v: to the label whose number is in v */
+int inter_goi()                             /* GOTO(I) v: to the label whose number is in v */
 {
     return var_operand() < 0 || end_line();
 }
 
-static int inter_if()                              /* IF a rel b THEN label */
+int inter_if()                              /* IF a rel b THEN label */
 {
     int rel = 0;
     if (any_val())
@@ -555,29 +555,29 @@ static int inter_if()                              /* IF a rel b THEN label */
     return any_val() || expect_word("THEN", "expected THEN") || label_operand() || end_line();
 }
 
-static int inter_ifs()                             /* IFSIG n THEN label (-n: input off) */
+int inter_ifs()                             /* IFSIG n THEN label (-n: input off) */
 {
     return sval(1, 8, "external inputs are 1..8") || expect_word("THEN", "expected THEN") ||
            label_operand() || end_line();
 }
 
-static int inter_mvt()                             /* XMOVE loc, n */
+int inter_mvt()                             /* XMOVE loc, n */
 {
     return loc_operand() || expect_char(',', "expected ','") ||
            val(1, 8, "external inputs are 1..8") || end_line();
 }
 
-static int inter_nxt()                             /* NEXT v */
+int inter_nxt()                             /* NEXT v */
 {
     return var_operand() < 0 || end_line();
 }
 
-static int inter_set()                             /* SET a = b (locations) */
+int inter_set()                             /* SET a = b (locations) */
 {
     return loc_operand() || expect_char('=', "expected '='") || loc_operand() || end_line();
 }
 
-static int inter_sei()                             /* SETI v = x [op y] */
+int inter_sei()                             /* SETI v = x [op y] */
 {
     int op = 0;
     if (var_operand() < 0 || expect_char('=', "expected '='") || any_val())
@@ -598,7 +598,7 @@ static int inter_sei()                             /* SETI v = x [op y] */
     return any_val() || end_line();
 }
 
-static int inter_sht()                             /* SHIFT loc BY dx, dy, dz (x 0.1 mm, signed) */
+int inter_sht()                             /* SHIFT loc BY dx, dy, dz (x 0.1 mm, signed) */
 {
     return loc_operand() || expect_word("BY", "expected BY") ||
            sval(0, INT_MAX_LIT, "") || expect_char(',', "expected ','") ||
@@ -606,12 +606,12 @@ static int inter_sht()                             /* SHIFT loc BY dx, dy, dz (x
            sval(0, INT_MAX_LIT, "") || end_line();
 }
 
-static int inter_sig()                             /* SIGNAL n (-n: off) */
+int inter_sig()                             /* SIGNAL n (-n: off) */
 {
     return sval(1, 8, "external outputs are 1..8") || end_line();
 }
 
-static int inter_spd()                             /* SPEED n, % */
+int inter_spd()                             /* SPEED n, % */
 {
     return val(1, 100, "SPEED is 1..100 %") || end_line();
 }

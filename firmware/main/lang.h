@@ -30,7 +30,7 @@ extern unsigned char rec[];  /* the record of the last good line */
 extern int line_label;       /* label index of the last good line, or -1 */
 extern int err_col;          /* 1-based column of the first error */
 extern char *err_msg;
-extern char err_text[];      /* the message, when it needs a name or number in it */
+extern char err_text[];      /* the message, when it needs a name or number in it (64) */
 void inter_report(char *text);
 
 /* names and tables */

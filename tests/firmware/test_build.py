@@ -40,5 +40,12 @@ def test_symbol_map_names_the_console_driver_and_entry():
     syms = doc["symbols"]
     assert syms["_start"]["section"] == "text" and syms["_start"]["addr"].startswith("F000:")
     for name in ("_con_wait", "_con_head", "_con_tail", "_ticks"):
-        assert syms[name]["addr"].startswith("0040:") and syms[name]["size"] > 0
+        assert syms[name]["addr"].startswith("0800:") and syms[name]["size"] > 0
     assert syms["_con_rxbuf"]["size"] == 64
+    # INTER-COM's code generators keep the paper's names (Table 2).
+    for gen in ("_inter_line", "_inter_commit", "_editor", "_store", "_edit_buf"):
+        assert gen in syms
+    from tools.icode import tokens
+    table, _ = tokens()
+    for cmd in table.values():
+        assert "_" + cmd.generator in syms, cmd.generator
