@@ -24,12 +24,6 @@ static int rlen;            /* bytes of rec[] so far */
 static int cur_token;
 
 #define PEND 8
-static char pend_var[PEND][NAME_MAX + 1];
-static int pend_var_idx[PEND];
-static int npend_var;
-static char pend_loc[PEND][NAME_MAX + 1];
-static int pend_loc_idx[PEND];
-static int npend_loc;
 static unsigned pend_lab[PEND];
 static int pend_lab_idx[PEND];
 static int npend_lab;
@@ -200,24 +194,43 @@ static int end_line()
 }
 
 /* ---- the tables: look up, or note a new name ---------------------------- */
-int var_find(name)
+/* The variable and location tables, and the names a line would add. */
+struct names {
+    int base;                          /* the table's offset in the store */
+    int count;
+    int size;                          /* bytes per entry; the name comes first */
+    char *full;                        /* the message when no slot is left */
+    char pend[PEND][NAME_MAX + 1];
+    int idx[PEND];
+    int n;
+};
+
+static struct names vars = {ST_VARS, NVARS, VAR_SIZE, "the variable table is full (50): "};
+static struct names locs = {ST_LOCS, NLOCS, LOC_SIZE, "the location table is full (50): "};
+
+#define ENTRY(t, i) ST((t)->base + (i) * (t)->size)
+
+static int table_find(t, name)
+struct names *t;
 char *name;
 {
     int i;
-    for (i = 0; i < NVARS; i++)
-        if (VAR(i)[0] && name_eq(VAR(i), name))
+    for (i = 0; i < t->count; i++)
+        if (ENTRY(t, i)[0] && name_eq(ENTRY(t, i), name))
             return i;
     return -1;
+}
+
+int var_find(name)
+char *name;
+{
+    return table_find(&vars, name);
 }
 
 int loc_find(name)
 char *name;
 {
-    int i;
-    for (i = 0; i < NLOCS; i++)
-        if (LOC(i)[0] && name_eq(LOC(i), name))
-            return i;
-    return -1;
+    return table_find(&locs, name);
 }
 
 int loc_defined(i)
@@ -248,46 +261,40 @@ char *s;
     return 0;
 }
 
-static int var_ref(name, col)
+/* The index `name` has, or will have once the line is stored. */
+static int name_ref(t, name, col)
+struct names *t;
 char *name;
 int col;
 {
     int i, k;
-    i = var_find(name);
+    i = table_find(t, name);
     if (i >= 0)
         return i;
-    for (k = 0; k < npend_var; k++)
-        if (name_eq(pend_var[k], name))
-            return pend_var_idx[k];
-    for (i = 0; i < NVARS; i++)
-        if (!VAR(i)[0] && !slot_pending(i, pend_var_idx, npend_var))
+    for (k = 0; k < t->n; k++)
+        if (name_eq(t->pend[k], name))
+            return t->idx[k];
+    for (i = 0; i < t->count; i++)
+        if (!ENTRY(t, i)[0] && !slot_pending(i, t->idx, t->n))
             break;
-    if (i == NVARS || npend_var == PEND)
-        return fail_word(col, "the variable table is full (50): ", name);
-    copy_name(pend_var[npend_var], name);
-    pend_var_idx[npend_var++] = i;
+    if (i == t->count || t->n == PEND)
+        return fail_word(col, t->full, name);
+    copy_name(t->pend[t->n], name);
+    t->idx[t->n++] = i;
     return i;
 }
 
-static int loc_ref(name, col)
-char *name;
-int col;
+/* Register the noted names: fresh entries, the name first. */
+static void name_commit(t)
+struct names *t;
 {
-    int i, k;
-    i = loc_find(name);
-    if (i >= 0)
-        return i;
-    for (k = 0; k < npend_loc; k++)
-        if (name_eq(pend_loc[k], name))
-            return pend_loc_idx[k];
-    for (i = 0; i < NLOCS; i++)
-        if (!LOC(i)[0] && !slot_pending(i, pend_loc_idx, npend_loc))
-            break;
-    if (i == NLOCS || npend_loc == PEND)
-        return fail_word(col, "the location table is full (50): ", name);
-    copy_name(pend_loc[npend_loc], name);
-    pend_loc_idx[npend_loc++] = i;
-    return i;
+    int k;
+    char *e;
+    for (k = 0; k < t->n; k++) {
+        e = ENTRY(t, t->idx[k]);
+        mem_set(e, 0, t->size);            /* a variable's value is NULL, a location unset */
+        copy_name(e, t->pend[k]);
+    }
 }
 
 #define LABELS (edit_buf + IMG_LABELS)
@@ -364,7 +371,7 @@ char *range;
         return fail(pos + 1, "expected a number or a variable");
     if (get_name(name))
         return -1;
-    i = var_ref(name, start + 1);
+    i = name_ref(&vars, name, start + 1);
     if (i < 0)
         return -1;
     *out = VAR_BASE + i;
@@ -412,7 +419,7 @@ static int var_operand()
     start = pos;
     if (get_name(name))
         return -1;
-    i = var_ref(name, start + 1);
+    i = name_ref(&vars, name, start + 1);
     if (i < 0)
         return -1;
     emit1(i);
@@ -429,7 +436,7 @@ static int loc_operand()
         return fail(pos + 1, "expected a location name");
     if (get_name(name))
         return -1;
-    i = loc_ref(name, start + 1);
+    i = name_ref(&locs, name, start + 1);
     if (i < 0)
         return -1;
     emit1(i);
@@ -662,7 +669,7 @@ char *text;
     pos = 0;
     err_msg = 0;
     err_col = 0;
-    npend_var = npend_loc = npend_lab = 0;
+    vars.n = locs.n = npend_lab = 0;
     for_clear = -1;
     line_label = -1;
     rec[2] = NO_LABEL;
@@ -727,21 +734,12 @@ void inter_commit()
 {
     int k;
     char *v;
-    for (k = 0; k < npend_var; k++) {
-        v = VAR(pend_var_idx[k]);
-        copy_name(v, pend_var[k]);
-        put16(v + VAR_VALUE, 0);
-        v[VAR_SET] = 0;
-    }
+    name_commit(&vars);
+    name_commit(&locs);
     if (for_clear >= 0) {                          /* FOR: <var1>'s old value is cleared */
         v = VAR(for_clear);
         put16(v + VAR_VALUE, 0);
         v[VAR_SET] = 0;
-    }
-    for (k = 0; k < npend_loc; k++) {
-        v = LOC(pend_loc_idx[k]);
-        mem_set(v, 0, LOC_SIZE);
-        copy_name(v, pend_loc[k]);
     }
     for (k = 0; k < npend_lab; k++)
         put16(LABELS + 2 * pend_lab_idx[k], pend_lab[k]);
