@@ -1,0 +1,79 @@
+"""The arm in MuJoCo: joint efforts in, joint positions and the tool out.
+It knows nothing of the firmware: `bridge.py` gives it torques."""
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from . import params as P
+from .model import mjcf
+
+AXES = ("J1", "J2", "Z", "J4")
+GRIP_OPEN = 0.0         # finger travel from the open stop (m)
+GRIP_CLOSED = 0.025     # commanded past the block: the fingers stop on it and squeeze
+
+
+class Arm:
+    def __init__(self, initial=(0.0, 0.0, 0.0, 0.0), blocks=9):
+        self.model = mujoco.MjModel.from_xml_string(mjcf(blocks))
+        self.data = mujoco.MjData(self.model)
+        self.blocks = blocks
+        self._qadr = [self.model.jnt_qposadr[self.model.joint(n).id] for n in AXES]
+        self._vadr = [self.model.jnt_dofadr[self.model.joint(n).id] for n in AXES]
+        self._act = [self.model.actuator(n).id for n in AXES]
+        self._grip = [self.model.actuator(n).id for n in ("grip_l", "grip_r")]
+        self._tip = self.model.site("tip").id
+        for adr, q in zip(self._qadr, initial):
+            self.data.qpos[adr] = q
+        self.gripper_closed = False
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def dt(self) -> float:
+        return self.model.opt.timestep
+
+    @property
+    def time(self) -> float:
+        return self.data.time
+
+    def q(self) -> list:
+        return [float(self.data.qpos[a]) for a in self._qadr]
+
+    def qdot(self) -> list:
+        return [float(self.data.qvel[a]) for a in self._vadr]
+
+    def set_efforts(self, efforts) -> None:
+        for a, e in zip(self._act, efforts):
+            self.data.ctrl[a] = e
+
+    def set_gripper(self, closed: bool) -> None:
+        self.gripper_closed = bool(closed)
+        for a in self._grip:
+            self.data.ctrl[a] = GRIP_CLOSED if closed else GRIP_OPEN
+
+    def step(self, n: int = 1) -> None:
+        for _ in range(n):
+            mujoco.mj_step(self.model, self.data)
+
+    def tool(self) -> dict:
+        """The tool tip in the base frame: x, y, z in mm above the table, roll in degrees."""
+        x, y, z = (float(v) for v in self.data.site_xpos[self._tip])
+        q = self.q()
+        roll = math.degrees(q[0] + q[1] + q[3])
+        return {"x": 1000 * x, "y": 1000 * y, "z": 1000 * (z - P.TABLE_HEIGHT), "roll": roll}
+
+    def blocks_mm(self) -> list:
+        out = []
+        for k in range(self.blocks):
+            pos = self.data.xpos[self.model.body(f"block{k}").id]
+            out.append([round(1000 * float(pos[0]), 2), round(1000 * float(pos[1]), 2),
+                        round(1000 * float(pos[2] - P.TABLE_HEIGHT), 2)])
+        return out
+
+    def forward(self, j1, j2) -> tuple:
+        """The tip's x, y (m) from the two arm joints: the kinematics the
+        firmware's MLIB-C must match."""
+        return (P.LINK1 * math.cos(j1) + P.LINK2 * math.cos(j1 + j2),
+                P.LINK1 * math.sin(j1) + P.LINK2 * math.sin(j1 + j2))

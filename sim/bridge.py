@@ -1,0 +1,66 @@
+"""The bridge between the servo board's I/O block and the arm.
+
+Every physics step (PHYSICS_DT on the master clock), per axis:
+DAC code -> volts -> (amplifier enabled?) current -> motor torque -> through
+the gear -> joint effort; the Z brake, when applied, holds the quill; then
+MuJoCo steps, and the joint positions go back as motor-encoder counts
+(16-bit quadrature counters, counting from where the arm stood at power-on,
+as incremental encoders do) and as home and limit switches.
+"""
+from __future__ import annotations
+
+from . import params as P
+
+BRAKE_DAMPING = 5.0e4     # N s/m: an applied brake holds the quill still
+
+
+class ServoBridge:
+    def __init__(self, clock, servo_io, arm, drives=P.DRIVES):
+        self.clock = clock
+        self.io = servo_io
+        self.arm = arm
+        self.drives = drives
+        self.q0 = arm.q()                        # the encoders count from here
+        self.steps = 0
+        self.tick = round(arm.dt * 3_840_000_000)
+        self._publish()
+        clock.schedule(clock.now + self.tick, self._step)
+
+    def efforts(self) -> list:
+        out = []
+        qdot = self.arm.qdot()
+        for i, d in enumerate(self.drives):
+            amp = self.io.amp[i]
+            e = d.joint_effort(self.io.dac_volts(i)) if amp & 1 else 0.0
+            if d.kind == "slide" and not amp & 2:
+                e = -BRAKE_DAMPING * qdot[i]     # brake applied
+            out.append(e)
+        return out
+
+    def _step(self) -> None:
+        self.arm.set_efforts(self.efforts())
+        self.arm.step()
+        self.steps += 1
+        self._publish()
+        self.clock.schedule(self.clock.now + self.tick, self._step)
+
+    def _publish(self) -> None:
+        q = self.arm.q()
+        for i, d in enumerate(self.drives):
+            self.io.set_encoder(i, round((q[i] - self.q0[i]) * d.counts_per_unit))
+            margin = P.LIMIT_MARGIN[d.kind]
+            home = q[i] <= P.HOME_SWITCH[d.name] if d.kind == "slide" else q[i] >= P.HOME_SWITCH[d.name]
+            self.io.set_switches(i, home=home, lower=q[i] < d.lower - margin, upper=q[i] > d.upper + margin)
+
+    def state(self) -> dict:
+        """The `robot` object of `scara86 boot --json`."""
+        import math
+        q = self.arm.q()
+        tool = self.arm.tool()
+        return {
+            "joints_deg": [round(math.degrees(q[0]), 3), round(math.degrees(q[1]), 3), round(math.degrees(q[3]), 3)],
+            "z_mm": round(1000 * q[2], 3),
+            "tool_mm": [round(tool["x"], 3), round(tool["y"], 3), round(tool["z"], 3), round(tool["roll"], 3)],
+            "gripper": "closed" if self.arm.gripper_closed else "open",
+            "blocks_mm": self.arm.blocks_mm(),
+        }
