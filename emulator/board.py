@@ -130,6 +130,22 @@ DPRAM_LAYOUT = {
     "DP_REPLY": 0x010,                # 8085 -> 8086: command | 80h when answered, then data
     "DP_REPLY_DATA": 0x011,
     "DP_TICKS": 0x020,                # 2 ms ticks counted by the 8085 (16 bits)
+    # The servo loop: one 16-byte block per axis (0-3: J1, J2, Z, J4) at
+    # DP_AXIS + 16 x axis, 16-bit values little-endian (DPRAM_AXIS below).
+    "DP_AXIS": 0x040,
+    "DP_SERVO": 0x090,                # bit n: axis n under closed-loop control (amplifier on)
+    "DP_FAULT": 0x091,                # 0, or 10h x fault + axis + 1 (fault 1: following error)
+    "DP_FLIMIT": 0x092,               # following-error limit, counts (16 bits)
+}
+DPRAM_AXIS = {
+    "AX_SETPT": 0,                    # target encoder count (16 bits, wrapping)
+    "AX_ACTUAL": 2,                   # position: the encoder extended to 32 bits
+    "AX_FERR": 6,                     # the last following error, counts (signed 16)
+    "AX_KP": 8,                       # 1/8 DAC LSB per count of error (0..127)
+    "AX_KD": 9,                       # 1/2 DAC LSB per count per tick of speed (0..127)
+    "AX_KI": 10,                      # integrator shift (0 = no integral action)
+    "AX_BIAS": 11,                    # x 4 DAC LSB, signed: gravity and friction feed-forward
+    "AX_SIZE": 16,
 }
 CMD_PING = 0x01
 REPLY_DONE = 0x80
@@ -141,11 +157,11 @@ SERVO_CONSTANTS = {
     "SIO_DOORBELL": 0xC0F0,
     "SIO_IRQ_MAIN": 0xC0F1,
     "DPRAM": 0x8000,
-    "STACK85": 0x3000,
     "CMD_PING": CMD_PING,
     "REPLY_DONE": REPLY_DONE,
 }
 FIRMWARE_CONSTANTS.update({k: v for k, v in DPRAM_LAYOUT.items()}, CMD_PING=CMD_PING, REPLY_DONE=REPLY_DONE)
+FIRMWARE_CONSTANTS.update(DPRAM_AXIS)
 
 
 def region(name: str, memory=MAIN_MEMORY) -> Region:

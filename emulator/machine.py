@@ -95,9 +95,11 @@ class Machine:
     servo board when a servo ROM is given."""
 
     def __init__(self, rom: bytes, nvram_path: str | None = None, symbols: SymbolMap | None = None,
-                 servo_rom: bytes | None = None, quantum: int | None = None):
+                 servo_rom: bytes | None = None, quantum: int | None = None, arm=None):
+        """`arm`: a sim.arm.Arm to connect to the servo board's I/O block."""
         self.clock = Clock()
         self.servo = None
+        self.bridge = None
         dpram = None
         faults = []
         if servo_rom is not None:
@@ -113,6 +115,11 @@ class Machine:
             # Board to board: each signal is an event at the sender's time.
             self.main.doorbell.on_ring = lambda: clock.schedule(clock.now, self.servo.io.ring)
             self.servo.io.on_irq_main = lambda: clock.schedule(clock.now, pic.pulse_irq, 3)
+        if arm is not None:
+            if self.servo is None:
+                raise ValueError("the arm needs the servo board (give a servo ROM)")
+            from sim.bridge import ServoBridge
+            self.bridge = ServoBridge(self.clock, self.servo.io, arm)
         self.quantum = quantum or (LOCKSTEP_QUANTUM if self.servo else QUANTUM)
 
     @property

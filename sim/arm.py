@@ -53,6 +53,11 @@ class Arm:
         for a in self._grip:
             self.data.ctrl[a] = GRIP_CLOSED if closed else GRIP_OPEN
 
+    def set_damping(self, axis: int, damping: float) -> None:
+        """Joint damping, integrated implicitly by MuJoCo (stable however stiff):
+        how the bridge applies the Z brake."""
+        self.model.dof_damping[self._vadr[axis]] = damping
+
     def step(self, n: int = 1) -> None:
         for _ in range(n):
             mujoco.mj_step(self.model, self.data)

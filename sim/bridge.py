@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from . import params as P
 
-BRAKE_DAMPING = 5.0e4     # N s/m: an applied brake holds the quill still
+BRAKE_DAMPING = 1.0e5     # N s/m: an applied brake holds the quill (0.3 mm/s under its weight)
 
 
 class ServoBridge:
@@ -22,22 +22,26 @@ class ServoBridge:
         self.drives = drives
         self.q0 = arm.q()                        # the encoders count from here
         self.steps = 0
+        self._brake()
         self.tick = round(arm.dt * 3_840_000_000)
         self._publish()
         clock.schedule(clock.now + self.tick, self._step)
 
     def efforts(self) -> list:
         out = []
-        qdot = self.arm.qdot()
         for i, d in enumerate(self.drives):
             amp = self.io.amp[i]
-            e = d.joint_effort(self.io.dac_volts(i)) if amp & 1 else 0.0
-            if d.kind == "slide" and not amp & 2:
-                e = -BRAKE_DAMPING * qdot[i]     # brake applied
-            out.append(e)
+            out.append(d.joint_effort(self.io.dac_volts(i)) if amp & 1 else 0.0)
         return out
 
+    def _brake(self) -> None:
+        for i, d in enumerate(self.drives):
+            if d.kind == "slide":
+                braked = not self.io.amp[i] & 2
+                self.arm.set_damping(i, BRAKE_DAMPING if braked else d.viscous)
+
     def _step(self) -> None:
+        self._brake()
         self.arm.set_efforts(self.efforts())
         self.arm.step()
         self.steps += 1

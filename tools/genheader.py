@@ -40,6 +40,8 @@ def servo_inc() -> str:
         lines.append(f"{k:<16} EQU 0{v:04X}H")
     for k, v in B.DPRAM_LAYOUT.items():
         lines.append(f"{k:<16} EQU {0x8000 + v:04X}H\t; dual-port RAM")
+    for k, v in B.DPRAM_AXIS.items():
+        lines.append(f"{k:<16} EQU 0{v:04X}H\t; offset in an axis' block")
     lines.append("")
     return "\n".join(lines)
 

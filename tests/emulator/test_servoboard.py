@@ -38,8 +38,15 @@ def test_servo_tick_is_2ms():
     m = both()
     m.run(MASTER_HZ)                          # one emulated second
     ticks = int.from_bytes(m.servo.read_dpram(B.DPRAM_LAYOUT["DP_TICKS"], 2), "little")
-    assert ticks in (499, 500)                # the timer starts a few microseconds after reset
-    assert m.servo.cpu.cycles == 3_072_000    # the 8085's clock kept pace with the master
+    # One tick per 6144 T-states since the ROM started the 8155's timer
+    # (after building its tables, some milliseconds into the second).
+    started = m.servo.i8155._start
+    assert started > 0
+    assert ticks == (m.servo.cpu.cycles - started) // B.SERVO_TICK_COUNT
+    assert ticks > 480
+    # The 8085's clock kept pace with the master: it stops at the first
+    # instruction boundary at or after the second's end.
+    assert 3_072_000 <= m.servo.cpu.cycles < 3_072_000 + 18
 
 
 def test_rst75_lands_exactly_on_the_timer_edge():
@@ -48,7 +55,7 @@ def test_rst75_lands_exactly_on_the_timer_edge():
     taken = []
     real = core._take
     core._take = lambda which: (taken.append((which, core.t)), real(which))
-    m.run(MASTER_HZ // 50)                    # 20 ms
+    m.run(MASTER_HZ // 20)                    # 50 ms: the ROM starts its timer ~20 ms in
     t = [t for which, t in taken if which == "rst75"]
     assert len(t) >= 9
     assert {b - a for a, b in zip(t, t[1:])} == {B.SERVO_TICK_COUNT}   # halted between: exact

@@ -80,7 +80,7 @@ def test_brake_holds_the_quill_until_released():
     assert arm.q()[2] < 0.0005                # held
     io.write(0x25, 0x02)                      # brake released, amplifier off: it drops
     run(clock, 0.2)
-    assert arm.q()[2] > 0.05
+    assert arm.q()[2] > 0.02                  # falls against the screw's viscous drag
 
 
 def test_home_and_limit_switches():

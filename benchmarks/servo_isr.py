@@ -1,0 +1,38 @@
+"""The servo interrupt's duration, in 8085 T-states, against its period.
+
+All four axes under closed-loop control with the arm in MuJoCo, moving
+to new setpoints: prints the shortest, mean and longest tick over 100
+ticks, and the longest as a share of the 6144-T-state (2 ms) period.
+
+    python benchmarks/servo_isr.py
+"""
+from __future__ import annotations
+
+import os
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from emulator import board as B  # noqa: E402
+from tests.firmware.test_servo_loop import Rig  # noqa: E402
+from tools.servotiming import default_map, isr_durations  # noqa: E402
+
+
+def main() -> int:
+    r = Rig()
+    for axis in range(4):
+        r.setpoint(axis, 800 * (1 if axis % 2 else -1))
+    r.servo(0x0F)
+    r.run(0.05)
+    d = isr_durations(r.m, 100, default_map())
+    worst = max(d)
+    print(f"servo tick ISR, 4 axes closed loop, 100 ticks: min {min(d)}, mean {sum(d) / len(d):.0f}, "
+          f"max {worst} T-states")
+    print(f"  worst case {100 * worst / B.SERVO_TICK_COUNT:.0f} % of the {B.SERVO_TICK_COUNT}-T-state period"
+          f" ({worst / 3.072:.0f} us of 2000)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
