@@ -18,13 +18,21 @@ LIBC    := /usr/lib/bcc/libc.a
 C_MODS   := main editor intercom mcom10 mcom20 mlib conio servo
 ASM_MODS := crt0 io
 # crt0 must come first: its `entry _start` roots the link.
-OBJS := $(ASM_MODS:%=$(BUILD)/%.o) $(C_MODS:%=$(BUILD)/%.o)
+OBJS := $(ASM_MODS:%=$(BUILD)/%.o) $(C_MODS:%=$(BUILD)/%.o) $(BUILD)/mlibtab.o
 
 all: images/main.rom images/servo.rom
 
 $(BUILD)/board.h $(BUILD)/board.inc $(BUILD)/servo.inc: $(TOP)/emulator/board.py $(TOP)/tools/genheader.py
 	mkdir -p $(BUILD)
 	cd $(TOP) && $(PY) -m tools.genheader firmware/$(BUILD)
+
+# MLIB-C's tables, generated (tools/gentables.py).
+$(BUILD)/mlibtab.c: $(TOP)/tools/gentables.py
+	mkdir -p $(BUILD)
+	cd $(TOP) && $(PY) -m tools.gentables firmware/$(BUILD)
+
+$(BUILD)/mlibtab.o: $(BUILD)/mlibtab.c
+	$(BCC) -c $< -o $@
 
 $(BUILD)/%.o: main/%.c main/*.h $(BUILD)/board.h
 	$(BCC) -I$(BUILD) -Imain -c $< -o $@

@@ -100,6 +100,13 @@ dead:
 	hlt
 	jmp	dead
 
+! Where a host tool's call into the firmware returns (tools/fwcall.py):
+! HLT, and HLT again after any interrupt.
+export _fw_return
+_fw_return:
+	hlt
+	jmp	_fw_return
+
 ! ES:DI -> vector; AX = handler offset in this code segment.
 setvec:
 	stosw

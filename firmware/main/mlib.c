@@ -149,3 +149,169 @@ int decimals;
         }
     }
 }
+
+/* ---- kinematics ---------------------------------------------------------
+ * The SCARA's arm plane: J1 at the origin, links L1 = 450 mm and L2 = 400
+ * mm.  Fixed point throughout (the 8086 has no floating point): lengths in
+ * 1/50 mm inside the inverse kinematics (the finest unit whose squares of
+ * the reach still fit 32 bits), 0.01 mm at the interface; angles in 0.0001
+ * degree.
+ *
+ * Inverse kinematics by half-angle formulas that stay well conditioned
+ * over the whole workspace (50..850 mm):
+ *   A = (L1+L2)^2 - r^2,  B = r^2 - (L1-L2)^2,  u = sqrt A,  w = sqrt B
+ *   J2 = +-2 atan(u / w)
+ *   phi = atan(2uw / (4 L1^2 + B - A))   (the angle at J1 between r and L1)
+ *   J1 = atan2(y, x) -+ phi
+ * Forward kinematics from tables of sine (0.5 degree steps, interpolated).
+ * tests/firmware/test_mlib.py holds both to a double-precision reference. */
+
+#define KL1 22500L            /* 450 mm in 1/50 mm */
+#define KL2 20000L
+#define KREACH 42500L
+#define PL1_8 5625L           /* 450 mm in 0.01 mm, / 8 (the forward kinematics' products fit) */
+#define PL2_8 5000L
+#define DEG90 900000L
+#define DEG180 1800000L
+#define DEG360 3600000L
+
+extern long atan_tab[];       /* atan(i/256), 0.0001 deg (build/mlibtab.c) */
+extern long sin_tab[];        /* sin(i x 0.5 deg) x 65536 */
+
+long kin_pose[4];             /* x, y, z (0.01 mm), roll (0.01 deg) */
+long kin_joint[4];            /* J1, J2 (0.0001 deg), Z (0.01 mm), J4 (0.0001 deg) */
+
+/* The two inner loops are 8086 assembly (io.s): bcc's long arithmetic
+ * goes through helper calls, ten times slower in a 20-step loop. */
+unsigned long isqrt32(/* unsigned long n */);        /* rounded to the nearest */
+unsigned long frac20(/* unsigned long num, unsigned long den */);  /* num/den x 2^20, num <= den < 2^30 */
+#define isqrt isqrt32
+
+/* atan(num / den) for 0 <= num <= den, den > 0: 0.0001 deg. */
+static long atan_ratio(num, den)
+unsigned long num;
+unsigned long den;
+{
+    unsigned long q;
+    int i, f;
+    while (den >= 0x40000000L) {
+        num >>= 1;
+        den >>= 1;
+    }
+    q = frac20(num, den);            /* num / den with 20 fractional bits */
+    i = (int)(q >> 12);
+    f = (int)(q & 4095);
+    if (i >= 256)
+        return atan_tab[256];
+    return atan_tab[i] + ((atan_tab[i + 1] - atan_tab[i]) * f + 2048) / 4096;
+}
+
+/* atan(a / b) in all four quadrants' worth of ratios, a, b >= 0. */
+static long atan_pos(a, b)
+unsigned long a;
+unsigned long b;
+{
+    if (a <= b)
+        return b ? atan_ratio(a, b) : 0L;
+    return DEG90 - atan_ratio(b, a);
+}
+
+long mlib_atan2(y, x)
+long y;
+long x;
+{
+    long a = atan_pos((unsigned long)(y < 0 ? -y : y), (unsigned long)(x < 0 ? -x : x));
+    if (x < 0)
+        a = DEG180 - a;
+    return y < 0 ? -a : a;
+}
+
+/* sin(a) x 65536, a in 0.0001 deg. */
+long mlib_sin(a)
+long a;
+{
+    int neg = 0, i;
+    long f, v;
+    a %= DEG360;
+    if (a < 0)
+        a += DEG360;
+    if (a >= DEG180) {
+        a -= DEG180;
+        neg = 1;
+    }
+    if (a > DEG90)
+        a = DEG180 - a;
+    i = (int)(a / 5000);
+    f = a % 5000;
+    v = sin_tab[i];
+    if (i < 180)
+        v += ((sin_tab[i + 1] - sin_tab[i]) * f + 2500) / 5000;
+    return neg ? -v : v;
+}
+
+long mlib_cos(a)
+long a;
+{
+    return mlib_sin(a + DEG90);
+}
+
+/* 0.01 mm -> 1/50 mm, rounded. */
+static long to_k(v)
+long v;
+{
+    return (v + (v < 0 ? -1 : 1)) / 2;
+}
+
+/* kin_pose -> kin_joint.  righty: J2 >= 0.  0, or -1 out of reach. */
+int mlib_ik(righty)
+int righty;
+{
+    long x = to_k(kin_pose[0]), y = to_k(kin_pose[1]);
+    unsigned long r2, u, w, num, den;
+    long a, b, phi, th, j1, j2;
+    if (x > KREACH || x < -KREACH || y > KREACH || y < -KREACH)
+        return -1;
+    r2 = (unsigned long)(x * x) + (unsigned long)(y * y);
+    if (r2 > (unsigned long)((KL1 + KL2) * (KL1 + KL2)) || r2 < (unsigned long)((KL1 - KL2) * (KL1 - KL2)))
+        return -1;
+    a = (long)((unsigned long)((KL1 + KL2) * (KL1 + KL2)) - r2);
+    b = (long)(r2 - (unsigned long)((KL1 - KL2) * (KL1 - KL2)));
+    u = isqrt((unsigned long)a);
+    w = isqrt((unsigned long)b);
+    j2 = 2 * atan_pos(u, w);
+    num = 2 * u * w;
+    den = (unsigned long)(4 * KL1 * KL1);
+    if (b >= a)
+        den += (unsigned long)(b - a);
+    else
+        den -= (unsigned long)(a - b);
+    phi = atan_pos(num, den);
+    th = mlib_atan2(y, x);
+    if (righty) {
+        j1 = th - phi;
+    } else {
+        j1 = th + phi;
+        j2 = -j2;
+    }
+    if (j1 > DEG180)
+        j1 -= DEG360;
+    if (j1 < -DEG180)
+        j1 += DEG360;
+    kin_joint[0] = j1;
+    kin_joint[1] = j2;
+    kin_joint[2] = kin_pose[2];
+    kin_joint[3] = kin_pose[3] * 100 - j1 - j2;     /* roll = J1 + J2 + J4 */
+    return 0;
+}
+
+/* kin_joint -> kin_pose. */
+void mlib_fk()
+{
+    long j1 = kin_joint[0], j12 = kin_joint[0] + kin_joint[1];
+    long x = PL1_8 * mlib_cos(j1) + PL2_8 * mlib_cos(j12);      /* 0.01 mm x 8192 */
+    long y = PL1_8 * mlib_sin(j1) + PL2_8 * mlib_sin(j12);
+    kin_pose[0] = (x + (x < 0 ? -4096 : 4096)) / 8192;
+    kin_pose[1] = (y + (y < 0 ? -4096 : 4096)) / 8192;
+    kin_pose[2] = kin_joint[2];
+    kin_pose[3] = (j12 + kin_joint[3] + (j12 + kin_joint[3] < 0 ? -50 : 50)) / 100;
+}

@@ -1,0 +1,111 @@
+"""MLIB-C's kinematics, run on the emulated 8086 (fixed point, no floating
+point), against a double-precision reference over the whole workspace."""
+import math
+import random
+
+import pytest
+
+from emulator.clock import MASTER_HZ
+from emulator.console import ConsoleSession
+from emulator.machine import Machine
+from emulator.romimage import load
+from emulator.symbols import SymbolMap
+from tests.conftest import MAIN_ROM
+from tools.fwcall import FirmwareCall
+
+L1, L2 = 450.0, 400.0
+TARGET_MM = 0.05
+
+
+@pytest.fixture(scope="module")
+def fw():
+    m = Machine(load(str(MAIN_ROM)), symbols=SymbolMap.beside(str(MAIN_ROM)))
+    assert ConsoleSession(m).run_script([], 5 * MASTER_HZ)        # up, at the prompt
+    return FirmwareCall(m)
+
+
+def fk_ref(j1, j2):
+    return L1 * math.cos(j1) + L2 * math.cos(j1 + j2), L1 * math.sin(j1) + L2 * math.sin(j1 + j2)
+
+
+def workspace_points(n, seed):
+    rng = random.Random(seed)
+    pts = []
+    for k in range(n):
+        r = 50.05 + (849.9 - 50.05) * (k + rng.random()) / n          # every radius band
+        t = rng.uniform(-math.pi, math.pi)
+        pts.append((round(r * math.cos(t), 2), round(r * math.sin(t), 2)))
+    return pts + [(850.0, 0.0), (0.0, -849.99), (50.01, 0.0), (-450.0, 400.0)]
+
+
+def ik(fw, x, y, righty=True):
+    fw.write_longs("_kin_pose", [round(x * 100), round(y * 100), 5000, 4500])
+    status = fw("_mlib_ik", 1 if righty else 0) & 0xFFFF
+    return status, fw.read_longs("_kin_joint", 4)
+
+
+def test_inverse_kinematics_over_the_whole_workspace(fw):
+    worst = 0.0
+    for x, y in workspace_points(300, seed=1):
+        for righty in (True, False):
+            status, j = ik(fw, x, y, righty)
+            assert status == 0, (x, y)
+            j1, j2 = math.radians(j[0] * 1e-4), math.radians(j[1] * 1e-4)
+            assert (j2 >= 0) == righty or abs(j2) < 1e-4
+            xr, yr = fk_ref(j1, j2)
+            worst = max(worst, math.hypot(xr - x, yr - y))
+            assert j[2] == 5000                                      # Z passes through
+            assert j[0] + j[1] + j[3] == 4500 * 100                  # roll = J1 + J2 + J4
+    print(f"\nMLIB-C inverse kinematics: worst {worst:.4f} mm over 608 solutions")
+    assert worst < TARGET_MM
+
+
+def test_forward_kinematics_over_the_joint_space(fw):
+    rng = random.Random(2)
+    worst = 0.0
+    for _ in range(300):
+        j1, j2 = rng.uniform(-120, 120), rng.uniform(-145, 145)
+        fw.write_longs("_kin_joint", [round(j1 * 1e4), round(j2 * 1e4), 1234, round(30 * 1e4)])
+        fw("_mlib_fk")
+        p = fw.read_longs("_kin_pose", 4)
+        xr, yr = fk_ref(math.radians(round(j1 * 1e4) * 1e-4), math.radians(round(j2 * 1e4) * 1e-4))
+        worst = max(worst, math.hypot(p[0] / 100 - xr, p[1] / 100 - yr))
+        assert p[2] == 1234
+    print(f"\nMLIB-C forward kinematics: worst {worst:.4f} mm over 300 poses")
+    assert worst < TARGET_MM
+
+
+def test_out_of_reach_is_refused(fw):
+    for x, y in ((851, 0), (0, 900), (30, 30), (0, 0), (-1000, 2000)):
+        status, _ = ik(fw, x, y)
+        assert status == 0xFFFF, (x, y)
+
+
+def test_the_arm_points_along_each_axis(fw):
+    # J1 + phi is atan2(y, x): the four half-axes of the base frame.
+    for (x, y), want in (((600, 0), 0), ((0, 600), 90), ((0, -600), -90)):
+        status, j = ik(fw, x, y)
+        j1, j2 = math.radians(j[0] * 1e-4), math.radians(j[1] * 1e-4)
+        phi = math.atan2(L2 * math.sin(j2), L1 + L2 * math.cos(j2))
+        assert math.degrees(j1 + phi) == pytest.approx(want, abs=0.001)
+    status, j = ik(fw, -600, 0)
+    j1, j2 = math.radians(j[0] * 1e-4), math.radians(j[1] * 1e-4)
+    phi = math.atan2(L2 * math.sin(j2), L1 + L2 * math.cos(j2))
+    assert abs(math.degrees(j1 + phi)) == pytest.approx(180, abs=0.001)
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 3, 15, 16, 17, 99, 1_000_000, 1_156_000_000, 2**30, 4_000_000_000])
+def test_isqrt32_rounds_to_the_nearest(fw, n):
+    assert fw("_isqrt32", n & 0xFFFF, n >> 16) == math.isqrt(n) + (n - math.isqrt(n) ** 2 > math.isqrt(n))
+
+
+@pytest.mark.parametrize("a,b", [(1, 2), (1, 3), (5, 1000), (12345, 67890), (2**29, 2**29 + 5)])
+def test_frac20_divides_with_20_fraction_bits(fw, a, b):
+    assert fw("_frac20", a & 0xFFFF, a >> 16, b & 0xFFFF, b >> 16) == (a << 20) // b
+
+
+def test_ik_takes_a_bounded_number_of_clocks(fw):
+    ik(fw, 300.0, 200.0)
+    clocks = fw.cycles
+    print(f"\nMLIB-C inverse kinematics: {clocks} 8086 clocks ({clocks / 5000:.2f} ms at 5 MHz)")
+    assert clocks < 5_000_000 // 100                                  # a 10 ms motion tick's budget
