@@ -148,10 +148,11 @@ def cmd_boot(args) -> int:
         return _fail(str(e))
 
 
-# Until execution mode arrives, the demo shows the monitor, the editor's
-# syntax check and the store.
-DEMO_SCRIPT = ["HELLO", "EDIT PICK", "FOR I = 1 TO 10", "10 MOVE PICK", "FOR J = 1 T0 3", "NEXT I",
-               "L", "E", "FDIR", "RUN PICK"]
+# Until motion arrives, the demo shows the monitor, the editor's syntax
+# check, the store, and a run that drives the external outputs.
+DEMO_SCRIPT = ["HELLO", "EDIT BLINK", "FOR I = 1 TO 9 STEP 4", "SIGNAL 1", "DELAY 10", "SIGNAL -1",
+               "NEXT I", "E", "RUN BLINK, 2", "EDIT PICK", "FOR I = 1 TO 10", "10 MOVE PICK",
+               "FOR J = 1 T0 3", "NEXT I", "L", "E", "FDIR", "RUN PICK"]
 
 
 def cmd_demo(args) -> int:

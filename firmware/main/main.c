@@ -7,6 +7,7 @@
 #include "conio.h"
 #include "servo.h"
 #include "lang.h"
+#include "exec.h"
 
 char line[LINE_MAX + 1];
 
@@ -163,7 +164,7 @@ struct moncmd {
 
 static struct moncmd moncmds[] = {
     {"EDIT", mon_edit},          {"INITIAL", mcom_initial},
-    {"SPEED", mcom_speed},       {"RUN", needs_servo},
+    {"SPEED", mcom_speed},       {"RUN", mcom_run},
     {"HERE", needs_servo},       {"TEACH", needs_servo},
     {"LDIR", mcom_ldir},         {"LSET", mcom_lset},
     {"LLIMIT", mon_llimit},      {"ULIMIT", mon_ulimit},

@@ -235,8 +235,8 @@ def test_monitor_location_and_limit_commands():
 
 
 def test_commands_that_need_the_servo_system_say_so():
-    t, _ = run(["RUN PICK", "HERE P", "TEACH", "ZERO-RETURN", "EDIT T", "T PICK", "TS PICK", "Q"])
-    assert t.count("needs the servo system") == 4
+    t, _ = run(["HERE P", "TEACH", "ZERO-RETURN", "EDIT T", "T PICK", "TS PICK", "Q"])
+    assert t.count("needs the servo system") == 3
     assert "? T needs teach mode" in t and "? TS needs teach mode" in t
 
 

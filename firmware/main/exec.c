@@ -1,0 +1,247 @@
+/* EXEC -- execution mode (the paper's Table 1).
+ *
+ * RUN name [, n] [, S] runs a stored program n times, walking its
+ * intermediate code (never its source text) one record at a time and
+ * handing each to RUN-COM's executor for its token.  With S it shows each
+ * line and waits for RETURN before running it.  Ctrl-C or ESC at the
+ * console stops the run between lines (and inside DELAY and PAUSE); a
+ * runtime error stops it, naming the line. */
+#include "board.h"
+#include "io.h"
+#include "conio.h"
+#include "lang.h"
+#include "exec.h"
+
+#define CR  0x0D
+#define ETX 0x03              /* Ctrl-C */
+#define ESC 0x1B
+
+int exec_line;
+int exec_target;
+char *exec_error;
+char exec_errbuf[64];
+unsigned char *exec_rec;
+int exec_lines;
+
+static char *img;             /* the program's image, in the store */
+static unsigned var_base = VAR_BASE;
+static unsigned line_off[MAX_LINES + 2];
+static int lab_line[NLABELS];
+
+static unsigned char *line_record(n)
+int n;
+{
+    char *p = img + line_off[n];
+    return (unsigned char *)p + 1 + (unsigned char)p[0];
+}
+
+/* The line of each label, and where each line starts. */
+static void index_program()
+{
+    int n, i;
+    unsigned off = IMG_LINES;
+    unsigned char *r;
+    exec_lines = get16(img);
+    for (i = 0; i < NLABELS; i++)
+        lab_line[i] = 0;
+    for (n = 1; n <= exec_lines; n++) {
+        line_off[n] = off;
+        r = line_record(n);
+        if (r[2] != NO_LABEL && r[2] < NLABELS)
+            lab_line[r[2]] = n;
+        off += 1 + (unsigned char)img[off] + r[0];
+    }
+}
+
+char *exec_image()
+{
+    return img;
+}
+
+int x_label_line(idx)
+int idx;
+{
+    return idx < NLABELS ? lab_line[idx] : 0;
+}
+
+int x_fail(msg)
+char *msg;
+{
+    exec_error = msg;
+    return X_ERROR;
+}
+
+int x_fail_name(msg, name)
+char *msg;
+char *name;
+{
+    int n = 0;
+    while (*msg && n < 50)
+        exec_errbuf[n++] = *msg++;
+    while (*name && n < 62)
+        exec_errbuf[n++] = *name++;
+    exec_errbuf[n] = 0;
+    return x_fail(exec_errbuf);
+}
+
+/* A val operand: an integer, or a variable that must have a value. */
+int x_val(p, out)
+unsigned char *p;
+unsigned *out;
+{
+    unsigned v = (unsigned)p[0] << 8 | p[1];
+    char *var;
+    int i;
+    if (v >= VAR_BASE) {
+        i = v - var_base;               /* (bcc mis-folds v - 65486u as a constant) */
+        var = VAR(i);
+        if (!var[VAR_SET]) {
+            x_fail_name("no value yet in variable ", var);
+            return -1;
+        }
+        v = get16(var + VAR_VALUE);
+    }
+    *out = v;
+    return 0;
+}
+
+static int abort_key()
+{
+    int c = con_poll();
+    return c == ETX || c == ESC;
+}
+
+int x_wait_ticks(t)
+unsigned t;
+{
+    unsigned start = ticks[0];
+    while ((unsigned)(ticks[0] - start) < t) {
+        if (abort_key())
+            return X_ABORT;
+        irq_wait();
+    }
+    return X_NEXT;
+}
+
+int x_wait_return()
+{
+    int c;
+    for (;;) {
+        c = con_getc();
+        if (c == CR)
+            return X_NEXT;
+        if (c == ETX || c == ESC)
+            return X_ABORT;
+    }
+}
+
+static int run_once(step)
+int step;
+{
+    int r;
+    exec_line = 1;
+    runcom_start();
+    while (exec_line >= 1 && exec_line <= exec_lines) {
+        if (abort_key())
+            return X_ABORT;
+        if (step) {
+            list_line(img, exec_line);
+            if (x_wait_return() == X_ABORT)
+                return X_ABORT;
+        }
+        exec_rec = line_record(exec_line);
+        r = run_record(exec_rec);
+        if (r == X_NEXT)
+            exec_line++;
+        else if (r == X_JUMP)
+            exec_line = exec_target;
+        else
+            return r;
+    }
+    return X_NEXT;
+}
+
+/* RUN name [, n] [, S] */
+void mcom_run(args)
+char *args;
+{
+    char name[NAME_MAX + 1];
+    char *p = args;
+    long times = 1;
+    int step = 0, i, n = 0, r;
+    p = skip_spaces(p);
+    while (is_letter(*p) && n < NAME_MAX)
+        name[n++] = *p++;
+    name[n] = 0;
+    if (!n || is_letter(*p) || is_digit(*p)) {
+        con_puts("? RUN name [, n] [, S]: expected a program name (letters, at most 5)\n");
+        return;
+    }
+    p = skip_spaces(p);
+    if (*p == ',') {
+        p = skip_spaces(p + 1);
+        if (*p == 'S' && at_end(p + 1)) {
+            step = 1;
+            p++;
+        } else if (parse_fixed(&p, &times, 0) || times < 1 || times > 65485L) {
+            con_puts("? RUN name, n: n is 1..65485\n");
+            return;
+        }
+        p = skip_spaces(p);
+        if (*p == ',') {
+            p = skip_spaces(p + 1);
+            if (*p != 'S' || !at_end(p + 1)) {
+                con_puts("? RUN name, n, S: expected S (single step)\n");
+                return;
+            }
+            step = 1;
+            p++;
+        }
+    }
+    if (!at_end(p)) {
+        con_puts("? RUN name [, n] [, S]: unexpected text\n");
+        return;
+    }
+    i = prog_find(name);
+    if (i < 0) {
+        con_puts("? RUN: no program ");
+        con_puts(name);
+        con_puts("\n");
+        return;
+    }
+    img = ST(get16(DIRENT(i) + DIR_OFFSET));
+    if (get16(img) > MAX_LINES) {
+        con_puts("? RUN: the program is longer than execution mode handles (300 lines)\n");
+        return;
+    }
+    index_program();
+    for (n = 1; n <= times; n++) {
+        r = run_once(step);
+        if (r == X_ERROR) {
+            con_puts("? line ");
+            con_putdec(exec_line);
+            con_puts(": ");
+            con_puts(exec_error);
+            con_puts("\n");
+            list_line(img, exec_line);
+            return;
+        }
+        if (r == X_ABORT) {
+            con_puts("RUN ");
+            con_puts(name);
+            con_puts(" aborted at line ");
+            con_putdec(exec_line);
+            con_puts("\n");
+            return;
+        }
+        if (r == X_STOP)
+            break;
+    }
+    if (n > times)
+        n = (int)times;
+    con_puts("RUN ");
+    con_puts(name);
+    con_puts(": done, ");
+    con_putdec(n);
+    con_puts(n == 1 ? " time\n" : " times\n");
+}
