@@ -46,6 +46,24 @@ char *what;
     return 0;
 }
 
+/* A command whose one argument is a name: 0, or -1 with the reason printed. */
+static int single_name(args, out, what)
+char *args;
+char *out;
+char *what;
+{
+    char *p = args;
+    if (monitor_name(&p, out, what))
+        return -1;
+    if (!at_end(p)) {
+        con_puts("? ");
+        con_puts(what);
+        con_puts(": one name only\n");
+        return -1;
+    }
+    return 0;
+}
+
 void mcom_speed(args)
 char *args;
 {
@@ -188,14 +206,9 @@ void mcom_ldelete(args)
 char *args;
 {
     char name[NAME_MAX + 1];
-    char *p = args;
     int i;
-    if (monitor_name(&p, name, "LDELETE loc") )
+    if (single_name(args, name, "LDELETE loc"))
         return;
-    if (!at_end(p)) {
-        con_puts("? LDELETE loc: one name only\n");
-        return;
-    }
     i = loc_find(name);
     if (i < 0 || !loc_defined(i)) {
         con_puts("? LDELETE: no location ");
@@ -310,14 +323,9 @@ void mcom_fdel(args)
 char *args;
 {
     char name[NAME_MAX + 1];
-    char *p = args;
     int i;
-    if (monitor_name(&p, name, "FDEL name"))
+    if (single_name(args, name, "FDEL name"))
         return;
-    if (!at_end(p)) {
-        con_puts("? FDEL name: one name only\n");
-        return;
-    }
     i = prog_find(name);
     if (i < 0) {
         con_puts("? FDEL: no program ");
