@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from . import params as P
 
-BRAKE_DAMPING = 1.0e5     # N s/m: an applied brake holds the quill (0.3 mm/s under its weight)
+BRAKE_DAMPING = 1.0e5     # N s/m, integrated implicitly by MuJoCo
+BRAKE_STIFFNESS = 1.0e6   # N/m about where the brake caught: 0.03 mm under the quill's weight
 
 
 class ServoBridge:
@@ -22,6 +23,7 @@ class ServoBridge:
         self.drives = drives
         self.q0 = arm.q()                        # the encoders count from here
         self.steps = 0
+        self._caught = [None] * len(drives)
         self._brake()
         self.tick = round(arm.dt * 3_840_000_000)
         self._publish()
@@ -29,15 +31,26 @@ class ServoBridge:
 
     def efforts(self) -> list:
         out = []
+        q = self.arm.q()
         for i, d in enumerate(self.drives):
             amp = self.io.amp[i]
-            out.append(d.joint_effort(self.io.dac_volts(i)) if amp & 1 else 0.0)
+            e = d.joint_effort(self.io.dac_volts(i)) if amp & 1 else 0.0
+            if d.kind == "slide" and self._caught[i] is not None:
+                e -= BRAKE_STIFFNESS * (q[i] - self._caught[i])      # the brake's grip
+            out.append(e)
         return out
 
     def _brake(self) -> None:
+        """The Z brake, applied whenever the amplifier byte does not release it:
+        it catches the quill where it is and holds it there."""
+        q = self.arm.q()
         for i, d in enumerate(self.drives):
             if d.kind == "slide":
                 braked = not self.io.amp[i] & 2
+                if braked and self._caught[i] is None:
+                    self._caught[i] = q[i]
+                elif not braked:
+                    self._caught[i] = None
                 self.arm.set_damping(i, BRAKE_DAMPING if braked else d.viscous)
 
     def _step(self) -> None:
@@ -66,5 +79,6 @@ class ServoBridge:
             "z_mm": round(1000 * q[2], 3),
             "tool_mm": [round(tool["x"], 3), round(tool["y"], 3), round(tool["z"], 3), round(tool["roll"], 3)],
             "gripper": "closed" if self.arm.gripper_closed else "open",
+            "homed": False,                          # ZERO-RETURN comes with motion
             "blocks_mm": self.arm.blocks_mm(),
         }

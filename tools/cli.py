@@ -38,8 +38,12 @@ def _machine(args):
     if args.servo_rom != "none":
         servo = load_servo(args.servo_rom or SERVO_ROM, verify_checksum=not args.no_checksum)
     nvram = None if args.nvram in ("", "none") else args.nvram
+    arm = None
+    if servo is not None and not getattr(args, "no_arm", False):
+        from sim.arm import Arm
+        arm = Arm()
     try:
-        return Machine(rom, nvram_path=nvram, symbols=symbols, servo_rom=servo)
+        return Machine(rom, nvram_path=nvram, symbols=symbols, servo_rom=servo, arm=arm)
     except NVRAMError as e:
         raise ROMError(str(e)) from None
 
@@ -55,6 +59,7 @@ def _report(machine, session, wall: float, done: bool) -> dict:
         "instructions": {c.name: c.instructions for c in machine.cpus},
         "idle": done,
         "faults": [str(f) for f in machine.faults],
+        **({"robot": machine.bridge.state()} if machine.bridge is not None else {}),
     }
 
 
@@ -206,6 +211,7 @@ def _machine_args(p):
     p.add_argument("--servo-rom", help="servo board EPROM image (raw 8 KB or Intel HEX); default: the "
                    "committed firmware/images/servo.rom; 'none' leaves the servo board out")
     p.add_argument("--no-checksum", action="store_true", help="boot an image whose checksum byte is wrong")
+    p.add_argument("--no-arm", action="store_true", help="leave the MuJoCo arm off the servo board")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the transcript")
 
 

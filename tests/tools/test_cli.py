@@ -35,6 +35,15 @@ def test_boot_script_json_shows_banner_and_error(hello):
     assert out["idle"] is True and out["faults"] == []
 
 
+def test_json_reports_the_arm_in_mujoco(hello):
+    out = json.loads(scara86("boot", "--script", hello, "--json", "--nvram", "none").stdout)
+    robot = out["robot"]
+    assert robot["joints_deg"] == [0.0, 0.0, 0.0] and robot["gripper"] == "open" and robot["homed"] is False
+    assert robot["tool_mm"][:2] == [850.0, 0.0]
+    assert abs(robot["z_mm"]) < 0.05                        # the brake holds the quill
+    assert len(robot["blocks_mm"]) == 9 and all(abs(b[2] - 15) < 0.5 for b in robot["blocks_mm"])
+
+
 def test_without_the_servo_board_the_firmware_says_so(hello):
     out = json.loads(scara86("boot", "--script", hello, "--json", "--nvram", "none",
                              "--servo-rom", "none").stdout)
