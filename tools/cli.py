@@ -2,6 +2,8 @@
 
     scara86 boot [--rom FILE] [--nvram FILE] [--script FILE] [--seconds S] [--json]
     scara86 demo [--json]
+    scara86 icode NAME [--nvram FILE]
+    scara86 asm85 SOURCE -o OUT.bin [--hex ...] [--lst ...] [--map ...]
     scara86 lint IMAGE
 """
 from __future__ import annotations
@@ -237,6 +239,9 @@ def main(argv=None) -> int:
     _machine_args(p)
     p.add_argument("--seconds", type=float, default=60.0)
     p.set_defaults(fn=cmd_demo)
+    p = sub.add_parser("asm85", help="the 8085 assembler (see python -m tools.asm85 --help)", add_help=False)
+    p.add_argument("rest", nargs=argparse.REMAINDER)
+    p.set_defaults(fn=lambda a: __import__("tools.asm85", fromlist=["main"]).main(a.rest))
     p = sub.add_parser("lint", help="report instructions an 8086 does not have")
     p.add_argument("image")
     p.add_argument("--no-checksum", action="store_true")
