@@ -6,8 +6,13 @@
 Source lines are `[label:] [mnemonic [operands]] [; comment]`, or
 `name EQU expr` / `name SET expr`.  Every 8085 mnemonic is known, the ten
 undocumented ones included (the opcode table is `emulator.cpu.i8085_ops`).
-Directives: ORG, EQU, SET, DB (numbers and 'strings'), DW, DS, END, and
-INCLUDE 'file' (relative to the including file).
+Directives: ORG, EQU, SET, DB (numbers and 'strings'), DW, DS, END,
+INCLUDE 'file' (relative to the including file), and macros:
+
+    NAME    MACRO   P1, P2      ; the body's P1, P2 (whole words) take the
+            ...                 ; arguments, and @@ becomes a number unique
+            ENDM                ; to each expansion (for local labels)
+            NAME    arg1, arg2
 Numbers: decimal, 0FFH / 0FFh hex, 1010B binary, 17O / 17Q octal, 'c'
 characters, `$` (this line's address).  Expressions: + - * / with the
 usual precedence, unary -, parentheses, HIGH x and LOW x.  Every error
@@ -300,10 +305,69 @@ def _match(ln: Line):
     raise ValueError(f"{ln.op} {','.join(ln.operands)}: operands do not fit ({forms})")
 
 
-def _read_lines(text, file, errors, include=(), depth=0):
+class _Macros:
+    def __init__(self):
+        self.defs = {}          # name -> (params, [(file, line number, text)])
+        self.count = 0
+
+
+def _expand(mac, ln, errors, out, include, depth):
+    params, body = mac.defs[ln.op]
+    args = ln.operands
+    if len(args) != len(params):
+        errors.append(f"{ln.file}:{ln.number}: error: {ln.op} takes {len(params)} argument(s), "
+                      f"got {len(args)}")
+        return
+    mac.count += 1
+    unique = str(mac.count)                 # this expansion's own, whatever nests inside
+    out.append(Line(ln.file, ln.number, ln.text, label=ln.label))
+    for file, number, text in body:
+        for p, a in zip(params, args):
+            text = re.sub(rf"\b{re.escape(p)}\b", a, text, flags=re.I)
+        text = text.replace("@@", unique)
+        inner = parse_line(file, number, text)
+        inner.text = f"{text}    ; from {ln.op} at line {ln.number}"
+        if inner.op in mac.defs:
+            if depth > 8:
+                errors.append(f"{file}:{number}: error: macros nested too deep")
+                continue
+            _expand(mac, inner, errors, out, include, depth + 1)
+        else:
+            out.append(inner)
+
+
+def _read_lines(text, file, errors, include=(), depth=0, mac=None):
+    mac = mac if mac is not None else _Macros()
     out = []
-    for i, t in enumerate(text.splitlines()):
+    lines = text.splitlines()
+    i = 0
+    while i < len(lines):
+        t = lines[i]
         ln = parse_line(file, i + 1, t)
+        if ln.op == "MACRO" or (ln.operands and ln.op and len(t.split()) > 1
+                                 and t.split()[1].upper() == "MACRO" and ln.label is None):
+            # `NAME MACRO params`: the name stands where a label would
+            parts = _strip_comment(t).split(None, 2)
+            name = parts[0].rstrip(":").upper()
+            params = [p.strip().upper() for p in (parts[2].split(",") if len(parts) > 2 else []) if p.strip()]
+            body = []
+            start = i + 1
+            i += 1
+            while i < len(lines) and (parse_line(file, i + 1, lines[i]).op != "ENDM"):
+                body.append((file, i + 1, lines[i]))
+                i += 1
+            if i == len(lines):
+                errors.append(f"{file}:{start}: error: MACRO {name} has no ENDM")
+                return out
+            mac.defs[name] = (params, body)
+            out.append(Line(file, start, t))
+            i += 1
+            continue
+        if ln.op in mac.defs:
+            _expand(mac, ln, errors, out, include, 0)
+            i += 1
+            continue
+        i += 1
         if ln.op == "INCLUDE":
             name = ln.operands[0].strip("'\"") if ln.operands else ""
             path = os.path.join(os.path.dirname(file), name)
@@ -311,15 +375,15 @@ def _read_lines(text, file, errors, include=(), depth=0):
                 if not os.path.exists(path):
                     path = os.path.join(d, name)
             if depth > 8:
-                errors.append(f"{file}:{i + 1}: error: INCLUDE nested too deep")
+                errors.append(f"{file}:{i}: error: INCLUDE nested too deep")
                 continue
             try:
                 inner = open(path, encoding="latin-1").read()
             except OSError as e:
-                errors.append(f"{file}:{i + 1}: error: cannot include {name!r}: {e.strerror}")
+                errors.append(f"{file}:{i}: error: cannot include {name!r}: {e.strerror}")
                 continue
-            out.append(Line(file, i + 1, ln.text))
-            out.extend(_read_lines(inner, path, errors, include, depth + 1))
+            out.append(Line(file, i, ln.text))
+            out.extend(_read_lines(inner, path, errors, include, depth + 1, mac))
             continue
         out.append(ln)
     return out

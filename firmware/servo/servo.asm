@@ -7,19 +7,21 @@
 ;     out = P + I - D + bias        (DAC least significant bits, +-2047)
 ;     P = Kp x e / 8      e = setpoint - count, clamped to +-255, Kp 0..127
 ;     D = Kd x v / 2      v = counts moved since the last tick, clamped to +-255, Kd 0..127
-;     I = integral / 256  integral += e x 2^(8-Ki) each tick while |e| < 128,
+;     I = integral / 256  integral += e x 2^(8-Ki) every 4th tick while |e| < 128,
 ;                         within +-127 x 256 (Ki 1..8; 0: no integral action)
 ; and writes the 12-bit DAC.  A following error beyond DP_FLIMIT switches
 ; every amplifier off, reports the axis in DP_FAULT and raises IRQ3.
 ; The doorbell (RST 6.5) answers the main board's commands.
 ; Layout of the dual-port RAM: docs/dpram.md.  Multiplies use a table of
 ; quarter squares (ab = Q(a+b) - Q(|a-b|), Q(n) = n*n/4), built at reset.
+; The axis update is a macro expanded once per axis, so every address in it
+; is a constant (direct LDA/STA/LHLD/SHLD instead of pointer arithmetic);
+; each axis updates its integral on every fourth tick, in turn.
 
         INCLUDE 'servo.inc'
 
 RAMAX   EQU     2800H           ; per axis, 16 bytes: +0 last count, +2 integral
-A16     EQU     2840H           ; 16 x the axis being updated
-SMASK   EQU     2841H           ; DP_SERVO, shifted right once per axis
+ITURN   EQU     2840H           ; the axis whose integral moves this tick
 EMAG    EQU     2842H           ; |e| clamped to 255
 ESGN    EQU     2843H           ; e's sign (80h: negative)
 VSGN    EQU     2844H           ; v's sign
@@ -91,331 +93,9 @@ SEED:   MOV     A,M                     ; low byte: latches
 IDLE:   HLT
         JMP     IDLE
 
-; RST 7.5: the servo loop, every 2 ms.
-TICK:   PUSH    PSW
-        PUSH    B
-        PUSH    D
-        PUSH    H
-        LHLD    DP_TICKS
-        INX     H
-        SHLD    DP_TICKS
-        LDA     DP_SERVO
-        STA     SMASK
-        XRA     A
-TLOOP:  STA     A16
-        CALL    AXIS
-        LDA     A16
-        ADI     16
-        CPI     NAXES * 16
-        JNZ     TLOOP
-TICKX:  POP     H
-        POP     D
-        POP     B
-        POP     PSW
-        EI
-        RET
-
-; One axis' update: the axis' servo I/O slot, its RAM and its dual-port
-; RAM block all sit at 16 x axis within their pages (A16).
-AXIS:   LDA     A16
-        MOV     L,A
-        MVI     H,HIGH SERVO_IO
-        MOV     E,M                     ; encoder low byte: latches the count
-        INR     L
-        MOV     D,M                     ; DE = the count now
-        MVI     H,HIGH RAMAX
-        DCR     L                       ; RAMAX + A16: the last count
-        MOV     A,E
-        SUB     M
+; MUL8 -- DE = A x B (unsigned), by quarter squares, inline.  Uses A, C, H, L.
+MUL8I   MACRO
         MOV     C,A
-        MOV     M,E
-        INR     L
-        MOV     A,D
-        SBB     M
-        MOV     B,A                     ; BC = v, the counts moved this tick
-        MOV     M,D
-        ; e = setpoint - count: 16 bits, so it survives the counter's wrap
-        MOV     A,L
-        ADI     LOW DP_AXIS + AX_SETPT - 1
-        MOV     L,A
-        MVI     H,HIGH DP_AXIS
-        MOV     A,M
-        SUB     E
-        MOV     E,A
-        INR     L
-        MOV     A,M
-        SBB     D
-        MOV     D,A                     ; DE = e
-        INR     L                       ; AX_ACTUAL += v, sign-extended to 32 bits
-        PUSH    D
-        MOV     A,B
-        RAL
-        SBB     A
-        MOV     D,A                     ; v's sign byte
-        MOV     A,M
-        ADD     C
-        MOV     M,A
-        INR     L
-        MOV     A,M
-        ADC     B
-        MOV     M,A
-        INR     L
-        MOV     A,M
-        ADC     D
-        MOV     M,A
-        INR     L
-        MOV     A,M
-        ADC     D
-        MOV     M,A
-        INR     L
-        POP     D
-        MOV     M,E                     ; AX_FERR = e
-        INR     L
-        MOV     M,D
-        INR     L                       ; HL = AX_KP
-        ; under closed-loop control?
-        LDA     SMASK
-        RAR
-        STA     SMASK
-        JNC     AXOFF
-        PUSH    B                       ; v, for the D term
-        ; |e| clamped to 255 (A), its sign (C); beyond DP_FLIMIT: a fault
-        MOV     A,D
-        ORA     A
-        JM      ENEG
-        JNZ     EBIG                    ; e >= 256
-        MOV     A,E
-        MVI     C,0
-        JMP     EOK
-ENEG:   INR     A
-        JNZ     EBIG                    ; e < -256
-        XRA     A
-        SUB     E
-        JZ      EBIG                    ; e = -256
-        MVI     C,80H
-        JMP     EOK
-EBIG:   MVI     C,0
-        MOV     A,D
-        ORA     A
-        JP      EB1
-        XRA     A
-        SUB     E
-        MOV     E,A
-        MVI     A,0
-        SBB     D
-        MOV     D,A                     ; DE = |e|
-        MVI     C,80H
-EB1:    PUSH    H
-        LHLD    DP_FLIMIT
-        MOV     A,L
-        SUB     E
-        MOV     A,H
-        SBB     D
-        POP     H
-        JC      AXFLT
-        MVI     A,255
-EOK:    STA     EMAG
-        MOV     B,A
-        MOV     A,C
-        STA     ESGN
-        ; P = Kp x |e| / 8
-        MOV     A,M                     ; Kp
-        INR     L
-        PUSH    H                       ; -> AX_KD
-        CALL    MUL8                    ; DE = Kp x |e|
-        XCHG
-        DB      ARHL, ARHL, ARHL
-        LDA     ESGN
-        ORA     A
-        CM      NEG16
-        SHLD    PTERM
-        POP     H                       ; AX_KD
-        POP     B                       ; v
-        ; D = Kd x |v| / 2, v clamped to +-255
-        MOV     A,B
-        ORA     A
-        JM      VNEG
-        MVI     A,0FFH
-        JNZ     VOK0                    ; v >= 256
-        MOV     A,C
-VOK0:   MVI     C,0
-        JMP     VOK
-VNEG:   INR     A
-        MVI     A,0FFH
-        JNZ     VOK1                    ; v < -256
-        XRA     A
-        SUB     C
-        JNZ     VOK1
-        MVI     A,0FFH
-VOK1:   MVI     C,80H
-VOK:    MOV     B,A
-        MOV     A,C
-        STA     VSGN
-        MOV     A,M                     ; Kd
-        INR     L
-        PUSH    H                       ; -> AX_KI
-        CALL    MUL8                    ; DE = Kd x |v|
-        XCHG
-        DB      ARHL
-        LDA     VSGN
-        ORA     A
-        JM      DNEG                    ; v < 0: -D is positive
-        CALL    NEG16
-DNEG:   XCHG
-        LHLD    PTERM
-        DAD     D
-        SHLD    PTERM                   ; P - D
-        POP     H                       ; AX_KI
-        PUSH    H
-        ; the integral, kept scaled by 2^(8 - Ki) so that I is its high byte:
-        ; += e << (8 - Ki) while |e| < 128 (no wind-up on big moves)
-        LDA     A16
-        ADI     2
-        MOV     L,A
-        MVI     H,HIGH RAMAX
-        MOV     E,M
-        INR     L
-        MOV     D,M                     ; DE = integral
-        LDA     EMAG
-        CPI     128
-        JNC     INOUP
-        MOV     C,A
-        MVI     B,0
-        LDA     ESGN
-        ORA     A
-        JP      IPOS
-        XRA     A
-        SUB     C
-        MOV     C,A
-        MVI     B,0FFH                  ; BC = e
-IPOS:   XTHL                            ; HL = AX_KI, the integral's address on the stack
-        MOV     A,M                     ; Ki
-        XTHL
-        ORA     A
-        JZ      INOUP                   ; Ki = 0: no integral action
-        PUSH    H
-        MOV     H,B
-        MOV     L,C
-ISCALE: CPI     8
-        JNC     ISDONE
-        DAD     H                       ; e << (8 - Ki)
-        INR     A
-        JMP     ISCALE
-ISDONE: DAD     D                       ; integral + scaled e
-        MOV     A,H                     ; within +-7F00h: I = +-127 DAC steps
-        ORA     A
-        JM      ICN
-        CPI     7FH
-        JC      ISTO
-        LXI     H,7F00H
-        JMP     ISTO
-ICN:    CPI     81H
-        JNC     ISTO
-        LXI     H,8100H
-ISTO:   XCHG                            ; DE = integral
-        POP     H
-        MOV     M,D
-        DCR     L
-        MOV     M,E
-INOUP:  POP     H                       ; AX_KI
-        MOV     A,M
-        ORA     A
-        MOV     A,D                     ; I = the integral's high byte, signed
-        JNZ     IHAVE
-        XRA     A
-IHAVE:  MOV     E,A
-        RAL
-        SBB     A
-        MOV     D,A                     ; DE = I
-        INR     L
-        MOV     A,M                     ; bias (AX_BIAS)
-        MOV     L,A
-        RAL
-        SBB     A
-        MOV     H,A
-        DAD     H
-        DAD     H                       ; bias x 4
-        DAD     D
-        XCHG
-        LHLD    PTERM
-        DAD     D                       ; HL = out = P - D + I + bias, DAC steps
-        ; within +-2047, then offset binary to the DAC
-        MOV     A,H
-        ORA     A
-        JM      OUTN
-        CPI     08H
-        JC      OUTOK
-        LXI     H,07FFH
-        JMP     OUTOK
-OUTN:   CPI     0F8H
-        JNC     OUTOK
-        LXI     H,0F801H
-OUTOK:  MOV     A,H
-        ADI     08H
-        ANI     0FH
-        MOV     D,A
-        MOV     E,L
-        LDA     A16
-        ADI     2
-        MOV     L,A
-        MVI     H,HIGH SERVO_IO
-        MOV     M,E                     ; DAC low
-        INR     L
-        MOV     M,D                     ; DAC high: converts
-        INR     L
-        INR     L
-        MVI     M,03H                   ; amplifier on, brake released
-        RET
-
-; Not under control: 0 V, amplifier off (the Z brake holds), integral cleared.
-AXOFF:  LDA     A16
-        ADI     2
-        MOV     L,A
-        MVI     H,HIGH SERVO_IO
-        MVI     M,00H
-        INR     L
-        MVI     M,08H                   ; 800h: 0 V
-        INR     L
-        INR     L
-        MVI     M,00H
-        MVI     H,HIGH RAMAX            ; the integral, at RAMAX + A16 + 2
-        MOV     A,L
-        SUI     3
-        MOV     L,A
-        XRA     A
-        MOV     M,A
-        INR     L
-        MOV     M,A
-        RET
-
-; A following-error fault: every amplifier off, the axis reported, IRQ3.
-AXFLT:  POP     B
-        CALL    AMPOFF
-        XRA     A
-        STA     DP_SERVO
-        STA     SMASK                   ; the other axes go off this tick too
-        LDA     A16
-        RRC
-        RRC
-        RRC
-        RRC
-        ADI     11H
-        STA     DP_FAULT
-        STA     SIO_IRQ_MAIN
-        RET
-
-; HL = -HL
-NEG16:  MOV     A,L
-        CMA
-        MOV     L,A
-        MOV     A,H
-        CMA
-        MOV     H,A
-        INX     H
-        RET
-
-; MUL8 -- DE = A x B (unsigned), by quarter squares.  Uses A, C, H, L.
-MUL8:   MOV     C,A
         ADD     B
         MOV     L,A
         MVI     A,HIGH QL
@@ -427,10 +107,10 @@ MUL8:   MOV     C,A
         MOV     D,M                     ; Q(a+b), high
         MOV     A,C
         SUB     B
-        JNC     MUL8P
+        JNC     MP@@
         CMA
         INR     A                       ; |a-b|
-MUL8P:  MOV     L,A
+MP@@:   MOV     L,A
         MVI     H,HIGH QL
         MOV     A,E
         SUB     M
@@ -439,6 +119,268 @@ MUL8P:  MOV     L,A
         MOV     A,D
         SBB     M
         MOV     D,A
+        ENDM
+
+; NEGHL -- HL = -HL, inline.
+NEGHL   MACRO
+        MOV     A,L
+        CMA
+        MOV     L,A
+        MOV     A,H
+        CMA
+        MOV     H,A
+        INX     H
+        ENDM
+
+; One axis' update.  N: the axis, M: its bit in DP_SERVO.
+AXIS    MACRO   N, M
+        LDA     SERVO_IO + 16 * N       ; encoder low byte: latches the count
+        MOV     E,A
+        LDA     SERVO_IO + 16 * N + 1
+        MOV     D,A                     ; DE = the count
+        LHLD    RAMAX + 16 * N          ; the count at the last tick
+        MOV     A,E
+        SUB     L
+        MOV     C,A
+        MOV     A,D
+        SBB     H
+        MOV     B,A                     ; BC = v, counts moved this tick
+        XCHG
+        SHLD    RAMAX + 16 * N
+        XCHG                            ; DE = the count
+        LHLD    DP_AXIS + 16 * N + AX_SETPT
+        MOV     A,L
+        SUB     E
+        MOV     L,A
+        MOV     A,H
+        SBB     D
+        MOV     H,A                     ; HL = e = setpoint - count (wraps with the counter)
+        SHLD    DP_AXIS + 16 * N + AX_FERR
+        XCHG                            ; DE = e
+        ; the position, 32 bits: += v
+        MOV     A,B
+        RAL
+        SBB     A
+        STA     VSGN                    ; v's sign byte (for the carry chain)
+        LHLD    DP_AXIS + 16 * N + AX_ACTUAL
+        DAD     B
+        SHLD    DP_AXIS + 16 * N + AX_ACTUAL
+        LHLD    DP_AXIS + 16 * N + AX_ACTUAL + 2
+        LDA     VSGN
+        ADC     L
+        MOV     L,A
+        LDA     VSGN
+        ADC     H
+        MOV     H,A
+        SHLD    DP_AXIS + 16 * N + AX_ACTUAL + 2
+        ; under closed-loop control?
+        LDA     DP_SERVO
+        ANI     M
+        JZ      OFF@@
+        PUSH    B                       ; v
+        ; |e| clamped to 255 (A), its sign (C); beyond DP_FLIMIT: a fault
+        MOV     A,D
+        ORA     A
+        JZ      EP@@
+        INR     A
+        JNZ     EB@@
+        MOV     A,E
+        ORA     A
+        JZ      EB@@                    ; e = -256
+        CMA
+        INR     A
+        MVI     C,80H
+        JMP     EK@@
+EP@@:   MOV     A,E
+        MVI     C,0
+        JMP     EK@@
+EB@@:   CALL    BIGE
+        JC      FL@@
+EK@@:   STA     EMAG
+        MOV     B,A
+        MOV     A,C
+        STA     ESGN
+        ; P = Kp x |e| / 8
+        LDA     DP_AXIS + 16 * N + AX_KP
+        MUL8I
+        XCHG
+        DB      ARHL, ARHL, ARHL
+        LDA     ESGN
+        ORA     A
+        JP      PP@@
+        NEGHL
+PP@@:   SHLD    PTERM
+        ; D = Kd x |v| / 2, v clamped to +-255
+        POP     B
+        MOV     A,B
+        ORA     A
+        JM      VN@@
+        MVI     A,0FFH
+        JNZ     VP@@                    ; v >= 256
+        MOV     A,C
+VP@@:   MVI     C,0
+        JMP     VK@@
+VN@@:   INR     A
+        MVI     A,0FFH
+        JNZ     VM@@                    ; v < -256
+        XRA     A
+        SUB     C
+        JNZ     VM@@
+        MVI     A,0FFH
+VM@@:   MVI     C,80H
+VK@@:   MOV     B,A
+        MOV     A,C
+        STA     VSGN
+        LDA     DP_AXIS + 16 * N + AX_KD
+        MUL8I
+        XCHG
+        DB      ARHL
+        LDA     VSGN
+        ORA     A
+        JM      DN@@                    ; v < 0: -D is positive
+        NEGHL
+DN@@:   XCHG
+        LHLD    PTERM
+        DAD     D
+        SHLD    PTERM                   ; P - D
+        ; the integral, every fourth tick: += e x 2^(8 - Ki) while |e| < 128
+        LDA     ITURN
+        CPI     N
+        JNZ     IN@@
+        LDA     EMAG
+        CPI     128
+        JNC     IN@@
+        MOV     L,A
+        MVI     H,0
+        LDA     ESGN
+        ORA     A
+        JP      IP@@
+        NEGHL
+IP@@:   LDA     DP_AXIS + 16 * N + AX_KI
+        ORA     A
+        JZ      IN@@
+IS@@:   CPI     8
+        JNC     ID@@
+        DAD     H
+        INR     A
+        JMP     IS@@
+ID@@:   XCHG
+        LHLD    RAMAX + 16 * N + 2
+        DAD     D
+        MOV     A,H                     ; within +-7F00h: I = +-127 DAC steps
+        ORA     A
+        JM      IC@@
+        CPI     7FH
+        JC      IT@@
+        LXI     H,7F00H
+        JMP     IT@@
+IC@@:   CPI     81H
+        JNC     IT@@
+        LXI     H,8100H
+IT@@:   SHLD    RAMAX + 16 * N + 2
+IN@@:   LDA     DP_AXIS + 16 * N + AX_KI
+        ORA     A
+        LDA     RAMAX + 16 * N + 3      ; I: the integral's high byte
+        JNZ     IH@@
+        XRA     A
+IH@@:   MOV     E,A
+        RAL
+        SBB     A
+        MOV     D,A                     ; DE = I
+        LDA     DP_AXIS + 16 * N + AX_BIAS
+        MOV     L,A
+        RAL
+        SBB     A
+        MOV     H,A
+        DAD     H
+        DAD     H                       ; 4 x bias
+        DAD     D
+        XCHG
+        LHLD    PTERM
+        DAD     D                       ; out = P - D + I + bias
+        MOV     A,H                     ; within +-2047
+        ORA     A
+        JM      ON@@
+        CPI     08H
+        JC      OK@@
+        LXI     H,07FFH
+        JMP     OK@@
+ON@@:   CPI     0F8H
+        JNC     OK@@
+        LXI     H,0F801H
+OK@@:   MOV     A,L
+        STA     SERVO_IO + 16 * N + 2   ; DAC low
+        MOV     A,H
+        ADI     08H                     ; offset binary
+        ANI     0FH
+        STA     SERVO_IO + 16 * N + 3   ; DAC high: converts
+        MVI     A,03H
+        STA     SERVO_IO + 16 * N + 5   ; amplifier on, brake released
+        JMP     NX@@
+FL@@:   POP     B
+        MVI     A,N
+        CALL    FAULT
+        JMP     NX@@
+OFF@@:  XRA     A                       ; not under control: 0 V, amplifier off
+        STA     SERVO_IO + 16 * N + 2
+        STA     SERVO_IO + 16 * N + 5
+        MVI     A,08H
+        STA     SERVO_IO + 16 * N + 3
+        LXI     H,0
+        SHLD    RAMAX + 16 * N + 2      ; the integral starts afresh
+NX@@:
+        ENDM
+
+; RST 7.5: the servo loop, every 2 ms.
+TICK:   PUSH    PSW
+        PUSH    B
+        PUSH    D
+        PUSH    H
+        LHLD    DP_TICKS
+        INX     H
+        SHLD    DP_TICKS
+        MOV     A,L
+        ANI     NAXES - 1
+        STA     ITURN
+        AXIS    0, 01H
+        AXIS    1, 02H
+        AXIS    2, 04H
+        AXIS    3, 08H
+TICKX:  POP     H
+        POP     D
+        POP     B
+        POP     PSW
+        EI
+        RET
+
+; |e| > 255 (DE = e): CY set if beyond DP_FLIMIT (a fault), else A = 255
+; and C = e's sign.
+BIGE:   MVI     C,0
+        MOV     A,D
+        ORA     A
+        JP      BG1
+        XRA     A
+        SUB     E
+        MOV     E,A
+        MVI     A,0
+        SBB     D
+        MOV     D,A                     ; DE = |e|
+        MVI     C,80H
+BG1:    LHLD    DP_FLIMIT
+        MOV     A,L
+        SUB     E
+        MOV     A,H
+        SBB     D                       ; CY: |e| > the limit
+        MVI     A,0FFH
+        RET
+
+; A following-error fault on axis A: every amplifier off, reported, IRQ3.
+FAULT:  ADI     11H
+        STA     DP_FAULT
+        STA     SIO_IRQ_MAIN
+        CALL    AMPOFF
+        XRA     A
+        STA     DP_SERVO                ; the axes after this one go off too
         RET
 
 ; The quarter squares Q(n) = n*n/4, n = 0..511: Q(n+1) = Q(n) + (n+1)/2.

@@ -80,7 +80,7 @@ def test_the_brake_holds_z_when_the_loop_is_open():
     r = Rig()
     r.setpoint(2, 4000)
     r.servo(0x04)
-    r.run(1.0)
+    r.run(2.0)
     z = r.q[2]
     assert z == pytest.approx(4000 / P.DRIVES[2].counts_per_unit, abs=2e-5)
     r.servo(0x00)                                         # amplifier off, brake on
@@ -117,8 +117,7 @@ def test_following_error_fault_stops_everything_and_raises_irq3():
 
 def test_servo_interrupt_timing_is_measured_and_deterministic():
     """The figure benchmarks/servo_isr.py prints: the same ROM and inputs
-    give the same T-states tick for tick (the worst case itself is in the
-    benchmark and the issue's note)."""
+    give the same T-states tick for tick."""
     runs = []
     for _ in range(2):
         r = Rig()
@@ -127,5 +126,13 @@ def test_servo_interrupt_timing_is_measured_and_deterministic():
         r.run(0.05)
         runs.append(isr_durations(r.m, 5, default_map()))
     assert runs[0] == runs[1] and all(d > 0 for d in runs[0])
-    # One axis in closed loop takes a quarter or so of the period.
-    assert max(runs[0]) < B.SERVO_TICK_COUNT
+
+
+def test_the_servo_interrupt_fits_its_period_with_every_axis_moving():
+    r = Rig()
+    for axis in range(4):
+        r.setpoint(axis, 800 * (1 if axis % 2 else -1))
+    r.servo(0x0F)
+    r.run(0.05)
+    durations = isr_durations(r.m, 20, default_map())
+    assert max(durations) < B.SERVO_TICK_COUNT, durations      # no tick is late

@@ -143,3 +143,37 @@ def test_mul16_t_states_match_the_hand_count(bc, de):
     # CALL 18; LXI 10; MVI 7; per bit: DAD 10, XCHG 4, DAD 10, XCHG 4, JNC 10 (no add)
     # or JNC 7 + DAD B 10 (add), DCR 4, JNZ 10 (7 the last time); RET 10.
     assert t == 18 + 10 + 7 + 16 * 52 + 7 * k - 3 + 10
+
+
+def test_macros_expand_with_arguments_and_local_labels():
+    r = assemble("""
+PUT     MACRO   ADDR, VAL
+        MVI     A,VAL
+        STA     ADDR
+L@@:    DCR     A
+        JNZ     L@@
+        ENDM
+TWICE   MACRO   X
+        PUT     X, 1
+        PUT     X + 1, 2
+        ENDM
+        ORG     0
+        TWICE   1000H
+        HLT
+""")
+    img = r.image()
+    assert img[:5] == bytes([0x3E, 1, 0x32, 0x00, 0x10])
+    assert img[9:14] == bytes([0x3E, 2, 0x32, 0x01, 0x10])
+    # each expansion has its own L@@, the nested ones included
+    jumps = [img[7] | img[8] << 8, img[16] | img[17] << 8]
+    assert jumps == [5, 14] and img[-1] == 0x76
+
+
+@pytest.mark.parametrize("src,message", [
+    ("M MACRO A\n NOP\n", "has no ENDM"),
+    ("M MACRO A, B\n NOP\n ENDM\n M 1", "takes 2 argument(s), got 1"),
+])
+def test_macro_errors(src, message):
+    with pytest.raises(AsmError) as e:
+        assemble(src, "m.asm")
+    assert message in str(e.value)
