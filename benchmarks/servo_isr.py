@@ -15,16 +15,12 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from emulator import board as B  # noqa: E402
-from tests.firmware.test_servo_loop import Rig  # noqa: E402
+from tests.firmware.test_servo_loop import every_axis_moving  # noqa: E402
 from tools.servotiming import default_map, isr_durations  # noqa: E402
 
 
 def main() -> int:
-    r = Rig()
-    for axis in range(4):
-        r.setpoint(axis, 800 * (1 if axis % 2 else -1))
-    r.servo(0x0F)
-    r.run(0.05)
+    r = every_axis_moving()
     d = isr_durations(r.m, 100, default_map())
     worst = max(d)
     print(f"servo tick ISR, 4 axes closed loop, 100 ticks: min {min(d)}, mean {sum(d) / len(d):.0f}, "

@@ -128,11 +128,18 @@ def test_servo_interrupt_timing_is_measured_and_deterministic():
     assert runs[0] == runs[1] and all(d > 0 for d in runs[0])
 
 
-def test_the_servo_interrupt_fits_its_period_with_every_axis_moving():
+def every_axis_moving():
+    """All four axes under control, each on its way to a new setpoint: the
+    servo interrupt's worst case (also benchmarks/servo_isr.py's)."""
     r = Rig()
     for axis in range(4):
         r.setpoint(axis, 800 * (1 if axis % 2 else -1))
     r.servo(0x0F)
     r.run(0.05)
+    return r
+
+
+def test_the_servo_interrupt_fits_its_period_with_every_axis_moving():
+    r = every_axis_moving()
     durations = isr_durations(r.m, 20, default_map())
     assert max(durations) < B.SERVO_TICK_COUNT, durations      # no tick is late
