@@ -145,6 +145,7 @@ DPRAM_AXIS = {
     "AX_KD": 9,                       # 1/2 DAC LSB per count per tick of speed (0..127)
     "AX_KI": 10,                      # integrator shift (0 = no integral action)
     "AX_BIAS": 11,                    # x 4 DAC LSB, signed: gravity and friction feed-forward
+    "AX_SWITCH": 12,                  # the axis' switches as the 8085 last read them (home, lower, upper)
     "AX_SIZE": 16,
 }
 CMD_PING = 0x01

@@ -15,7 +15,7 @@ AS86    := as86 -0
 LD86    := ld86 -0 -i -d -M
 LIBC    := /usr/lib/bcc/libc.a
 
-C_MODS   := main editor intercom exec runcom mcom10 mcom20 mlib conio servo
+C_MODS   := main editor intercom exec runcom mcom10 mcom20 mcom30 mlib conio servo
 ASM_MODS := crt0 io
 # crt0 must come first: its `entry _start` roots the link.
 OBJS := $(ASM_MODS:%=$(BUILD)/%.o) $(C_MODS:%=$(BUILD)/%.o) $(BUILD)/mlibtab.o

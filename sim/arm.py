@@ -11,6 +11,10 @@ from . import params as P
 from .model import mjcf
 
 AXES = ("J1", "J2", "Z", "J4")
+# Where the arm stands when the controller is switched on (J1, J2 rad, Z m,
+# J4 rad): anywhere, as far as the incremental encoders know; ZERO-RETURN
+# finds the zeros.
+POWER_ON_POSE = (math.radians(20), math.radians(-30), 0.030, math.radians(10))
 GRIP_OPEN = 0.0         # finger travel from the open stop (m)
 GRIP_CLOSED = 0.025     # commanded past the block: the fingers stop on it and squeeze
 

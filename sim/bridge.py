@@ -79,6 +79,6 @@ class ServoBridge:
             "z_mm": round(1000 * q[2], 3),
             "tool_mm": [round(tool["x"], 3), round(tool["y"], 3), round(tool["z"], 3), round(tool["roll"], 3)],
             "gripper": "closed" if self.arm.gripper_closed else "open",
-            "homed": False,                          # ZERO-RETURN comes with motion
+            "homed": False,                          # the firmware's, filled in by the CLI
             "blocks_mm": self.arm.blocks_mm(),
         }

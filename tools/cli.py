@@ -42,12 +42,19 @@ def _machine(args):
     nvram = None if args.nvram in ("", "none") else args.nvram
     arm = None
     if servo is not None and not getattr(args, "no_arm", False):
-        from sim.arm import Arm
-        arm = Arm()
+        from sim.arm import Arm, POWER_ON_POSE
+        arm = Arm(initial=POWER_ON_POSE)
     try:
         return Machine(rom, nvram_path=nvram, symbols=symbols, servo_rom=servo, arm=arm)
     except NVRAMError as e:
         raise ROMError(str(e)) from None
+
+
+def _robot(machine) -> dict:
+    state = machine.bridge.state()
+    if "_homed" in machine.main.symbols:
+        state["homed"] = machine.main.read_symbol("_homed", 2) != b"\0\0"
+    return state
 
 
 def _report(machine, session, wall: float, done: bool) -> dict:
@@ -61,7 +68,7 @@ def _report(machine, session, wall: float, done: bool) -> dict:
         "instructions": {c.name: c.instructions for c in machine.cpus},
         "idle": done,
         "faults": [str(f) for f in machine.faults],
-        **({"robot": machine.bridge.state()} if machine.bridge is not None else {}),
+        **({"robot": _robot(machine)} if machine.bridge is not None else {}),
     }
 
 

@@ -73,6 +73,13 @@ int prog_find(char *name);
 int prog_save(char *name, char *img, int bytes);
 void prog_delete(int i);
 
+/* MCOM-30 */
+void servo_init(void);
+void mcom_zero_return(char *args);
+void mcom_here(char *args);
+void mlib_fk(void);
+extern int homed;
+
 char *skip_spaces(char *s);
 int read_name(char **p, char *out);
 int at_end(char *s);

@@ -165,10 +165,10 @@ struct moncmd {
 static struct moncmd moncmds[] = {
     {"EDIT", mon_edit},          {"INITIAL", mcom_initial},
     {"SPEED", mcom_speed},       {"RUN", mcom_run},
-    {"HERE", needs_servo},       {"TEACH", needs_servo},
+    {"HERE", mcom_here},         {"TEACH", needs_servo},
     {"LDIR", mcom_ldir},         {"LSET", mcom_lset},
     {"LLIMIT", mon_llimit},      {"ULIMIT", mon_ulimit},
-    {"LDELETE", mcom_ldelete},   {"ZERO-RETURN", needs_servo},
+    {"LDELETE", mcom_ldelete},   {"ZERO-RETURN", mcom_zero_return},
     {"FDIR", mcom_fdir},         {"FDEL", mcom_fdel},
     {0, 0}
 };
@@ -210,6 +210,7 @@ void main()
     banner();
     store_open();
     servo_report();
+    servo_init();
     for (;;) {
         con_puts("> ");
         con_getline(line, LINE_MAX);

@@ -12,6 +12,7 @@
 #define PING_TIMEOUT 10          /* ticks: 100 ms */
 
 static unsigned ping_tick;       /* the servo board's tick count in its answer */
+int servo_ok;                    /* the servo board answered at power-on */
 
 /* PING: returns the 10 ms ticks the answer took, or -1 without one. */
 int servo_ping(token)
@@ -39,6 +40,7 @@ int token;
     if (dp_peek(DP_REPLY_DATA) != token)
         return -1;
     ping_tick = dp_peek(DP_REPLY_DATA + 1) | dp_peek(DP_REPLY_DATA + 2) << 8;
+    servo_ok = 1;
     return ticks[0] - t0;
 }
 

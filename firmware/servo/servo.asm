@@ -91,6 +91,15 @@ SEED:   MOV     A,M                     ; low byte: latches
         SIM
         EI
 IDLE:   HLT
+        ; after every interrupt: the switches, for the main board to see
+        LDA     SERVO_IO + 04H
+        STA     DP_AXIS + AX_SWITCH
+        LDA     SERVO_IO + 14H
+        STA     DP_AXIS + 16 + AX_SWITCH
+        LDA     SERVO_IO + 24H
+        STA     DP_AXIS + 32 + AX_SWITCH
+        LDA     SERVO_IO + 34H
+        STA     DP_AXIS + 48 + AX_SWITCH
         JMP     IDLE
 
 ; MUL8 -- DE = A x B (unsigned), by quarter squares, inline.  Uses A, C, H, L.

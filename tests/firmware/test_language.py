@@ -236,7 +236,9 @@ def test_monitor_location_and_limit_commands():
 
 def test_commands_that_need_the_servo_system_say_so():
     t, _ = run(["HERE P", "TEACH", "ZERO-RETURN", "EDIT T", "T PICK", "TS PICK", "Q"])
-    assert t.count("needs the servo system") == 3
+    assert "? HERE: the arm is not homed (ZERO-RETURN first)" in t
+    assert "? ZERO-RETURN: no servo board (it did not answer at power-on)" in t
+    assert t.count("needs the servo system") == 1          # TEACH
     assert "? T needs teach mode" in t and "? TS needs teach mode" in t
 
 

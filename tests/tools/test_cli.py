@@ -38,9 +38,10 @@ def test_boot_script_json_shows_banner_and_error(hello):
 def test_json_reports_the_arm_in_mujoco(hello):
     out = json.loads(scara86("boot", "--script", hello, "--json", "--nvram", "none").stdout)
     robot = out["robot"]
-    assert robot["joints_deg"] == [0.0, 0.0, 0.0] and robot["gripper"] == "open" and robot["homed"] is False
-    assert robot["tool_mm"][:2] == [850.0, 0.0]
-    assert abs(robot["z_mm"]) < 0.05                        # the brake holds the quill
+    # sim.arm.POWER_ON_POSE: J1 20, J2 -30, J4 10 deg, Z 30 mm; not homed yet.
+    assert [round(j) for j in robot["joints_deg"]] == [20, -30, 10]
+    assert robot["gripper"] == "open" and robot["homed"] is False
+    assert abs(robot["z_mm"] - 30) < 0.05                   # the brake holds the quill
     assert len(robot["blocks_mm"]) == 9 and all(abs(b[2] - 15) < 0.5 for b in robot["blocks_mm"])
 
 
