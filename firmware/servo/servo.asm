@@ -6,7 +6,7 @@
 ; put under closed-loop control (DP_SERVO), computes
 ;     out = P + I - D + bias        (DAC least significant bits, +-2047)
 ;     P = Kp x e / 8      e = setpoint - count, clamped to +-255, Kp 0..127
-;     D = Kd x v / 2      v = counts moved since the last tick, clamped to +-255, Kd 0..127
+;     D = Kd x de / 2     de = e - e at the last tick, clamped to +-255, Kd 0..127
 ;     I = integral / 256  integral += e x 2^(8-Ki) every 4th tick while |e| < 128,
 ;                         within +-127 x 256 (Ki 1..8; 0: no integral action)
 ; and writes the 12-bit DAC.  A following error beyond DP_FLIMIT switches
@@ -20,7 +20,7 @@
 
         INCLUDE 'servo.inc'
 
-RAMAX   EQU     2800H           ; per axis, 16 bytes: +0 last count, +2 integral
+RAMAX   EQU     2800H           ; per axis, 16 bytes: +0 last count, +2 integral, +4 last e
 ITURN   EQU     2840H           ; the axis whose integral moves this tick
 EMAG    EQU     2842H           ; |e| clamped to 255
 ESGN    EQU     2843H           ; e's sign (80h: negative)
@@ -219,8 +219,19 @@ EK@@:   STA     EMAG
         JP      PP@@
         NEGHL
 PP@@:   SHLD    PTERM
-        ; D = Kd x |v| / 2, v clamped to +-255
-        POP     B
+        ; D = Kd x |de| / 2: de = e - e at the last tick (so a setpoint moving
+        ; at a steady speed is followed without lag), clamped to +-255
+        POP     B                       ; (v: the position above has used it)
+        LHLD    RAMAX + 16 * N + 4      ; e at the last tick
+        XCHG
+        LHLD    DP_AXIS + 16 * N + AX_FERR
+        SHLD    RAMAX + 16 * N + 4      ; this tick's e, for the next
+        MOV     A,E
+        SUB     L
+        MOV     C,A
+        MOV     A,D
+        SBB     H
+        MOV     B,A                     ; BC = -de (the code below takes -Kd x BC / 2)
         MOV     A,B
         ORA     A
         JM      VN@@
@@ -337,6 +348,7 @@ OFF@@:  XRA     A                       ; not under control: 0 V, amplifier off
         STA     SERVO_IO + 16 * N + 3
         LXI     H,0
         SHLD    RAMAX + 16 * N + 2      ; the integral starts afresh
+        SHLD    RAMAX + 16 * N + 4      ; and so does e
 NX@@:
         ENDM
 

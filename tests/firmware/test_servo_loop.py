@@ -143,3 +143,24 @@ def test_the_servo_interrupt_fits_its_period_with_every_axis_moving():
     r = every_axis_moving()
     durations = isr_durations(r.m, 20, default_map())
     assert max(durations) < B.SERVO_TICK_COUNT, durations      # no tick is late
+
+
+@pytest.mark.parametrize("axis,per_tick,bound", [
+    (0, 133, 60),      # J1 at 60 deg/s: within 60 counts (0.05 deg)
+    (1, 107, 60),      # J2 at 60 deg/s
+    (2, 20, 60),       # Z at 50 mm/s: within 0.3 mm
+])
+def test_a_setpoint_moving_every_servo_tick_is_followed(axis, per_tick, bound):
+    """D acts on the error's change, so a steadily moving setpoint (as the
+    interpolated setpoints of a planned move are) is followed closely."""
+    r = Rig()
+    r.servo(1 << axis)
+    r.run(0.05)
+    sp, worst = 0, 0
+    for k in range(300):
+        sp += per_tick
+        r.setpoint(axis, sp)
+        r.run(0.002)
+        if k > 100:                                        # after the start's transient
+            worst = max(worst, abs(r.ferr(axis)))
+    assert worst < bound and r.dp[L["DP_FAULT"]] == 0
