@@ -64,6 +64,7 @@ void mcom_ldir(char *args);
 void mcom_lset(char *args);
 void mcom_limit(char *args, int upper);
 void mcom_ldelete(char *args);
+int loc_store(char *name, long *pose, char *cmd);
 void mcom_fdir(char *args);
 void mcom_fdel(char *args);
 void mcom_initial(char *args);

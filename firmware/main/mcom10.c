@@ -46,6 +46,33 @@ char *what;
     return 0;
 }
 
+/* Set location `name` (found, or given a free slot) to pose p (x, y, z in
+ * 0.01 mm, roll in 0.01 deg).  0, or -1 with the reason printed. */
+int loc_store(name, p, cmd)
+char *name;
+long *p;
+char *cmd;
+{
+    int i = loc_find(name), k;
+    if (i < 0) {
+        for (i = 0; i < NLOCS; i++)
+            if (!LOC(i)[0])
+                break;
+        if (i == NLOCS) {
+            con_puts("? ");
+            con_puts(cmd);
+            con_puts(": the location table is full (50)\n");
+            return -1;
+        }
+        mem_set(LOC(i), 0, LOC_SIZE);
+        mem_move(LOC(i), name, NAME_MAX + 1);
+    }
+    for (k = 0; k < 4; k++)
+        put32(LOC(i) + LOC_POSE + 4 * k, p[k]);
+    LOC(i)[LOC_FLAGS] |= 1;
+    return 0;
+}
+
 /* A command whose one argument is a name: 0, or -1 with the reason printed. */
 static int single_name(args, out, what)
 char *args;
@@ -181,23 +208,8 @@ char *args;
         con_puts("? LSET: the roll is -180..180 deg\n");
         return;
     }
-    i = loc_find(name);
-    if (i < 0) {
-        for (i = 0; i < NLOCS; i++)
-            if (!LOC(i)[0])
-                break;
-        if (i == NLOCS) {
-            con_puts("? LSET: the location table is full (50)\n");
-            return;
-        }
-        mem_set(LOC(i), 0, LOC_SIZE);
-        mem_move(LOC(i), name, NAME_MAX + 1);
-    }
-    put32(LOC(i) + LOC_POSE, v[0]);
-    put32(LOC(i) + LOC_POSE + 4, v[1]);
-    put32(LOC(i) + LOC_POSE + 8, v[2]);
-    put32(LOC(i) + LOC_POSE + 12, v[3]);
-    LOC(i)[LOC_FLAGS] |= 1;
+    if (loc_store(name, v, "LSET"))
+        return;
     con_puts(name);
     con_puts(" set\n");
 }

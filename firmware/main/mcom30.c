@@ -171,7 +171,7 @@ char *args;
 {
     char name[NAME_MAX + 1];
     char *p = skip_spaces(args);
-    int n = 0, i;
+    int n = 0;
     extern long kin_pose[], kin_joint[];
     if (!homed) {
         con_puts("? HERE: the arm is not homed (ZERO-RETURN first)\n");
@@ -186,21 +186,8 @@ char *args;
     }
     arm_joints(kin_joint);
     mlib_fk();
-    i = loc_find(name);
-    if (i < 0) {
-        for (i = 0; i < NLOCS; i++)
-            if (!LOC(i)[0])
-                break;
-        if (i == NLOCS) {
-            con_puts("? HERE: the location table is full (50)\n");
-            return;
-        }
-        mem_set(LOC(i), 0, LOC_SIZE);
-        mem_move(LOC(i), name, NAME_MAX + 1);
-    }
-    for (n = 0; n < 4; n++)
-        put32(LOC(i) + LOC_POSE + 4 * n, kin_pose[n]);
-    LOC(i)[LOC_FLAGS] |= 1;
+    if (loc_store(name, kin_pose, "HERE"))
+        return;
     con_puts(name);
     con_puts(" set from the arm\n");
 }
