@@ -30,6 +30,7 @@ export _dp_poke
 export _servo_ring
 export _isqrt32
 export _frac20
+export _mulfrac
 export _int_ignore
 export _trap_divide
 export _trap_step
@@ -323,6 +324,44 @@ fr_next:
 	jnz	fr_loop
 	mov	ax,si
 	mov	dx,di
+	pop	di
+	pop	si
+	pop	bp
+	ret
+
+! long mulfrac(long d, unsigned f): d x f / 65536 (truncated towards 0),
+! d signed.  Two MULs: the high word's product plus the low word's carry.
+_mulfrac:
+	push	bp
+	mov	bp,sp
+	push	si
+	push	di
+	mov	ax,4[bp]
+	mov	dx,6[bp]
+	mov	cx,8[bp]
+	xor	si,si
+	test	dx,dx
+	jns	mf_pos
+	not	ax			! |d|
+	not	dx
+	add	ax,#1
+	adc	dx,#0
+	inc	si
+mf_pos:
+	mov	bx,dx			! the high word
+	mul	cx			! DX:AX = low x f
+	mov	di,dx			! its bits 16-31
+	mov	ax,bx
+	mul	cx			! DX:AX = high x f
+	add	ax,di
+	adc	dx,#0			! (high x f) + (low x f) / 65536
+	test	si,si
+	jz	mf_out
+	not	ax
+	not	dx
+	add	ax,#1
+	adc	dx,#0
+mf_out:
 	pop	di
 	pop	si
 	pop	bp

@@ -315,3 +315,73 @@ void mlib_fk()
     kin_pose[2] = kin_joint[2];
     kin_pose[3] = (j12 + kin_joint[3] + (j12 + kin_joint[3] < 0 ? -50 : 50)) / 100;
 }
+
+/* ---- path planning: a synchronized trapezoidal joint move -------------
+ * Every joint starts and stops on the same ticks (10 ms): they share the
+ * move's length T and its acceleration time Ta, each scaled to its own
+ * distance, so all arrive together.  Ta is the longest any joint needs to
+ * reach its top speed; T the longest any needs at its top speed, plus Ta.
+ * The fraction of the move done at tick k (a 2^16 fraction):
+ *   k <= Ta:          k^2 / (2 Ta (T - Ta))
+ *   Ta <= k <= T-Ta:  (2k - Ta) / (2 (T - Ta))
+ *   k >= T - Ta:      1 - (T - k)^2 / (2 Ta (T - Ta))                     */
+int plan_T;                    /* the move's length, ticks */
+int plan_Ta;                   /* its acceleration (and deceleration) time */
+
+long mulfrac(/* long d, unsigned f */);   /* d x f / 65536, io.s */
+
+static long ceil_div(a, b)
+long a;
+long b;
+{
+    return (a + b - 1) / b;
+}
+
+/* d[]: counts to go per joint; vmax[], amax[]: counts per tick and per
+ * tick^2 (already scaled by SPEED).  0, or -1 if a limit is not positive. */
+int mlib_plan(d, vmax, amax, n)
+long *d;
+long *vmax;
+long *amax;
+int n;
+{
+    long ta = 1, t = 0, dist, ti;
+    int i;
+    for (i = 0; i < n; i++) {
+        if (vmax[i] <= 0 || amax[i] <= 0)
+            return -1;
+        dist = d[i] < 0 ? -d[i] : d[i];
+        if (dist && ceil_div(vmax[i], amax[i]) > ta)
+            ta = ceil_div(vmax[i], amax[i]);
+    }
+    for (i = 0; i < n; i++) {
+        dist = d[i] < 0 ? -d[i] : d[i];
+        ti = ceil_div(dist, vmax[i]) + ta;
+        if (dist && ti > t)
+            t = ti;
+    }
+    if (t < 2 * ta)
+        t = 2 * ta;
+    if (t > 30000L)
+        return -1;                               /* longer than 5 minutes: refused */
+    plan_T = (int)t;
+    plan_Ta = (int)ta;
+    return 0;
+}
+
+/* The fraction done at tick k, 0..65535; call only for k < plan_T (at
+ * plan_T the move is exactly done). */
+unsigned mlib_profile(k)
+int k;
+{
+    long t = plan_T, ta = plan_Ta, kk = k, den = 2 * ta * (t - ta);
+    unsigned long f;
+    if (kk <= ta)
+        f = frac20((unsigned long)(kk * kk), (unsigned long)den);
+    else if (kk <= t - ta)
+        f = frac20((unsigned long)(2 * kk - ta), (unsigned long)(2 * (t - ta)));
+    else
+        f = 0x100000L - frac20((unsigned long)((t - kk) * (t - kk)), (unsigned long)den);
+    f >>= 4;
+    return f > 65535L ? 65535 : (unsigned)f;
+}

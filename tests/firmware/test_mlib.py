@@ -109,3 +109,63 @@ def test_ik_takes_a_bounded_number_of_clocks(fw):
     clocks = fw.cycles
     print(f"\nMLIB-C inverse kinematics: {clocks} 8086 clocks ({clocks / 5000:.2f} ms at 5 MHz)")
     assert clocks < 5_000_000 // 100                                  # a 10 ms motion tick's budget
+
+
+# ---- path planning ----------------------------------------------------------
+
+def plan(fw, d, vmax, amax):
+    base = fw.syms.linear("_edit_buf")                       # scratch in the data segment
+    off = int(fw.syms.entries["_edit_buf"]["addr"].split(":")[1], 16)
+    data = b"".join((v & 0xFFFFFFFF).to_bytes(4, "little") for v in list(d) + list(vmax) + list(amax))
+    fw.cpu.uc.mem_write(base, data)
+    status = fw("_mlib_plan", off, off + 16, off + 32, 4) & 0xFFFF
+    T = int.from_bytes(fw.board.read_symbol("_plan_T", 2), "little")
+    Ta = int.from_bytes(fw.board.read_symbol("_plan_Ta", 2), "little")
+    return status, T, Ta
+
+
+def positions(fw, d, T):
+    out = []
+    for k in range(T + 1):
+        if k == T:
+            out.append(list(d))
+            continue
+        f = fw("_mlib_profile", k) & 0xFFFF
+        out.append([_signed32(fw("_mulfrac", di & 0xFFFF, (di >> 16) & 0xFFFF, f)) for di in d])
+    return out
+
+
+def _signed32(v):
+    v &= 0xFFFFFFFF
+    return v - (1 << 32) if v & 0x80000000 else v
+
+
+@pytest.mark.parametrize("d", [
+    (40000, -12000, 3000, 0),          # a long move: J1 leads
+    (-300, 250, 0, 100),               # a short one: triangle-ish
+    (0, 0, 20000, 0),                  # Z alone
+])
+def test_trapezoidal_moves_start_and_stop_together_within_limits(fw, d):
+    vmax, amax = (667, 533, 400, 333), (67, 53, 40, 33)
+    status, T, Ta = plan(fw, d, vmax, amax)
+    assert status == 0 and T >= 2 * Ta >= 2
+    pos = positions(fw, d, T)
+    for i in range(4):
+        track = [p[i] for p in pos]
+        assert track[0] == 0 and track[-1] == d[i]                    # from start to target
+        steps = [b - a for a, b in zip(track, track[1:])]
+        assert all(s * (1 if d[i] >= 0 else -1) >= 0 for s in steps)   # never backwards
+        assert max(abs(s) for s in steps) <= vmax[i] + 1               # speed limit
+        accel = [b - a for a, b in zip(steps, steps[1:])]
+        assert max(abs(a) for a in accel) <= amax[i] + 2              # acceleration limit
+        if d[i]:
+            moving = [k for k, s in enumerate(steps) if s]
+            assert moving[0] <= 1 and moving[-1] >= T - 2              # all joints the whole move
+    # the slowest joint sets the time: at top speed for most of it (a short
+    # move still takes the full acceleration and deceleration)
+    lead = max(range(4), key=lambda i: abs(d[i]) / vmax[i])
+    assert T <= max(2 * Ta, abs(d[lead]) / vmax[lead] + Ta + 2)
+
+
+def test_plan_refuses_bad_limits(fw):
+    assert plan(fw, (100, 0, 0, 0), (0, 1, 1, 1), (1, 1, 1, 1))[0] == 0xFFFF
