@@ -22,7 +22,7 @@ OBJS := $(ASM_MODS:%=$(BUILD)/%.o) $(C_MODS:%=$(BUILD)/%.o) $(BUILD)/mlibtab.o
 
 all: images/main.rom images/servo.rom
 
-$(BUILD)/board.h $(BUILD)/board.inc $(BUILD)/servo.inc: $(TOP)/emulator/board.py $(TOP)/tools/genheader.py
+$(BUILD)/board.h $(BUILD)/board.inc $(BUILD)/servo.inc: $(TOP)/emulator/board.py $(TOP)/tools/genheader.py $(TOP)/sim/params.py
 	mkdir -p $(BUILD)
 	cd $(TOP) && $(PY) -m tools.genheader firmware/$(BUILD)
 

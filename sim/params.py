@@ -88,3 +88,9 @@ BLOCK_MASS = 0.05
 FEEDER = (0.350, -0.450)   # m, x, y of the feeder's pick point (base frame)
 PALLET = (0.550, 0.150)    # m, the pallet's first cell
 PALLET_PITCH = 0.050
+
+# The servo gains tuned for this arm (docs/dpram.md, an axis' block): Kp,
+# Kd, Ki shift, bias x 4 DAC steps (Z: -41, about the quill's weight).  The
+# firmware writes them at power-on (tools/genheader.py puts them in
+# board.h); GAIN changes them.
+DEFAULT_GAINS = ((34, 93, 6, 0), (12, 32, 6, 0), (8, 16, 6, -41), (3, 8, 6, 0))

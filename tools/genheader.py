@@ -47,10 +47,13 @@ def servo_inc() -> str:
 
 
 def board_h() -> str:
+    from sim.params import DEFAULT_GAINS
     lines = [f"/* board.h: {HEADER} */", "#ifndef BOARD_H", "#define BOARD_H"]
     for name, value, doc in items():
         c = f"  /* {doc} */" if doc else ""
         lines.append(f"#define {name:<18} 0x{value:X}{c}")
+    rows = ", ".join("{" + ", ".join(str(v & 0xFF) for v in g) + "}" for g in DEFAULT_GAINS)
+    lines.append(f"#define DEFAULT_GAINS      {{{rows}}}  /* sim/params.py: Kp, Kd, Ki, bias per axis */")
     lines += ["#endif", ""]
     return "\n".join(lines)
 

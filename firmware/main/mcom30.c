@@ -13,10 +13,9 @@
 int homed;                     /* ZERO-RETURN done: joint zeros known */
 long home_count[NAXES];        /* each axis' encoder position at its home edge */
 
-/* Default gains for the arm (Kp, Kd, Ki shift, bias): docs/dpram.md. */
-static unsigned char default_gains[NAXES][4] = {
-    {34, 93, 6, 0}, {12, 32, 6, 0}, {8, 16, 6, 0xD7}, {3, 8, 6, 0}
-};
+/* Default gains for the arm (Kp, Kd, Ki shift, bias): docs/dpram.md;
+ * the numbers come from sim/params.py through board.h. */
+static unsigned char default_gains[NAXES][4] = DEFAULT_GAINS;
 /* Homing speeds, counts per 10 ms tick: 5 deg/s, 5 deg/s, 20 mm/s, 5 deg/s. */
 static int home_step[NAXES] = {55, 44, 40, 28};
 static char *axis_names[NAXES] = {"J1", "J2", "Z", "J4"};

@@ -15,7 +15,7 @@ def test_rebuild_is_byte_identical(tmp_path):
     (fw / "images").mkdir()
     # The firmware Makefile runs the generators from the project's top.
     top = tmp_path
-    for d in ("emulator", "tools"):
+    for d in ("emulator", "tools", "sim"):
         shutil.copytree(ROOT / d, top / d, ignore=shutil.ignore_patterns("__pycache__"))
     r = subprocess.run(["make", "-C", str(fw), f"PY={sys.executable}"], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr

@@ -16,8 +16,8 @@ from tools.servotiming import default_map, isr_durations
 L = B.DPRAM_LAYOUT
 A = B.DPRAM_AXIS
 SERVO_ROM = MAIN_ROM.with_name("servo.rom")
-# Gains for the arm of sim/params.py: Kp, Kd, Ki shift, bias (docs/dpram.md)
-GAINS = [(34, 93, 6, 0), (12, 32, 6, 0), (8, 16, 6, -41 & 0xFF), (3, 8, 6, 0)]
+# The gains tuned for the arm (sim/params.py): Kp, Kd, Ki shift, bias (docs/dpram.md)
+GAINS = [tuple(v & 0xFF for v in g) for g in P.DEFAULT_GAINS]
 
 
 class Rig:
