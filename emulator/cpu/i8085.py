@@ -387,9 +387,6 @@ class I8085:
         self.sid = 0
         self.sod = 0
 
-    def regs(self) -> dict:
-        return {r: getattr(self, r) for r in ("a", "f", "b", "c", "d", "e", "h", "l", "sp", "pc")}
-
     # --- memory helpers for the generated code ----------------------------
     def wr(self, addr, value, t):
         page = addr >> 8
@@ -599,14 +596,3 @@ class I8085:
             self._singles.pop(start, None)
         if self.wk[page] == 2:
             self.wk[page] = 0
-
-
-def disassemble(code: bytes, pc: int = 0) -> str:
-    op = OPS[code[0]]
-    text = op.mnemonic
-    if "d16" in text or "a16" in text:
-        v = code[1] | code[2] << 8
-        text = text.replace("d16", f"{v:04X}h").replace("a16", f"{v:04X}h")
-    elif "d8" in text or "p8" in text:
-        text = text.replace("d8", f"{code[1]:02X}h").replace("p8", f"{code[1]:02X}h")
-    return text
