@@ -1,6 +1,6 @@
 """How close the 8086 cycle model comes to silicon, per instruction class.
 
-Runs every SingleStepTests/8086 vector (shared/testdata/sst8086) through
+Runs every SingleStepTests/8086 vector (testdata/sst8086) through
 emulator.cpu.timing8086 and prints, per class and in total, how many
 vectors the model gets exact, within 2, within 5, and worse.
 
@@ -20,7 +20,7 @@ sys.path.insert(0, ROOT)
 from emulator.cpu import timing8086 as T  # noqa: E402
 from tests.emulator.cpu.test_timing8086 import model_clocks  # noqa: E402
 
-SHARED = os.environ.get("SCARA86_SHARED", os.path.join(os.path.dirname(ROOT), "shared"))
+TESTDATA = os.environ.get("SCARA86_TESTDATA", os.path.join(ROOT, "testdata"))
 
 CLASSES = [
     ("ALU / MOV / XCHG / LEA", lambda m: m in T.ALU or m in ("mov", "xchg", "lea", "test", "lds", "les", "nop",
@@ -44,7 +44,7 @@ def bucket(diff: int) -> str:
 
 
 def main() -> int:
-    vectors = json.load(gzip.open(os.path.join(SHARED, "testdata", "sst8086", "tests-50.json.gz")))
+    vectors = json.load(gzip.open(os.path.join(TESTDATA, "sst8086", "tests-50.json.gz")))
     per = collections.defaultdict(collections.Counter)
     total = collections.Counter()
     for tests in vectors.values():

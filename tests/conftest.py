@@ -9,15 +9,17 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-SHARED = Path(os.environ.get("SCARA86_SHARED", ROOT.parent / "shared"))
-SST = SHARED / "testdata" / "sst8086"
+# Test vectors carried in the repository (copied from the brief's
+# shared/testdata, licences beside them) so that a clone runs anywhere.
+TESTDATA = Path(os.environ.get("SCARA86_TESTDATA", ROOT / "testdata"))
+SST = TESTDATA / "sst8086"
 MAIN_ROM = ROOT / "firmware" / "images" / "main.rom"
 
 
 @pytest.fixture(scope="session")
 def sst_vectors():
     path = SST / "tests-50.json.gz"
-    assert path.exists(), f"the sst8086 vectors are missing: {path} (set SCARA86_SHARED)"
+    assert path.exists(), f"the sst8086 vectors are missing: {path} (set SCARA86_TESTDATA)"
     return json.load(gzip.open(path))
 
 

@@ -8,13 +8,13 @@ import z80
 
 from emulator.cpu.i8085 import I8085
 from emulator.cpu.i8085_ops import OPS
-from tests.conftest import SHARED
+from tests.conftest import TESTDATA
 
-TIMING_MD = SHARED / "testdata" / "i8085" / "timing.md"
+TIMING_MD = TESTDATA / "i8085" / "timing.md"
 
 
 def timing_table():
-    """opcode -> (not taken, taken) from shared/testdata/i8085/timing.md."""
+    """opcode -> (not taken, taken) from testdata/i8085/timing.md."""
     table = {}
     for line in TIMING_MD.read_text().splitlines():
         m = re.match(r"^\| ([0-9A-F]) \|(.*)\|$", line)
