@@ -136,9 +136,21 @@ DPRAM_LAYOUT = {
     "DP_SERVO": 0x090,                # bit n: axis n under closed-loop control (amplifier on)
     "DP_FAULT": 0x091,                # 0, or 10h x fault + axis + 1 (fault 1: following error)
     "DP_FLIMIT": 0x092,               # following-error limit, counts (16 bits)
+    # The setpoint ring (docs/dpram.md): the 8086 appends a segment every
+    # 10 ms from its timer interrupt, the 8085 interpolates it tick by tick.
+    "DP_RHEAD": 0x094,                # 8086: the next entry it will fill (0..RING_N-1)
+    "DP_RTAIL": 0x095,                # 8085: the next entry it will take
+    "DP_RBUSY": 0x096,                # 8085: 1 while a segment moves the setpoints
+    "DP_RING": 0x100,                 # RING_N entries of RING_ENTRY bytes (RING_LAYOUT)
+}
+RING_N = 8                            # a power of two: the indices wrap by masking
+RING_LAYOUT = {
+    "RE_STEP": 0,                     # 4 x signed 16: counts added to each axis' setpoint per 2 ms tick
+    "RE_TICKS": 8,                    # the segment's length in 2 ms ticks (1..255; 5 = 10 ms)
+    "RING_ENTRY": 16,
 }
 DPRAM_AXIS = {
-    "AX_SETPT": 0,                    # target encoder count (16 bits, wrapping)
+    "AX_SETPT": 0,                    # 8085: the setpoint, encoder counts (16 bits, wrapping): the ring's sum
     "AX_ACTUAL": 2,                   # position: the encoder extended to 32 bits
     "AX_FERR": 6,                     # the last following error, counts (signed 16)
     "AX_KP": 8,                       # 1/8 DAC LSB per count of error (0..127)
@@ -163,6 +175,7 @@ SERVO_CONSTANTS = {
 }
 FIRMWARE_CONSTANTS.update({k: v for k, v in DPRAM_LAYOUT.items()}, CMD_PING=CMD_PING, REPLY_DONE=REPLY_DONE)
 FIRMWARE_CONSTANTS.update(DPRAM_AXIS)
+FIRMWARE_CONSTANTS.update(RING_LAYOUT, RING_N=RING_N)
 
 
 def region(name: str, memory=MAIN_MEMORY) -> Region:

@@ -24,6 +24,7 @@ class ServoBridge:
         self.q0 = arm.q()                        # the encoders count from here
         self.steps = 0
         self._caught = [None] * len(drives)
+        self.observers = []                      # called with the bridge after every physics step
         self._brake()
         self.tick = round(arm.dt * 3_840_000_000)
         self._publish()
@@ -59,6 +60,8 @@ class ServoBridge:
         self.arm.step()
         self.steps += 1
         self._publish()
+        for watch in self.observers:
+            watch(self)
         self.clock.schedule(self.clock.now + self.tick, self._step)
 
     def _publish(self) -> None:

@@ -42,6 +42,9 @@ def servo_inc() -> str:
         lines.append(f"{k:<16} EQU {0x8000 + v:04X}H\t; dual-port RAM")
     for k, v in B.DPRAM_AXIS.items():
         lines.append(f"{k:<16} EQU 0{v:04X}H\t; offset in an axis' block")
+    for k, v in B.RING_LAYOUT.items():
+        lines.append(f"{k:<16} EQU 0{v:04X}H\t; offset in a setpoint ring entry")
+    lines.append(f"{'RING_N':<16} EQU 0{B.RING_N:04X}H\t; entries in the setpoint ring")
     lines.append("")
     return "\n".join(lines)
 

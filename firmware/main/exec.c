@@ -105,7 +105,7 @@ unsigned *out;
     return 0;
 }
 
-static int abort_key()
+int x_abort_key()
 {
     int c = con_poll();
     return c == ETX || c == ESC;
@@ -116,7 +116,7 @@ unsigned t;
 {
     unsigned start = ticks[0];
     while ((unsigned)(ticks[0] - start) < t) {
-        if (abort_key())
+        if (x_abort_key())
             return X_ABORT;
         irq_wait();
     }
@@ -142,7 +142,7 @@ int step;
     exec_line = 1;
     runcom_start();
     while (exec_line >= 1 && exec_line <= exec_lines) {
-        if (abort_key())
+        if (x_abort_key())
             return X_ABORT;
         if (step) {
             list_line(img, exec_line);

@@ -32,6 +32,7 @@ int x_fail(char *msg);
 int x_fail_name(char *msg, char *name);
 int x_wait_ticks(unsigned ticks);                /* DELAY: X_NEXT, or X_ABORT */
 int x_wait_return(void);                         /* PAUSE / step: X_NEXT, or X_ABORT */
+int x_abort_key(void);                           /* Ctrl-C or ESC typed */
 
 /* RUN-COM */
 int run_record(unsigned char *rec);

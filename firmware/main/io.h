@@ -14,6 +14,8 @@ int con_poll(void);
 
 int dp_peek(int offset);
 void dp_poke(int offset, int value);
+unsigned dp_peekw(int offset);
+void dp_pokew(int offset, unsigned value);
 void servo_ring(void);
 
 extern unsigned ticks[2];        /* 10 ms ticks since reset, low word first */

@@ -28,6 +28,9 @@ export _int_servo
 export _dp_peek
 export _dp_poke
 export _servo_ring
+import _servo_tick
+export _dp_peekw
+export _dp_pokew
 export _isqrt32
 export _frac20
 export _mulfrac
@@ -133,6 +136,17 @@ _int_tick:
 	mov	ds,ax
 	add	word ptr [_ticks],#1
 	adc	word ptr [_ticks+2],#0
+	push	bx			! servo_tick is C: it may use these
+	push	cx
+	push	dx
+	push	es
+	push	ds			! small-model C: ES = DS
+	pop	es
+	call	_servo_tick		! the setpoint segments on to the servo board
+	pop	es
+	pop	dx
+	pop	cx
+	pop	bx
 	mov	al,#0x20		! OCW2: non-specific EOI
 	out	PIC_CMD,al
 	pop	ds
@@ -203,6 +217,36 @@ _dp_poke:
 	mov	al,6[bp]
 	seg	es
 	mov	[bx],al
+	pop	es
+	pop	bp
+	ret
+
+! unsigned dp_peekw(int offset): a 16-bit word of the dual-port RAM, in one
+! access (so the other CPU cannot write between its bytes).
+_dp_peekw:
+	push	bp
+	mov	bp,sp
+	push	es
+	mov	ax,#DPRAM_SEG
+	mov	es,ax
+	mov	bx,4[bp]
+	seg	es
+	mov	ax,[bx]
+	pop	es
+	pop	bp
+	ret
+
+! void dp_pokew(int offset, unsigned value)
+_dp_pokew:
+	push	bp
+	mov	bp,sp
+	push	es
+	mov	ax,#DPRAM_SEG
+	mov	es,ax
+	mov	bx,4[bp]
+	mov	ax,6[bp]
+	seg	es
+	mov	[bx],ax
 	pop	es
 	pop	bp
 	ret

@@ -79,6 +79,7 @@ void servo_init(void);
 void mcom_zero_return(char *args);
 void mcom_here(char *args);
 void mlib_fk(void);
+void arm_joints(long *j);
 extern int homed;
 
 char *skip_spaces(char *s);

@@ -6,6 +6,8 @@
 #include "io.h"
 #include "conio.h"
 #include "lang.h"
+#include "servo.h"
+#include "exec.h"
 
 #define NAXES 4
 #define HOME_TIMEOUT 6000      /* ticks: 60 s per axis */
@@ -16,22 +18,14 @@ long home_count[NAXES];        /* each axis' encoder position at its home edge *
 /* Default gains for the arm (Kp, Kd, Ki shift, bias): docs/dpram.md;
  * the numbers come from sim/params.py through board.h. */
 static unsigned char default_gains[NAXES][4] = DEFAULT_GAINS;
-/* Homing speeds, counts per 10 ms tick: 5 deg/s, 5 deg/s, 20 mm/s, 5 deg/s. */
-static int home_step[NAXES] = {55, 44, 40, 28};
+/* Homing speeds, counts per 2 ms servo tick: 5 deg/s, 5 deg/s, 20 mm/s, 5 deg/s. */
+static int home_step[NAXES] = {11, 9, 8, 6};
 static char *axis_names[NAXES] = {"J1", "J2", "Z", "J4"};
 
 static int block(axis)
 int axis;
 {
     return DP_AXIS + AX_SIZE * axis;
-}
-
-static void set_setpoint(axis, count)
-int axis;
-unsigned count;
-{
-    dp_poke(block(axis) + AX_SETPT, count & 0xFF);
-    dp_poke(block(axis) + AX_SETPT + 1, count >> 8);
 }
 
 static long read_actual(b)
@@ -69,6 +63,12 @@ static void wait_tick()
         irq_wait();
 }
 
+static void wait_idle()
+{
+    while (!seg_idle())
+        irq_wait();
+}
+
 /* At power-on: the gains and the following-error limit. */
 void servo_init()
 {
@@ -80,22 +80,27 @@ void servo_init()
     dp_poke(DP_FLIMIT + 1, 4000 >> 8);
 }
 
-/* Drive one axis' setpoint by `step` counts a tick until its home switch
- * reads `want`; 0, or -1 on a timeout or a servo fault. */
-static int seek(axis, sp, step, want)
+/* Drive one axis by `step` counts a servo tick, through the setpoint ring,
+ * until its home switch reads `want`; then stop it (what is still queued
+ * is dropped).  0, or -1 on a timeout or a servo fault. */
+static int seek(axis, step, want)
 int axis;
-unsigned *sp;
 int step;
 int want;
 {
+    int steps[NAXES];
     int n = 0;
+    steps[0] = steps[1] = steps[2] = steps[3] = 0;
+    steps[axis] = step;
     while (home_made(axis) != want) {
-        if (dp_peek(DP_FAULT) || ++n > HOME_TIMEOUT)
+        if (dp_peek(DP_FAULT) || ++n > HOME_TIMEOUT) {
+            seg_flush();
             return -1;
-        *sp += step;
-        set_setpoint(axis, *sp);
-        wait_tick();
+        }
+        seg_push(steps, 5);
     }
+    seg_flush();
+    wait_idle();
     return 0;
 }
 
@@ -105,18 +110,19 @@ int want;
 static int home_axis(axis)
 int axis;
 {
-    unsigned sp = (unsigned)servo_actual(axis);
     int step = home_step[axis];
     int dir = axis == 2 ? -1 : 1;                /* Z: home is at the top, up is negative */
-    set_setpoint(axis, sp);
-    dp_poke(DP_SERVO, dp_peek(DP_SERVO) | (1 << axis));
-    if (home_made(axis) && seek(axis, &sp, -dir * step, 0))
+    int slow = step / 8 ? step / 8 : 1;
+    wait_idle();
+    dp_poke(DP_SERVO, dp_peek(DP_SERVO) | (1 << axis));   /* held where it stands */
+    wait_tick();
+    if (home_made(axis) && seek(axis, -dir * step, 0))
         return -1;                               /* first off the switch ... */
-    if (seek(axis, &sp, dir * step, 1))          /* ... onto it ... */
+    if (seek(axis, dir * step, 1))               /* ... onto it ... */
         return -1;
-    if (seek(axis, &sp, -dir * step, 0))         /* ... off again ... */
+    if (seek(axis, -dir * step, 0))              /* ... off again ... */
         return -1;
-    return seek(axis, &sp, dir * (step / 8), 1);  /* ... and slowly on */
+    return seek(axis, dir * slow, 1);            /* ... and slowly on */
 }
 
 void mcom_zero_return(args)
@@ -154,14 +160,539 @@ char *args;
     con_puts("ZERO-RETURN: all axes homed\n");
 }
 
-/* The arm's joints from the encoders: 0.0001 deg (J1, J2, J4), 0.01 mm (Z). */
+/* ---- joints and counts ------------------------------------------------
+ * Joint units: J1, J2, J4 in 0.0001 deg, Z in 0.01 mm (kin_joint's).
+ * Encoder counts per unit: J1 1111.1 per degree (4000 x 100 / 360), J2
+ * 888.9, Z 200 per mm, J4 555.6 (sim/params.py's drives).  Each axis'
+ * zero is its home edge, except Z's: the quill's home switch is made
+ * within 1 mm of the top (board.md), so that edge is Z = 1.00 mm. */
+#define Z_HOME 100L
+
+static long to_counts(axis, j)
+int axis;
+long j;
+{
+    switch (axis) {
+    case 0: return home_count[0] + (j + (j < 0 ? -4 : 4)) / 9;
+    case 1: return home_count[1] + (j * 4 + (j < 0 ? -22 : 22)) / 45;
+    case 2: return home_count[2] + (j - Z_HOME) * 2;
+    }
+    return home_count[3] + (j + (j < 0 ? -9 : 9)) / 18;
+}
+
+static long to_joint(axis, c)
+int axis;
+long c;
+{
+    c -= home_count[axis];
+    switch (axis) {
+    case 0: return c * 9;
+    case 1: return c * 45 / 4;
+    case 2: return c / 2 + Z_HOME;
+    }
+    return c * 18;
+}
+
+/* The arm's joints from the encoders, in joint units. */
 void arm_joints(j)
 long *j;
 {
-    j[0] = (servo_actual(0) - home_count[0]) * 9;              /* 1111.1 counts per degree */
-    j[1] = (servo_actual(1) - home_count[1]) * 45 / 4;         /* 888.9 */
-    j[2] = (servo_actual(2) - home_count[2]) / 2;              /* 200 counts per mm */
-    j[3] = (servo_actual(3) - home_count[3]) * 18;             /* 555.6 */
+    int a;
+    for (a = 0; a < NAXES; a++)
+        j[a] = to_joint(a, servo_actual(a));
+}
+
+/* ---- motion --------------------------------------------------------------
+ * A move is a path from where the setpoints stand to a target, a point on
+ * it for every fraction f (0..65536) of the way; the planner (MLIB-C's
+ * trapezoidal profile) gives f for every 10 ms tick, and each tick's
+ * point becomes one segment of the setpoint ring: a step per axis for the
+ * five servo ticks of it (the 8085 interpolates).  The steps are whole
+ * counts, so `sent` keeps where the queued setpoints will be, and each
+ * tick's step makes up what the last left over (never more than 4 counts
+ * behind); the move's last segment closes the rest. */
+#define F_ONE 65536L
+
+int mlib_ik();
+int mlib_plan();
+unsigned mlib_profile();
+extern int plan_T, plan_Ta;
+long mulfrac();
+unsigned long isqrt32();
+unsigned long frac20();
+void runcom_grip();
+#define INPOS_TICKS 100               /* 1 s to settle in position, at most */
+
+/* Top speeds, counts per 10 ms tick, and accelerations, per tick^2, at
+ * 100 % (J1 90 deg/s, J2 120 deg/s, Z 250 mm/s, J4 180 deg/s; top speed
+ * in 0.25 s); the straight line's: 300 mm/s, 1200 mm/s^2, in 0.01 mm. */
+static long vmax100[NAXES] = {1000, 1067, 500, 1000};
+static long amax100[NAXES] = {40, 43, 20, 40};
+static int inpos[NAXES] = {40, 40, 20, 40};   /* counts: "arrived" */
+#define LINE_V 300L
+#define LINE_A 12L
+/* READY: the quill up, the elbow bent 90 degrees, the wrist square. */
+static long ready_joint[NAXES] = {0L, 900000L, 0L, 0L};
+
+long sent[NAXES];                     /* where the queued setpoints arrive, counts */
+static long m_from[NAXES], m_to[NAXES];       /* a joint move's ends, counts */
+static long l_from[4], l_to[4];               /* a line's ends (pose units) */
+static int l_righty;
+static long l_j4;                             /* the wrist on the line, last tick */
+static char *m_what;                          /* the command, for messages */
+int motion_input;                             /* XMOVE: the input that stops the move (1..8), or 0 */
+int motion_stopped;                           /* the last move ended early (XMOVE's input) */
+
+#define VIA_MAX 8
+static long via_pose[VIA_MAX][4];
+int via_n;                                    /* VPNT points waiting for MOVEP */
+static long p_len[VIA_MAX + 1];               /* MOVEP: each leg's length (ticks x 1000 at top speed) */
+static long p_joint[VIA_MAX + 2][NAXES];      /* its corners, counts */
+static int p_legs;
+static long p_total;
+
+extern int prog_speed;
+extern long kin_pose[], kin_joint[];
+
+/* The monitor's SPEED x the program's, %. */
+static int speed_pct()
+{
+    int s = (int)((long)(unsigned char)store[ST_SPEED] * prog_speed / 100);
+    return s < 1 ? 1 : s;
+}
+
+/* Where the setpoints stand now (the ring idle), counts. */
+static void sync_sent()
+{
+    int a;
+    long act;
+    for (a = 0; a < NAXES; a++) {
+        act = servo_actual(a);
+        sent[a] = act + (int)(dp_peekw(DP_AXIS + AX_SIZE * a + AX_SETPT) - (unsigned)act);
+    }
+}
+
+/* One 10 ms segment towards `c`, or (last) the segment that lands on it. */
+static void emit(c, last)
+long *c;
+int last;
+{
+    int steps[NAXES], a, any = 0;
+    long d;
+    for (a = 0; a < NAXES; a++) {
+        d = c[a] - sent[a];
+        steps[a] = last ? (int)d : (int)(d / 5);
+        sent[a] += last ? d : 5L * steps[a];
+        any |= steps[a];
+    }
+    if (!last || any)
+        seg_push(steps, last ? 1 : 5);
+}
+
+static char *axis_name(a)
+int a;
+{
+    return axis_names[a];
+}
+
+/* The joints (joint units) within the soft limits?  0, or the message. */
+static char limit_msg[48];
+static char *limits_check(j)
+long *j;
+{
+    int a, n;
+    long v, lo, hi;
+    char *s;
+    for (a = 0; a < NAXES; a++) {
+        v = a == 2 ? j[a] : j[a] / 100;                        /* the store's 0.01 units */
+        lo = get32(ST(ST_LIMITS + 8 * a));
+        hi = get32(ST(ST_LIMITS + 8 * a + 4));
+        if (v < lo || v > hi) {
+            n = 0;
+            for (s = axis_name(a); *s; )
+                limit_msg[n++] = *s++;
+            for (s = v < lo ? " would be below its lower" : " would be above its upper"; *s; )
+                limit_msg[n++] = *s++;
+            for (s = " soft limit: "; *s; )
+                limit_msg[n++] = *s++;
+            limit_msg[n] = 0;
+            return limit_msg;
+        }
+    }
+    return 0;
+}
+
+/* J4 within -180..180 degrees, or near `near` (a line keeps it continuous). */
+static long wrap_j4(j, near)
+long j;
+long near;
+{
+    while (j - near > 1800000L)
+        j -= 3600000L;
+    while (j - near < -1800000L)
+        j += 3600000L;
+    return j;
+}
+
+/* A pose (location units) to joints: the elbow as given, or else the
+ * other; 0, or an error message. */
+static char *pose_joints(pose, righty, j, either)
+long *pose;
+int righty;
+long *j;
+int either;
+{
+    int k, try;
+    char *why = 0;
+    for (try = 0; try < (either ? 2 : 1); try++) {
+        for (k = 0; k < 4; k++)
+            kin_pose[k] = pose[k];
+        if (mlib_ik(try ? !righty : righty))
+            return "out of the arm's reach: ";
+        kin_joint[3] = wrap_j4(kin_joint[3], 0L);
+        why = limits_check(kin_joint);
+        if (!why) {
+            for (k = 0; k < NAXES; k++)
+                j[k] = kin_joint[k];
+            return 0;
+        }
+    }
+    return why;
+}
+
+/* The commanded joints (where the setpoints will stand), joint units. */
+static void sent_joints(j)
+long *j;
+{
+    int a;
+    for (a = 0; a < NAXES; a++)
+        j[a] = to_joint(a, sent[a]);
+}
+
+static int point_joint(f, c)
+long f;
+long *c;
+{
+    int a;
+    for (a = 0; a < NAXES; a++)
+        c[a] = f >= F_ONE ? m_to[a] : m_from[a] + mulfrac(m_to[a] - m_from[a], (unsigned)f);
+    return 0;
+}
+
+static int point_line(f, c)
+long f;
+long *c;
+{
+    int k;
+    for (k = 0; k < 4; k++)
+        kin_pose[k] = f >= F_ONE ? l_to[k] : l_from[k] + mulfrac(l_to[k] - l_from[k], (unsigned)f);
+    if (mlib_ik(l_righty))
+        return -1;
+    l_j4 = kin_joint[3] = wrap_j4(kin_joint[3], l_j4);
+    for (k = 0; k < NAXES; k++)
+        c[k] = to_counts(k, kin_joint[k]);
+    return 0;
+}
+
+static int point_path(f, c)
+long f;
+long *c;
+{
+    long s = f >= F_ONE ? p_total : mulfrac(p_total, (unsigned)f), g;
+    int leg = 0, a;
+    while (leg < p_legs - 1 && s > p_len[leg]) {
+        s -= p_len[leg];
+        leg++;
+    }
+    if (s >= p_len[leg]) {
+        for (a = 0; a < NAXES; a++)
+            c[a] = p_joint[leg + 1][a];
+        return 0;
+    }
+    g = (long)(frac20((unsigned long)s, (unsigned long)p_len[leg]) >> 4);   /* 0..65535 along the leg */
+    for (a = 0; a < NAXES; a++)
+        c[a] = p_joint[leg][a] + mulfrac(p_joint[leg + 1][a] - p_joint[leg][a], (unsigned)g);
+    return 0;
+}
+
+/* A fault on the servo board: which axis, and the arm is off now. */
+static int servo_fault()
+{
+    int f = dp_peek(DP_FAULT), n;
+    char *s;
+    if (!f)
+        return 0;
+    seg_flush();
+    homed = 0;
+    n = 0;
+    for (s = "servo fault: following error on "; *s; )
+        exec_errbuf[n++] = *s++;
+    for (s = axis_name((f & 15) - 1); *s; )
+        exec_errbuf[n++] = *s++;
+    for (s = "; amplifiers off (ZERO-RETURN to go on)"; *s; )
+        exec_errbuf[n++] = *s++;
+    exec_errbuf[n] = 0;
+    exec_error = exec_errbuf;
+    return 1;
+}
+
+/* Follow a planned path (plan_T, plan_Ta) through `point`; on Ctrl-C / ESC
+ * or XMOVE's input the arm slows down at the profile's deceleration and
+ * stops on the path.  X_NEXT, X_ABORT or X_ERROR. */
+static int follow(point)
+int (*point)();
+{
+    long c[NAXES], f = 0, df = 0, acc;
+    int k, a, r = X_NEXT, stopping = 0, settle;
+    acc = F_ONE / ((long)plan_Ta * (plan_T - plan_Ta)) + 1;
+    motion_stopped = 0;
+    for (k = 1; k <= plan_T; k++) {
+        if (servo_fault())
+            return X_ERROR;
+        if (!stopping && x_abort_key()) {
+            stopping = 1;
+            r = X_ABORT;
+        }
+        if (!stopping && motion_input && (inb(PPI_A) >> (motion_input - 1) & 1)) {
+            stopping = 1;
+            motion_stopped = 1;
+        }
+        if (stopping) {
+            df -= acc;
+            if (df <= 0)
+                break;
+            f += df;
+            if (f >= F_ONE)
+                f = F_ONE - 1;
+        } else if (k < plan_T) {
+            long g = mlib_profile(k);
+            df = g - f;
+            f = g;
+        } else
+            f = F_ONE;
+        if ((*point)(f, c)) {
+            seg_flush();
+            return x_fail_name("the path leaves the arm's reach: ", m_what);
+        }
+        emit(c, 0);
+    }
+    if (!stopping)
+        emit(c, 1);
+    wait_idle();
+    for (settle = 0; settle < INPOS_TICKS; settle++) {
+        if (servo_fault())
+            return X_ERROR;
+        for (a = 0; a < NAXES; a++) {
+            int e = (int)dp_peekw(DP_AXIS + AX_SIZE * a + AX_FERR);
+            if (e > inpos[a] || e < -inpos[a])
+                break;
+        }
+        if (a == NAXES)
+            break;
+        wait_tick();
+    }
+    return r;
+}
+
+/* Ready to move?  X_NEXT, or the error. */
+static int motion_start(what)
+char *what;
+{
+    m_what = what;
+    if (!homed)
+        return x_fail_name(what, ": the arm is not homed (ZERO-RETURN first)");
+    if (servo_fault())
+        return X_ERROR;
+    wait_idle();
+    sync_sent();
+    runcom_grip();
+    return X_NEXT;
+}
+
+/* A joint-interpolated move to the joints j (joint units). */
+static int joint_move(j)
+long *j;
+{
+    long d[NAXES], v[NAXES], acc[NAXES];
+    int a, s = speed_pct();
+    for (a = 0; a < NAXES; a++) {
+        m_from[a] = sent[a];
+        m_to[a] = to_counts(a, j[a]);
+        d[a] = m_to[a] - m_from[a];
+        v[a] = vmax100[a] * s / 100 + 1;
+        acc[a] = amax100[a] * s / 100 + 1;
+    }
+    if (mlib_plan(d, v, acc, NAXES))
+        return x_fail("the move would take longer than 5 minutes");
+    return follow(point_joint);
+}
+
+static int is_righty()
+{
+    return to_joint(1, sent[1]) >= 0;
+}
+
+/* MOVE loc */
+int motion_move(pose, name)
+long *pose;
+char *name;
+{
+    long j[NAXES];
+    char *why;
+    int r = motion_start(name);
+    if (r != X_NEXT)
+        return r;
+    why = pose_joints(pose, is_righty(), j, 1);
+    if (why)
+        return x_fail_name(why, name);
+    return joint_move(j);
+}
+
+/* MOVES loc, and XMOVE loc, n (input n stops it). */
+int motion_line(pose, name, input)
+long *pose;
+char *name;
+int input;
+{
+    long d[3], v[3], acc[3], dx, dy;
+    char *why;
+    int k, r = motion_start(name), s = speed_pct();
+    if (r != X_NEXT)
+        return r;
+    sent_joints(kin_joint);
+    mlib_fk();
+    l_righty = kin_joint[1] >= 0;
+    l_j4 = kin_joint[3];
+    for (k = 0; k < 4; k++) {
+        l_from[k] = kin_pose[k];
+        l_to[k] = pose[k];
+    }
+    /* the whole line checked before the arm moves: 32 points on it */
+    for (k = 1; k <= 32; k++) {
+        long f = k == 32 ? F_ONE : 2048L * k, c[NAXES];
+        if (point_line(f, c))
+            return x_fail_name("the straight line leaves the arm's reach: ", name);
+        why = limits_check(kin_joint);
+        if (why)
+            return x_fail_name(why, name);
+    }
+    l_j4 = to_joint(3, sent[3]);
+    dx = (l_to[0] - l_from[0]) / 4;                /* in 0.04 mm, so that the squares fit */
+    dy = (l_to[1] - l_from[1]) / 4;
+    if (dx < 0)
+        dx = -dx;
+    if (dy < 0)
+        dy = -dy;
+    d[0] = (long)isqrt32((unsigned long)dx * dx + (unsigned long)dy * dy) * 4;
+    d[1] = l_to[2] - l_from[2];
+    d[2] = (l_to[3] - l_from[3]) * 6;              /* 0.01 deg: 5.6 of J4's counts */
+    v[0] = LINE_V * s / 100 + 1;
+    acc[0] = LINE_A * s / 100 + 1;
+    v[1] = vmax100[2] * s / 200 + 1;
+    acc[1] = amax100[2] * s / 200 + 1;
+    v[2] = vmax100[3] * s / 100 + 1;
+    acc[2] = amax100[3] * s / 100 + 1;
+    if (mlib_plan(d, v, acc, 3))
+        return x_fail("the move would take longer than 5 minutes");
+    motion_input = input;
+    r = follow(point_line);
+    motion_input = 0;
+    return r;
+}
+
+/* VPNT loc: a via point for the next MOVEP. */
+int motion_via(pose, name)
+long *pose;
+char *name;
+{
+    int k;
+    if (via_n == VIA_MAX)
+        return x_fail("VPNT: more than 8 via points before MOVEP");
+    for (k = 0; k < 4; k++)
+        via_pose[via_n][k] = pose[k];
+    via_n++;
+    return X_NEXT;
+}
+
+/* MOVEP loc: through the via points without stopping, on to loc: a
+ * joint-space path through them, one profile over its whole length. */
+int motion_path(pose, name)
+long *pose;
+char *name;
+{
+    long j[NAXES], d, len, top, v, acc;
+    char *why;
+    int i, a, righty, r = motion_start(name), n = via_n, s = speed_pct();
+    via_n = 0;
+    if (r != X_NEXT)
+        return r;
+    righty = is_righty();
+    for (a = 0; a < NAXES; a++)
+        p_joint[0][a] = sent[a];
+    for (i = 0; i <= n; i++) {
+        why = pose_joints(i < n ? via_pose[i] : pose, righty, j, 0);
+        if (why)
+            return x_fail_name(why, i < n ? "a via point of MOVEP " : name);
+        top = 0;
+        for (a = 0; a < NAXES; a++) {
+            p_joint[i + 1][a] = to_counts(a, j[a]);
+            d = p_joint[i + 1][a] - p_joint[i][a];
+            if (d < 0)
+                d = -d;
+            len = d * 100 / vmax100[a];          /* ticks x 100 at top speed */
+            if (len > top)
+                top = len;
+        }
+        p_len[i] = top + 1;
+    }
+    p_legs = n + 1;
+    p_total = 0;
+    for (i = 0; i < p_legs; i++)
+        p_total += p_len[i];
+    v = 100L * s / 100 + 1;
+    acc = 4L * s / 100 + 1;
+    if (mlib_plan(&p_total, &v, &acc, 1))
+        return x_fail("the move would take longer than 5 minutes");
+    for (a = 0; a < NAXES; a++)
+        m_to[a] = p_joint[p_legs][a];
+    return follow(point_path);
+}
+
+/* UP d / DOWN d: the quill alone, d x 0.1 mm. */
+int motion_z(dz, name)
+long dz;
+char *name;
+{
+    long j[NAXES];
+    char *why;
+    int r = motion_start(name);
+    if (r != X_NEXT)
+        return r;
+    sent_joints(j);
+    j[2] += dz;
+    why = limits_check(j);
+    if (why)
+        return x_fail_name(why, name);
+    return joint_move(j);
+}
+
+/* READY: the quill up first, then the arm to the ready posture. */
+int motion_ready()
+{
+    long j[NAXES];
+    int r = motion_start("READY"), a;
+    if (r != X_NEXT)
+        return r;
+    sent_joints(j);
+    if (j[2] > 50) {
+        j[2] = 0;
+        r = joint_move(j);
+        if (r != X_NEXT)
+            return r;
+    }
+    for (a = 0; a < NAXES; a++)
+        j[a] = ready_joint[a];
+    return joint_move(j);
 }
 
 /* HERE loc: the arm's present pose into a location. */

@@ -1,7 +1,7 @@
 /* RUN-COM -- command execution (the paper's Table 1): one executor per
  * command of Table 2, named as the paper names them.  Each gets its record
- * (exec_rec) and tells EXEC what next (exec.h).  Motion comes with the
- * servo system; until then its executors stop the run with a message. */
+ * (exec_rec) and tells EXEC what next (exec.h).  The motion executors
+ * hand their target to MCOM-30, which plans the move. */
 #include "board.h"
 #include "io.h"
 #include "conio.h"
@@ -24,9 +24,12 @@ static int grip_pending = -1;         /* OPEN / CLOSE: at the next motion */
 
 void runcom_start()
 {
+    extern int via_n;
     for_sp = 0;
     gosub_sp = 0;
     prog_speed = 100;
+    via_n = 0;
+    grip_pending = -1;
 }
 
 static void set_var(i, v)
@@ -45,12 +48,6 @@ int idx;
         return x_fail("that label is on no line of the program");
     exec_target = line;
     return X_JUMP;
-}
-
-static int no_servo(what)
-char *what;
-{
-    return x_fail_name(what, " needs the servo system (not in this firmware yet)");
 }
 
 /* ---- program control ---- */
@@ -346,16 +343,113 @@ int cls_ser()
     return X_NEXT;
 }
 
-/* ---- motion: the servo system ---- */
-int mov_ser() { return no_servo("MOVE"); }
-int mvs_ser() { return no_servo("MOVES"); }
-int mvp_ser() { return no_servo("MOVEP"); }
-int mvt_ser() { return no_servo("XMOVE"); }
-int vpt_ser() { return no_servo("VPNT"); }
-int rdy_ser() { return no_servo("READY"); }
-int up_ser()  { return no_servo("UP"); }
-int dwn_ser() { return no_servo("DOWN"); }
-int get_ser() { return no_servo("GETP"); }
+/* OPEN / CLOSE: the valve moves as the next motion starts (MCOM-30). */
+void runcom_grip()
+{
+    if (grip_pending >= 0)
+        valve(grip_pending);
+    grip_pending = -1;
+}
+
+/* ---- motion (MCOM-30 plans it, the servo board moves it) ---- */
+int motion_move(long *pose, char *name);
+int motion_line(long *pose, char *name, int input);
+int motion_via(long *pose, char *name);
+int motion_path(long *pose, char *name);
+int motion_z(long dz, char *name);
+int motion_ready(void);
+extern int via_n;
+
+/* A location operand's pose, or -1 (with the error) if it has none. */
+static int loc_pose(i, pose)
+int i;
+long *pose;
+{
+    int k;
+    if (!loc_defined(i)) {
+        x_fail_name("location not set: ", LOC(i));
+        return -1;
+    }
+    for (k = 0; k < 4; k++)
+        pose[k] = get32(LOC(i) + LOC_POSE + 4 * k);
+    return 0;
+}
+
+int mov_ser()
+{
+    long pose[4];
+    if (loc_pose(REC[3], pose))
+        return X_ERROR;
+    return motion_move(pose, LOC(REC[3]));
+}
+
+int mvs_ser()
+{
+    long pose[4];
+    if (loc_pose(REC[3], pose))
+        return X_ERROR;
+    return motion_line(pose, LOC(REC[3]), 0);
+}
+
+int mvt_ser()
+{
+    long pose[4];
+    unsigned n;
+    if (loc_pose(REC[3], pose) || x_val(REC + 4, &n))
+        return X_ERROR;
+    if (n < 1 || n > 8)
+        return x_fail("XMOVE: external inputs are 1..8");
+    return motion_line(pose, LOC(REC[3]), (int)n);
+}
+
+int vpt_ser()
+{
+    long pose[4];
+    if (loc_pose(REC[3], pose))
+        return X_ERROR;
+    return motion_via(pose, LOC(REC[3]));
+}
+
+int mvp_ser()
+{
+    long pose[4];
+    if (loc_pose(REC[3], pose))
+        return X_ERROR;
+    return motion_path(pose, LOC(REC[3]));
+}
+
+int rdy_ser()
+{
+    return motion_ready();
+}
+
+static int z_move(sign, what)
+int sign;
+char *what;
+{
+    unsigned d;
+    if (x_val(REC + 3, &d))
+        return X_ERROR;
+    return motion_z(sign * 10L * d, what);        /* 0.1 mm -> 0.01 mm */
+}
+
+int up_ser()  { return z_move(-1, "UP"); }
+int dwn_ser() { return z_move(1, "DOWN"); }
+
+/* GETP loc: where the arm is, from its encoders. */
+int get_ser()
+{
+    extern long kin_pose[], kin_joint[];
+    int k;
+    if (!homed)
+        return x_fail("GETP: the arm is not homed (ZERO-RETURN first)");
+    arm_joints(kin_joint);
+    mlib_fk();
+    for (k = 0; k < 4; k++)
+        put32(LOC(REC[3]) + LOC_POSE + 4 * k, kin_pose[k]);
+    LOC(REC[3])[LOC_FLAGS] |= 1;
+    return X_NEXT;
+}
 
 /* The executors by token (Table 2). */
 struct executor {

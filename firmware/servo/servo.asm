@@ -1,30 +1,42 @@
 ; servo.asm -- the servo board's EPROM (8085A), assembled by tools/asm85.py.
 ;
-; Every 2 ms the 8155 timer raises RST 7.5 and TICK runs the servo loop:
-; for each of J1, J2, Z and J4 it reads the encoder (extending the 16-bit
-; counter to 32 bits in dual-port RAM), and, for an axis the main board has
-; put under closed-loop control (DP_SERVO), computes
-;     out = P + I - D + bias        (DAC least significant bits, +-2047)
+; Every 2 ms the 8155 timer raises RST 7.5 and TICK runs the servo loop.
+; First the setpoints: the main board appends 10 ms segments to a ring in
+; dual-port RAM (DP_RING: a step per axis and a length in ticks); TICK
+; takes the next one when the last is done and adds each axis' step to
+; its setpoint on every tick of it, so the setpoints move every 2 ms.
+; Then for each of J1, J2, Z and J4 under closed-loop control (DP_SERVO):
+;     out = P - D + O               (DAC least significant bits, +-2047)
 ;     P = Kp x e / 8      e = setpoint - count, clamped to +-255, Kp 0..127
 ;     D = Kd x de / 2     de = e - e at the last tick, clamped to +-255, Kd 0..127
-;     I = integral / 256  integral += e x 2^(8-Ki) every 4th tick while |e| < 128,
-;                         within +-127 x 256 (Ki 1..8; 0: no integral action)
-; and writes the 12-bit DAC.  A following error beyond DP_FLIMIT switches
+;     O = I + 4 x bias    computed by the foreground (below)
+; and the 12-bit DAC is written.  An axis off the loop gets 0 V, its
+; amplifier off, and its setpoint follows the count (so that switching it on
+; holds it where it stands).  A following error beyond DP_FLIMIT switches
 ; every amplifier off, reports the axis in DP_FAULT and raises IRQ3.
+; What need not be done inside the tick runs in the foreground after it:
+; the 32-bit positions, the integrals (I = integral / 256, integral +=
+; e x 2^(8-Ki) while |e| < 128, within +-127 x 256; Ki 1..8, 0: none; one
+; axis per tick, in turn) and the switches for the main board.
 ; The doorbell (RST 6.5) answers the main board's commands.
 ; Layout of the dual-port RAM: docs/dpram.md.  Multiplies use a table of
 ; quarter squares (ab = Q(a+b) - Q(|a-b|), Q(n) = n*n/4), built at reset.
-; The axis update is a macro expanded once per axis, so every address in it
-; is a constant (direct LDA/STA/LHLD/SHLD instead of pointer arithmetic);
-; each axis updates its integral on every fourth tick, in turn.
+; The per-axis code is a macro expanded once per axis, so every address in
+; it is a constant (direct LDA/STA/LHLD/SHLD instead of pointer arithmetic).
 
         INCLUDE 'servo.inc'
 
-RAMAX   EQU     2800H           ; per axis, 16 bytes: +0 last count, +2 integral, +4 last e
-ITURN   EQU     2840H           ; the axis whose integral moves this tick
-EMAG    EQU     2842H           ; |e| clamped to 255
+RAMAX   EQU     2800H           ; per axis, 16 bytes, below
+R_COUNT EQU     0               ;  the count at the last tick (TICK)
+R_INTEG EQU     2               ;  the integral (foreground)
+R_LASTE EQU     4               ;  e at the last tick (TICK)
+R_OFFS  EQU     6               ;  O = I + 4 x bias (foreground)
+R_STEP  EQU     8               ;  this segment's step (TICK)
+R_POSC  EQU     10              ;  the count the 32-bit position was last brought up to (foreground)
+RLEFT   EQU     2840H           ; ticks left in the segment
+TICKED  EQU     2841H           ; set by TICK, cleared by the foreground
 ESGN    EQU     2843H           ; e's sign (80h: negative)
-VSGN    EQU     2844H           ; v's sign
+VSGN    EQU     2844H           ; de's sign
 PTERM   EQU     2846H           ; P - D, signed
 STACK   EQU     2C00H           ; grows down from here
 QL      EQU     2C00H           ; Q(n) low bytes, n = 0..511 (two pages)
@@ -32,6 +44,91 @@ QH      EQU     2E00H           ; Q(n) high bytes
 NAXES   EQU     4
 FLIMIT0 EQU     4000            ; the default following-error limit, counts
 ARHL    EQU     10H             ; the undocumented 8085 ARHL: HL >>= 1, arithmetic
+
+; The foreground's share of one axis, after each tick.  N: the axis, M:
+; its bit in DP_SERVO; B: the axis whose turn it is for the integral.
+BACK    MACRO   N, M
+        ; the position, 32 bits: += the counts moved since the last time
+        LHLD    RAMAX + 16 * N + R_POSC
+        XCHG
+        LHLD    RAMAX + 16 * N + R_COUNT
+        SHLD    RAMAX + 16 * N + R_POSC
+        MOV     A,L
+        SUB     E
+        MOV     E,A
+        MOV     A,H
+        SBB     D
+        MOV     D,A                     ; DE = v
+        RAL
+        SBB     A
+        MOV     C,A                     ; v's sign byte, for the carry chain
+        LHLD    DP_AXIS + 16 * N + AX_ACTUAL
+        DAD     D
+        SHLD    DP_AXIS + 16 * N + AX_ACTUAL
+        LHLD    DP_AXIS + 16 * N + AX_ACTUAL + 2
+        MOV     A,C
+        ADC     L
+        MOV     L,A
+        MOV     A,C
+        ADC     H
+        MOV     H,A
+        SHLD    DP_AXIS + 16 * N + AX_ACTUAL + 2
+        ; the integral and O, on this axis' turn
+        MOV     A,B
+        CPI     N
+        JNZ     BX@@
+        LXI     H,0                     ; off the loop, or no integral action:
+        LDA     DP_SERVO                ; the integral starts afresh
+        ANI     M
+        JZ      BI@@
+        LDA     DP_AXIS + 16 * N + AX_KI
+        ORA     A
+        JZ      BI@@
+        LHLD    DP_AXIS + 16 * N + AX_FERR
+        MOV     C,A                     ; C = Ki
+        MOV     A,L                     ; only while |e| < 128: H is the sign of L
+        RAL
+        SBB     A
+        CMP     H
+        JNZ     BS@@
+        MOV     A,C
+BL@@:   CPI     8                       ; e x 2^(8 - Ki)
+        JNC     BD@@
+        DAD     H
+        INR     A
+        JMP     BL@@
+BD@@:   XCHG
+        LHLD    RAMAX + 16 * N + R_INTEG
+        DAD     D
+        MOV     A,H                     ; within +-7F00h: I = +-127 DAC steps
+        ORA     A
+        JM      BC@@
+        CPI     7FH
+        JC      BI@@
+        LXI     H,7F00H
+        JMP     BI@@
+BC@@:   CPI     81H
+        JNC     BI@@
+        LXI     H,8100H
+        JMP     BI@@
+BS@@:   LHLD    RAMAX + 16 * N + R_INTEG
+BI@@:   SHLD    RAMAX + 16 * N + R_INTEG
+        MOV     E,H                     ; I: the integral's high byte
+        MOV     A,H
+        RAL
+        SBB     A
+        MOV     D,A                     ; DE = I
+        LDA     DP_AXIS + 16 * N + AX_BIAS
+        MOV     L,A
+        RAL
+        SBB     A
+        MOV     H,A
+        DAD     H
+        DAD     H                       ; 4 x bias
+        DAD     D
+        SHLD    RAMAX + 16 * N + R_OFFS
+BX@@:
+        ENDM
 
         ORG     0000H                   ; RESET
         JMP     START
@@ -61,9 +158,20 @@ START:  LXI     SP,STACK
         STA     DP_FAULT
         LXI     H,FLIMIT0
         SHLD    DP_FLIMIT
-        ; The counts now are where the arm stands: no jump on the first tick.
+        STA     DP_RTAIL                ; the ring is empty
+        STA     DP_RHEAD
+        STA     DP_RBUSY
+        ; This firmware's RAM from zero, then the 32-bit positions start at the
+        ; counts where the arm stands (no jump on the first tick).
+        LXI     H,RAMAX
+        MVI     C,50H
+        XRA     A
+CLR:    MOV     M,A
+        INX     H
+        DCR     C
+        JNZ     CLR
         LXI     H,SERVO_IO
-        LXI     D,RAMAX
+        LXI     D,RAMAX + R_POSC
         MVI     C,NAXES
 SEED:   MOV     A,M                     ; low byte: latches
         STAX    D
@@ -79,6 +187,14 @@ SEED:   MOV     A,M                     ; low byte: latches
         MOV     E,A
         DCR     C
         JNZ     SEED
+        LHLD    RAMAX + R_POSC          ; and the position registers too
+        SHLD    DP_AXIS + AX_ACTUAL
+        LHLD    RAMAX + 16 + R_POSC
+        SHLD    DP_AXIS + 16 + AX_ACTUAL
+        LHLD    RAMAX + 32 + R_POSC
+        SHLD    DP_AXIS + 32 + AX_ACTUAL
+        LHLD    RAMAX + 48 + R_POSC
+        SHLD    DP_AXIS + 48 + AX_ACTUAL
         ; 8155 timer: 6144 counts, continuous pulses (M2 M1 = 11), then start it.
         MVI     A,LOW SERVO_TICK_COUNT
         OUT     S55_TLO
@@ -91,7 +207,12 @@ SEED:   MOV     A,M                     ; low byte: latches
         SIM
         EI
 IDLE:   HLT
-        ; after every interrupt: the switches, for the main board to see
+        LDA     TICKED                  ; woken by a tick (not the doorbell)?
+        ORA     A
+        JZ      IDLE
+        XRA     A
+        STA     TICKED
+        ; the switches, for the main board to see
         LDA     SERVO_IO + 04H
         STA     DP_AXIS + AX_SWITCH
         LDA     SERVO_IO + 14H
@@ -100,6 +221,13 @@ IDLE:   HLT
         STA     DP_AXIS + 32 + AX_SWITCH
         LDA     SERVO_IO + 34H
         STA     DP_AXIS + 48 + AX_SWITCH
+        LDA     DP_TICKS
+        ANI     NAXES - 1
+        MOV     B,A                     ; the axis whose integral moves now
+        BACK    0, 01H
+        BACK    1, 02H
+        BACK    2, 04H
+        BACK    3, 08H
         JMP     IDLE
 
 ; MUL8 -- DE = A x B (unsigned), by quarter squares, inline.  Uses A, C, H, L.
@@ -141,23 +269,25 @@ NEGHL   MACRO
         INX     H
         ENDM
 
-; One axis' update.  N: the axis, M: its bit in DP_SERVO.
+; One axis' update in the tick.  N: the axis, M: its bit in DP_SERVO.
 AXIS    MACRO   N, M
         LDA     SERVO_IO + 16 * N       ; encoder low byte: latches the count
         MOV     E,A
         LDA     SERVO_IO + 16 * N + 1
         MOV     D,A                     ; DE = the count
-        LHLD    RAMAX + 16 * N          ; the count at the last tick
-        MOV     A,E
-        SUB     L
-        MOV     C,A
-        MOV     A,D
-        SBB     H
-        MOV     B,A                     ; BC = v, counts moved this tick
         XCHG
-        SHLD    RAMAX + 16 * N
-        XCHG                            ; DE = the count
+        SHLD    RAMAX + 16 * N + R_COUNT
+        XCHG
+        ; under closed-loop control?
+        LDA     DP_SERVO
+        ANI     M
+        JZ      OFF@@
+        LHLD    RAMAX + 16 * N + R_STEP ; the setpoint moves on by this segment's step
+        MOV     B,H
+        MOV     C,L
         LHLD    DP_AXIS + 16 * N + AX_SETPT
+        DAD     B
+        SHLD    DP_AXIS + 16 * N + AX_SETPT
         MOV     A,L
         SUB     E
         MOV     L,A
@@ -166,27 +296,6 @@ AXIS    MACRO   N, M
         MOV     H,A                     ; HL = e = setpoint - count (wraps with the counter)
         SHLD    DP_AXIS + 16 * N + AX_FERR
         XCHG                            ; DE = e
-        ; the position, 32 bits: += v
-        MOV     A,B
-        RAL
-        SBB     A
-        STA     VSGN                    ; v's sign byte (for the carry chain)
-        LHLD    DP_AXIS + 16 * N + AX_ACTUAL
-        DAD     B
-        SHLD    DP_AXIS + 16 * N + AX_ACTUAL
-        LHLD    DP_AXIS + 16 * N + AX_ACTUAL + 2
-        LDA     VSGN
-        ADC     L
-        MOV     L,A
-        LDA     VSGN
-        ADC     H
-        MOV     H,A
-        SHLD    DP_AXIS + 16 * N + AX_ACTUAL + 2
-        ; under closed-loop control?
-        LDA     DP_SERVO
-        ANI     M
-        JZ      OFF@@
-        PUSH    B                       ; v
         ; |e| clamped to 255 (A), its sign (C); beyond DP_FLIMIT: a fault
         MOV     A,D
         ORA     A
@@ -205,8 +314,7 @@ EP@@:   MOV     A,E
         JMP     EK@@
 EB@@:   CALL    BIGE
         JC      FL@@
-EK@@:   STA     EMAG
-        MOV     B,A
+EK@@:   MOV     B,A
         MOV     A,C
         STA     ESGN
         ; P = Kp x |e| / 8
@@ -221,18 +329,16 @@ EK@@:   STA     EMAG
 PP@@:   SHLD    PTERM
         ; D = Kd x |de| / 2: de = e - e at the last tick (so a setpoint moving
         ; at a steady speed is followed without lag), clamped to +-255
-        POP     B                       ; (v: the position above has used it)
-        LHLD    RAMAX + 16 * N + 4      ; e at the last tick
+        LHLD    RAMAX + 16 * N + R_LASTE
         XCHG
         LHLD    DP_AXIS + 16 * N + AX_FERR
-        SHLD    RAMAX + 16 * N + 4      ; this tick's e, for the next
+        SHLD    RAMAX + 16 * N + R_LASTE ; this tick's e, for the next
         MOV     A,E
         SUB     L
         MOV     C,A
         MOV     A,D
         SBB     H
         MOV     B,A                     ; BC = -de (the code below takes -Kd x BC / 2)
-        MOV     A,B
         ORA     A
         JM      VN@@
         MVI     A,0FFH
@@ -261,63 +367,10 @@ VK@@:   MOV     B,A
         NEGHL
 DN@@:   XCHG
         LHLD    PTERM
-        DAD     D
-        SHLD    PTERM                   ; P - D
-        ; the integral, every fourth tick: += e x 2^(8 - Ki) while |e| < 128
-        LDA     ITURN
-        CPI     N
-        JNZ     IN@@
-        LDA     EMAG
-        CPI     128
-        JNC     IN@@
-        MOV     L,A
-        MVI     H,0
-        LDA     ESGN
-        ORA     A
-        JP      IP@@
-        NEGHL
-IP@@:   LDA     DP_AXIS + 16 * N + AX_KI
-        ORA     A
-        JZ      IN@@
-IS@@:   CPI     8
-        JNC     ID@@
-        DAD     H
-        INR     A
-        JMP     IS@@
-ID@@:   XCHG
-        LHLD    RAMAX + 16 * N + 2
-        DAD     D
-        MOV     A,H                     ; within +-7F00h: I = +-127 DAC steps
-        ORA     A
-        JM      IC@@
-        CPI     7FH
-        JC      IT@@
-        LXI     H,7F00H
-        JMP     IT@@
-IC@@:   CPI     81H
-        JNC     IT@@
-        LXI     H,8100H
-IT@@:   SHLD    RAMAX + 16 * N + 2
-IN@@:   LDA     DP_AXIS + 16 * N + AX_KI
-        ORA     A
-        LDA     RAMAX + 16 * N + 3      ; I: the integral's high byte
-        JNZ     IH@@
-        XRA     A
-IH@@:   MOV     E,A
-        RAL
-        SBB     A
-        MOV     D,A                     ; DE = I
-        LDA     DP_AXIS + 16 * N + AX_BIAS
-        MOV     L,A
-        RAL
-        SBB     A
-        MOV     H,A
-        DAD     H
-        DAD     H                       ; 4 x bias
-        DAD     D
+        DAD     D                       ; P - D
         XCHG
-        LHLD    PTERM
-        DAD     D                       ; out = P - D + I + bias
+        LHLD    RAMAX + 16 * N + R_OFFS
+        DAD     D                       ; out = P - D + O
         MOV     A,H                     ; within +-2047
         ORA     A
         JM      ON@@
@@ -337,18 +390,19 @@ OK@@:   MOV     A,L
         MVI     A,03H
         STA     SERVO_IO + 16 * N + 5   ; amplifier on, brake released
         JMP     NX@@
-FL@@:   POP     B
-        MVI     A,N
+FL@@:   MVI     A,N
         CALL    FAULT
         JMP     NX@@
-OFF@@:  XRA     A                       ; not under control: 0 V, amplifier off
+OFF@@:  XCHG
+        SHLD    DP_AXIS + 16 * N + AX_SETPT ; the setpoint follows the count
+        XRA     A                       ; 0 V, amplifier off
         STA     SERVO_IO + 16 * N + 2
         STA     SERVO_IO + 16 * N + 5
         MVI     A,08H
         STA     SERVO_IO + 16 * N + 3
         LXI     H,0
-        SHLD    RAMAX + 16 * N + 2      ; the integral starts afresh
-        SHLD    RAMAX + 16 * N + 4      ; and so does e
+        SHLD    RAMAX + 16 * N + R_LASTE ; e starts afresh
+        SHLD    DP_AXIS + 16 * N + AX_FERR
 NX@@:
         ENDM
 
@@ -360,10 +414,75 @@ TICK:   PUSH    PSW
         LHLD    DP_TICKS
         INX     H
         SHLD    DP_TICKS
-        MOV     A,L
-        ANI     NAXES - 1
-        STA     ITURN
-        AXIS    0, 01H
+        MVI     A,1
+        STA     TICKED
+        ; the setpoints' segment: go on with it, or take the next from the ring
+        LDA     RLEFT
+        ORA     A
+        JNZ     SEGON
+        LDA     DP_RHEAD
+        MOV     B,A
+        LDA     DP_RTAIL
+        CMP     B
+        JZ      SEGDRY
+        MOV     B,A                     ; the entry: DP_RING + 16 x tail (RE_STEP at +0, RE_TICKS at +8)
+        MVI     A,1                     ; busy before the tail moves: the main board
+        STA     DP_RBUSY                ; never sees an empty ring and an idle servo
+        MOV     A,B                     ; while a segment is still to run
+        INR     A
+        ANI     RING_N - 1
+        STA     DP_RTAIL                ; taken (its steps are copied below)
+        MOV     A,B
+        RLC
+        RLC
+        RLC
+        RLC
+        ADI     LOW DP_RING
+        MOV     L,A
+        MVI     H,HIGH DP_RING
+        MOV     E,M
+        INX     H
+        MOV     D,M
+        INX     H
+        XCHG
+        SHLD    RAMAX + R_STEP
+        XCHG
+        MOV     E,M
+        INX     H
+        MOV     D,M
+        INX     H
+        XCHG
+        SHLD    RAMAX + 16 + R_STEP
+        XCHG
+        MOV     E,M
+        INX     H
+        MOV     D,M
+        INX     H
+        XCHG
+        SHLD    RAMAX + 32 + R_STEP
+        XCHG
+        MOV     E,M
+        INX     H
+        MOV     D,M
+        INX     H
+        XCHG
+        SHLD    RAMAX + 48 + R_STEP
+        XCHG
+        MOV     A,M                     ; RE_TICKS: its length (0 is taken as 1)
+        ORA     A
+        JNZ     SEGON
+        INR     A
+SEGON:  DCR     A
+        STA     RLEFT
+        JMP     AXES
+SEGDRY: LXI     H,0                     ; nothing more: the setpoints stand
+        SHLD    RAMAX + R_STEP
+        SHLD    RAMAX + 16 + R_STEP
+        SHLD    RAMAX + 32 + R_STEP
+        SHLD    RAMAX + 48 + R_STEP
+        XRA     A
+        STA     DP_RBUSY
+AXES:   AXIS    0, 01H
         AXIS    1, 02H
         AXIS    2, 04H
         AXIS    3, 08H

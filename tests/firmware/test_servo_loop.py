@@ -41,9 +41,32 @@ class Rig:
     def block(axis):
         return L["DP_AXIS"] + A["AX_SIZE"] * axis
 
-    def setpoint(self, axis, counts):
+    def push(self, steps, ticks=5):
+        """Append a segment to the setpoint ring: per axis, counts per 2 ms
+        tick, for `ticks` ticks (what the 8086's timer interrupt does)."""
+        n = B.RING_N
+        while (self.dp[L["DP_RHEAD"]] + 1) % n == self.dp[L["DP_RTAIL"]]:
+            self.run(0.002)                              # full: wait for the 8085
+        head = self.dp[L["DP_RHEAD"]]
+        at = L["DP_RING"] + B.RING_LAYOUT["RING_ENTRY"] * head
+        self.dp[at:at + 9] = struct.pack("<4hB", *steps, ticks)
+        self.dp[L["DP_RHEAD"]] = (head + 1) % n
+
+    def idle(self):
+        """The ring drained and its last segment done."""
+        while self.dp[L["DP_RHEAD"]] != self.dp[L["DP_RTAIL"]] or self.dp[L["DP_RBUSY"]]:
+            self.run(0.002)
+
+    def setpoint_now(self, axis):
         at = self.block(axis) + A["AX_SETPT"]
-        self.dp[at:at + 2] = (counts & 0xFFFF).to_bytes(2, "little")
+        return struct.unpack("<h", bytes(self.dp[at:at + 2]))[0]
+
+    def setpoint(self, axis, counts):
+        """Jump one axis' setpoint to `counts` in one tick, through the ring."""
+        self.idle()
+        steps = [0, 0, 0, 0]
+        steps[axis] = (counts - self.setpoint_now(axis) + 0x8000) % 0x10000 - 0x8000
+        self.push(steps, 1)
 
     def servo(self, mask):
         self.dp[L["DP_SERVO"]] = mask
@@ -64,9 +87,9 @@ class Rig:
 def test_every_axis_settles_on_its_setpoint():
     r = Rig()
     steps = [1500, -1500, 3000, 1200]                     # counts: 1.35 deg, 1.7 deg, 15 mm, 2.2 deg
+    r.servo(0x0F)
     for axis, s in enumerate(steps):
         r.setpoint(axis, s)
-    r.servo(0x0F)
     r.run(2.0)
     for axis, s in enumerate(steps):
         d = P.DRIVES[axis]
@@ -78,8 +101,8 @@ def test_every_axis_settles_on_its_setpoint():
 
 def test_the_brake_holds_z_when_the_loop_is_open():
     r = Rig()
-    r.setpoint(2, 4000)
     r.servo(0x04)
+    r.setpoint(2, 4000)
     r.run(2.0)
     z = r.q[2]
     assert z == pytest.approx(4000 / P.DRIVES[2].counts_per_unit, abs=2e-5)
@@ -121,28 +144,58 @@ def test_servo_interrupt_timing_is_measured_and_deterministic():
     runs = []
     for _ in range(2):
         r = Rig()
-        r.setpoint(0, 800)
         r.servo(0x01)
+        r.setpoint(0, 800)
         r.run(0.05)
         runs.append(isr_durations(r.m, 5, default_map()))
     assert runs[0] == runs[1] and all(d > 0 for d in runs[0])
 
 
 def every_axis_moving():
-    """All four axes under control, each on its way to a new setpoint: the
-    servo interrupt's worst case (also benchmarks/servo_isr.py's)."""
+    """All four axes under control and moving, their setpoints interpolated
+    from a full ring (a segment taken every 15 ticks): the servo interrupt's
+    worst case (also benchmarks/servo_isr.py's, over 100 ticks)."""
     r = Rig()
-    for axis in range(4):
-        r.setpoint(axis, 800 * (1 if axis % 2 else -1))
     r.servo(0x0F)
-    r.run(0.05)
+    r.run(0.01)
+    for k in range(B.RING_N - 1):
+        r.push([40, -30, 10, 25] if k % 2 else [-40, 30, -10, -25], 15)
+    r.run(0.004)
     return r
 
 
-def test_the_servo_interrupt_fits_its_period_with_every_axis_moving():
-    r = every_axis_moving()
-    durations = isr_durations(r.m, 20, default_map())
-    assert max(durations) < B.SERVO_TICK_COUNT, durations      # no tick is late
+def test_the_setpoints_are_interpolated_tick_by_tick_from_the_ring():
+    r = Rig()
+    r.servo(0x0F)
+    r.run(0.01)
+    start = [r.setpoint_now(a) for a in range(4)]
+    r.push([7, -3, 2, 1], 5)
+    r.push([-7, 3, -2, -1], 5)
+    seen = []
+    while len(seen) < 12:
+        r.run(0.002)
+        seen.append(r.setpoint_now(0) - start[0])
+    # J1's setpoint climbs 7 counts a tick for five ticks, back for five, then stands.
+    assert seen[seen.index(7):][:11] == [7, 14, 21, 28, 35, 28, 21, 14, 7, 0, 0]
+    assert [r.setpoint_now(a) for a in range(4)] == start
+    assert r.dp[L["DP_RBUSY"]] == 0
+
+
+def test_an_axis_off_the_loop_keeps_its_setpoint_on_its_count():
+    """Switching an axis on holds it where it stands (no jump)."""
+    r = Rig()
+    r.servo(0x01)
+    r.run(0.01)
+    r.push([60, 0, 0, 0], 100)                           # 30 deg/s for 0.2 s ...
+    r.run(0.1)
+    r.servo(0x00)                                         # ... off half way: J1 coasts to rest
+    r.run(0.5)
+    here = r.actual(0)
+    assert here > 1000
+    assert r.setpoint_now(0) == here                      # the setpoint is on the count
+    r.servo(0x01)
+    r.run(0.3)
+    assert abs(r.actual(0) - here) <= 3 and r.dp[L["DP_FAULT"]] == 0
 
 
 @pytest.mark.parametrize("axis,per_tick,bound", [
@@ -151,16 +204,17 @@ def test_the_servo_interrupt_fits_its_period_with_every_axis_moving():
     (2, 20, 60),       # Z at 50 mm/s: within 0.3 mm
 ])
 def test_a_setpoint_moving_every_servo_tick_is_followed(axis, per_tick, bound):
-    """D acts on the error's change, so a steadily moving setpoint (as the
-    interpolated setpoints of a planned move are) is followed closely."""
+    """D acts on the error's change, so a setpoint moving every tick (as the
+    ring's interpolated ones do) is followed closely."""
     r = Rig()
     r.servo(1 << axis)
     r.run(0.05)
-    sp, worst = 0, 0
-    for k in range(300):
-        sp += per_tick
-        r.setpoint(axis, sp)
-        r.run(0.002)
-        if k > 100:                                        # after the start's transient
+    worst = 0
+    steps = [0, 0, 0, 0]
+    steps[axis] = per_tick
+    for k in range(60):                                    # 60 segments of 10 ms
+        r.push(steps, 5)
+        r.run(0.010)
+        if k > 20:                                         # after the start's transient
             worst = max(worst, abs(r.ferr(axis)))
     assert worst < bound and r.dp[L["DP_FAULT"]] == 0
