@@ -141,13 +141,17 @@ DPRAM_LAYOUT = {
     "DP_RHEAD": 0x094,                # 8086: the next entry it will fill (0..RING_N-1)
     "DP_RTAIL": 0x095,                # 8085: the next entry it will take
     "DP_RBUSY": 0x096,                # 8085: 1 while a segment moves the setpoints
-    "DP_RING": 0x100,                 # RING_N entries of RING_ENTRY bytes (RING_LAYOUT)
+    "DP_RDRY": 0x097,                 # 8085: times the setpoints came to a stand (the ring ran dry), mod 256
+    "DP_RING": 0x100,                 # RING_N entries of RING_ENTRY bytes (RING_LAYOUT), to 1FFh
 }
 RING_N = 8                            # a power of two: the indices wrap by masking
 RING_LAYOUT = {
-    "RE_STEP": 0,                     # 4 x signed 16: counts added to each axis' setpoint per 2 ms tick
-    "RE_TICKS": 8,                    # the segment's length in 2 ms ticks (1..255; 5 = 10 ms)
-    "RING_ENTRY": 16,
+    # A segment moves each axis' setpoint by step + frac/256 counts on each of its ticks.
+    "RE_STEP": 0,                     # 4 x signed 16: the whole counts of each axis' step
+    "RE_FRAC": 8,                     # 4 x unsigned 8: its fraction, 1/256 count
+    "RE_FF": 12,                      # 4 x signed 16: feed-forward added to the servo output, DAC steps
+    "RE_TICKS": 20,                   # the segment's length in 2 ms ticks (1..255; 5 = 10 ms)
+    "RING_ENTRY": 32,
 }
 DPRAM_AXIS = {
     "AX_SETPT": 0,                    # 8085: the setpoint, encoder counts (16 bits, wrapping): the ring's sum

@@ -49,6 +49,7 @@ class MainBoard:
         self.pendant = I8251(clock, self.pit.counters[2].period_ticks, "pendant")
         self.ppi = I8255("ppi")
         self.ppi.set_input("C", B.PPI_C_ESTOP | 0xE0)   # E-stop chain closed
+        self.ppi.set_input("A", 0x00)                   # the external inputs: nothing on
         self.doorbell = Doorbell("doorbell")
         devices = {"pic": self.pic, "pit": self.pit, "ppi": self.ppi, "console": self.console,
                    "pendant": self.pendant, "doorbell": self.doorbell}
@@ -119,7 +120,11 @@ class Machine:
             if self.servo is None:
                 raise ValueError("the arm needs the servo board (give a servo ROM)")
             from sim.bridge import ServoBridge
+            from .board import PPI_C_GRIPPER
             self.bridge = ServoBridge(self.clock, self.servo.io, arm)
+            # The gripper's solenoid valve hangs on the main board's 8255, port C.
+            self.main.ppi.wired.append(
+                lambda port, value: port == "C" and arm.set_gripper(bool(value & PPI_C_GRIPPER)))
         self.quantum = quantum or (LOCKSTEP_QUANTUM if self.servo else QUANTUM)
 
     @property

@@ -86,3 +86,33 @@ class Arm:
         firmware's MLIB-C must match."""
         return (P.LINK1 * math.cos(j1) + P.LINK2 * math.cos(j1 + j2),
                 P.LINK1 * math.sin(j1) + P.LINK2 * math.sin(j1 + j2))
+
+
+# The servo loop's period and the planner's segment (board.md): the units of
+# the feed-forward gains below.
+SERVO_TICK = 0.002
+SEGMENT = 0.010
+DAC_VOLTS_PER_STEP = 10.0 / 2048
+
+
+def feedforward_gains(posture=(0.0, math.pi / 2, 0.0, 0.0)):
+    """Per axis, what the planner adds to the servo output for a segment
+    (DAC steps): KV x v / 65536 for the viscous drag, KA x dv / 65536 for
+    the inertia and KC x sign(v) for the Coulomb friction, with v the setpoint's
+    step (1/256 count per servo tick) and dv its change from the last
+    segment.  From the drives' figures and the arm's inertia as MuJoCo
+    has it at `posture` (the ready posture: J1's inertia varies with the
+    elbow; the loop takes up the rest)."""
+    arm = Arm(initial=posture, blocks=0)
+    m = np.zeros((arm.model.nv, arm.model.nv))
+    mujoco.mj_fullM(arm.model, arm.data, m)
+    out = []
+    for i, d in enumerate(P.DRIVES):
+        per_step = d.joint_effort(DAC_VOLTS_PER_STEP)            # N m (N) per DAC step
+        cpu = d.counts_per_unit
+        inertia = m[arm._vadr[i], arm._vadr[i]]
+        speed = 1 / (256 * cpu * SERVO_TICK)                     # unit/s per v unit
+        accel = speed / SEGMENT                                   # unit/s^2 per dv unit
+        out.append((round(65536 * d.viscous * speed / per_step), round(65536 * inertia * accel / per_step),
+                    round(d.coulomb / per_step)))
+    return out

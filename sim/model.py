@@ -21,8 +21,8 @@ def mjcf(blocks=9) -> str:
     fx, fy = P.FEEDER
     block_bodies = []
     for k in range(blocks):
-        bx = fx + (k % 3) * 0.040
-        by = fy + (k // 3) * 0.040
+        bx = fx + (k % 3) * P.FEEDER_PITCH
+        by = fy + (k // 3) * P.FEEDER_PITCH
         block_bodies.append(
             f'<body name="block{k}" pos="{bx:.4f} {by:.4f} {table_top + half + 0.0005:.4f}">'
             f'<freejoint/><geom type="box" size="{half} {half} {half}" mass="{P.BLOCK_MASS}" '
@@ -31,7 +31,8 @@ def mjcf(blocks=9) -> str:
     m = P.MASSES
     return f"""<mujoco model="scara86">
   <compiler angle="radian"/>
-  <option timestep="{P.PHYSICS_DT}" gravity="0 0 -9.81" integrator="implicitfast" cone="elliptic"/>
+  <option timestep="{P.PHYSICS_DT}" gravity="0 0 -9.81" integrator="implicitfast" cone="elliptic" impratio="10" noslip_iterations="4"
+          o_solref="0.002 1" o_solimp="0.95 0.99 0.001"><flag override="enable"/></option>
   <worldbody>
     <light pos="0.5 0 2.5" dir="0 0 -1"/>
     <geom name="floor" type="plane" size="2 2 0.05" rgba="0.7 0.7 0.7 1"/>
@@ -74,5 +75,9 @@ def mjcf(blocks=9) -> str:
     <position name="grip_l" joint="grip_l" kp="400" forcerange="-20 20" forcelimited="true"/>
     <position name="grip_r" joint="grip_r" kp="400" forcerange="-20 20" forcelimited="true"/>
   </actuator>
+  <equality>
+    <!-- the jaws are geared together (rack and pinion), so they close centred on the tool -->
+    <joint joint1="grip_l" joint2="grip_r" polycoef="0 1 0 0 0" solref="0.002 1"/>
+  </equality>
 </mujoco>
 """

@@ -82,10 +82,12 @@ LIMIT_MARGIN = {"hinge": 2 * DEG, "slide": 0.002}
 
 PHYSICS_DT = 0.0005        # s: 2 kHz physics, stepped from the master clock
 
-# The work cell: blocks on a feeder, a 3 x 3 pallet at 50 mm pitch.
+# The work cell: 9 blocks on a feeder (3 x 3 at 60 mm pitch, wide enough for
+# the open fingers to pass between them), a 3 x 3 pallet at 50 mm pitch.
 BLOCK = 0.030              # m, cube edge
 BLOCK_MASS = 0.05
-FEEDER = (0.350, -0.450)   # m, x, y of the feeder's pick point (base frame)
+FEEDER = (0.350, -0.450)   # m, x, y of the feeder's first block (base frame)
+FEEDER_PITCH = 0.060
 PALLET = (0.550, 0.150)    # m, the pallet's first cell
 PALLET_PITCH = 0.050
 

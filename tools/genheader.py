@@ -57,6 +57,9 @@ def board_h() -> str:
         lines.append(f"#define {name:<18} 0x{value:X}{c}")
     rows = ", ".join("{" + ", ".join(str(v & 0xFF) for v in g) + "}" for g in DEFAULT_GAINS)
     lines.append(f"#define DEFAULT_GAINS      {{{rows}}}  /* sim/params.py: Kp, Kd, Ki, bias per axis */")
+    from sim.arm import feedforward_gains
+    rows = ", ".join("{" + ", ".join(f"{v}L" for v in g) + "}" for g in feedforward_gains())
+    lines.append(f"#define FF_GAINS           {{{rows}}}  /* sim/arm.py: KV, KA, KC per axis */")
     lines += ["#endif", ""]
     return "\n".join(lines)
 

@@ -19,26 +19,46 @@ def tickx_address(servo_map_path: str) -> int:
 
 def isr_durations(machine, ticks: int, servo_map_path: str) -> list:
     """Run `machine` until `ticks` servo interrupts have completed; return each
-    one's T-states.  The machine runs in 10 us quanta meanwhile (the 8085
-    stops often enough to see TICKX), then gets its quantum back."""
+    one's T-states.  The core's compiled code at TICKX is wrapped so that
+    reaching it is seen exactly, whatever the machine's quantum."""
+    from emulator.cpu.i8085 import MAX_BLOCK
     core = machine.servo.core
     tickx = tickx_address(servo_map_path)
-    starts = []
+    starts, out = [], []
     real = core._take
-    core._take = lambda which: (which == "rst75" and starts.append(core.t), real(which))
-    saved = machine.quantum
-    machine.quantum = 3_840_000_000 // 100_000
-    out = []
+
+    def take(which):
+        if which == "rst75":
+            starts.append(core.t)
+        real(which)
+
+    def watched(blk):
+        inner = blk.fn
+
+        def fn(cpu):
+            if starts:
+                out.append(cpu.t - starts[-1] + TAIL_T)
+                starts.clear()
+            inner(cpu)
+        blk.fn = fn
+        return blk
+
+    core._take = take
+    saved = {}
+    for table, size in ((core._blocks, MAX_BLOCK), (core._singles, 1)):
+        saved[id(table)] = table.get(tickx)
+        table[tickx] = watched(core._compile(tickx, size))
     try:
         while len(out) < ticks:
             machine.run(machine.clock.now + machine.quantum)
-            if core.pc == tickx and starts:
-                out.append(core.t - starts[-1] + TAIL_T)
-                starts.clear()
     finally:
         core._take = real
-        machine.quantum = saved
-    return out
+        for table in (core._blocks, core._singles):
+            if saved[id(table)] is None:
+                table.pop(tickx, None)
+            else:
+                table[tickx] = saved[id(table)]
+    return out[:ticks]
 
 
 def default_map() -> str:

@@ -17,6 +17,7 @@ class I8255:
     def __init__(self, name: str = "ppi"):
         self.name = name
         self.on_output = None     # callback(port: "A"|"B"|"C", value): latch change
+        self.wired = []           # the board's connections: called the same way
         self.pins = {"A": 0xFF, "B": 0xFF, "C": 0xFF}   # what the outside world drives
         self.latch = {"A": 0, "B": 0, "C": 0}
         self.control = 0x9B       # after RESET: mode 0, every port an input
@@ -70,5 +71,7 @@ class I8255:
             self._changed("C")
 
     def _changed(self, port: str) -> None:
+        for wire in self.wired:
+            wire(port, self.output(port))
         if self.on_output:
             self.on_output(port, self.output(port))

@@ -88,16 +88,17 @@ int axis;
 int step;
 int want;
 {
-    int steps[NAXES];
+    long steps[NAXES];
+    static int no_ff[NAXES];
     int n = 0;
     steps[0] = steps[1] = steps[2] = steps[3] = 0;
-    steps[axis] = step;
+    steps[axis] = 256L * step;
     while (home_made(axis) != want) {
         if (dp_peek(DP_FAULT) || ++n > HOME_TIMEOUT) {
             seg_flush();
             return -1;
         }
-        seg_push(steps, 5);
+        seg_push(steps, no_ff, 5);
     }
     seg_flush();
     wait_idle();
@@ -235,16 +236,22 @@ static int inpos[NAXES] = {40, 40, 20, 40};   /* counts: "arrived" */
 static long ready_joint[NAXES] = {0L, 900000L, 0L, 0L};
 
 long sent[NAXES];                     /* where the queued setpoints arrive, counts */
+unsigned seg_starved;                 /* moves during which the setpoint ring ran dry */
+static long sent256[NAXES];           /* the same in 1/256 counts */
+static long last_step[NAXES];         /* the last segment's steps, 1/256 count per servo tick */
+static long ff_gain[NAXES][3] = FF_GAINS;     /* KV, KA, KC: sim/arm.py, through board.h */
 static long m_from[NAXES], m_to[NAXES];       /* a joint move's ends, counts */
 static long l_from[4], l_to[4];               /* a line's ends (pose units) */
 static int l_righty;
 static long l_j4;                             /* the wrist on the line, last tick */
-static char *m_what;                          /* the command, for messages */
+static char *m_cmd;                           /* the command, for messages */
+static char *m_what;                          /* and its location's name */
 int motion_input;                             /* XMOVE: the input that stops the move (1..8), or 0 */
 int motion_stopped;                           /* the last move ended early (XMOVE's input) */
 
 #define VIA_MAX 8
 static long via_pose[VIA_MAX][4];
+static char *via_name[VIA_MAX];
 int via_n;                                    /* VPNT points waiting for MOVEP */
 static long p_len[VIA_MAX + 1];               /* MOVEP: each leg's length (ticks x 1000 at top speed) */
 static long p_joint[VIA_MAX + 2][NAXES];      /* its corners, counts */
@@ -269,24 +276,46 @@ static void sync_sent()
     for (a = 0; a < NAXES; a++) {
         act = servo_actual(a);
         sent[a] = act + (int)(dp_peekw(DP_AXIS + AX_SIZE * a + AX_SETPT) - (unsigned)act);
+        sent256[a] = sent[a] * 256;
+        last_step[a] = 0;
     }
 }
 
-/* One 10 ms segment towards `c`, or (last) the segment that lands on it. */
+/* The feed-forward for a segment's step v and its change dv: viscous drag,
+ * inertia and Coulomb friction in DAC steps (sim/arm.py's model). */
+static int feed_forward(a, v, dv)
+int a;
+long v;
+long dv;
+{
+    long f = mulfrac(v, (unsigned)ff_gain[a][0]) + mulfrac(dv, (unsigned)ff_gain[a][1]);
+    if (v > 0)
+        f += ff_gain[a][2];
+    else if (v < 0)
+        f -= ff_gain[a][2];
+    return f > 1500 ? 1500 : f < -1500 ? -1500 : (int)f;
+}
+
+/* One 10 ms segment towards `c` (counts), or (last) the one servo tick
+ * that lands on it exactly. */
 static void emit(c, last)
 long *c;
 int last;
 {
-    int steps[NAXES], a, any = 0;
-    long d;
+    long steps[NAXES], d;
+    int ff[NAXES], a, any = 0;
     for (a = 0; a < NAXES; a++) {
-        d = c[a] - sent[a];
-        steps[a] = last ? (int)d : (int)(d / 5);
-        sent[a] += last ? d : 5L * steps[a];
-        any |= steps[a];
+        d = c[a] * 256 - sent256[a];
+        steps[a] = last ? d : mulfrac(d, 13107);       /* d / 5 (what it leaves, the next takes up) */
+        sent256[a] += last ? d : 5 * steps[a];
+        ff[a] = last ? 0 : feed_forward(a, steps[a], steps[a] - last_step[a]);
+        last_step[a] = last ? 0 : steps[a];
+        any |= d != 0;
     }
+    for (a = 0; a < NAXES; a++)
+        sent[a] = (sent256[a] + 128) >> 8;
     if (!last || any)
-        seg_push(steps, last ? 1 : 5);
+        seg_push(steps, ff, last ? 1 : 5);
 }
 
 static char *axis_name(a)
@@ -313,7 +342,7 @@ long *j;
                 limit_msg[n++] = *s++;
             for (s = v < lo ? " would be below its lower" : " would be above its upper"; *s; )
                 limit_msg[n++] = *s++;
-            for (s = " soft limit: "; *s; )
+            for (s = " soft limit"; *s; )
                 limit_msg[n++] = *s++;
             limit_msg[n] = 0;
             return limit_msg;
@@ -348,7 +377,7 @@ int either;
         for (k = 0; k < 4; k++)
             kin_pose[k] = pose[k];
         if (mlib_ik(try ? !righty : righty))
-            return "out of the arm's reach: ";
+            return "out of the arm's reach";
         kin_joint[3] = wrap_j4(kin_joint[3], 0L);
         why = limits_check(kin_joint);
         if (!why) {
@@ -425,59 +454,96 @@ static int servo_fault()
     seg_flush();
     homed = 0;
     n = 0;
-    for (s = "servo fault: following error on "; *s; )
+    for (s = "servo fault on "; *s; )
         exec_errbuf[n++] = *s++;
     for (s = axis_name((f & 15) - 1); *s; )
         exec_errbuf[n++] = *s++;
-    for (s = "; amplifiers off (ZERO-RETURN to go on)"; *s; )
+    for (s = ": following error; amplifiers off"; *s; )
         exec_errbuf[n++] = *s++;
     exec_errbuf[n] = 0;
     exec_error = exec_errbuf;
     return 1;
 }
 
-/* Follow a planned path (plan_T, plan_Ta) through `point`; on Ctrl-C / ESC
- * or XMOVE's input the arm slows down at the profile's deceleration and
- * stops on the path.  X_NEXT, X_ABORT or X_ERROR. */
-static int follow(point)
-int (*point)();
+/* The path's fraction at tick k: the planned profile, or once stopping
+ * has begun (at tick f_ks, fraction f_fs, f_dfs a tick) the deceleration. */
+static int f_ks, f_end;
+static long f_fs, f_dfs, f_acc;
+static int f_stopping;
+
+static long f_at(k)
+int k;
 {
-    long c[NAXES], f = 0, df = 0, acc;
-    int k, a, r = X_NEXT, stopping = 0, settle;
-    acc = F_ONE / ((long)plan_Ta * (plan_T - plan_Ta)) + 1;
+    long j;
+    if (f_stopping) {
+        j = k - f_ks;
+        return f_fs + j * f_dfs - f_acc * (j * (j + 1) / 2);
+    }
+    return k >= plan_T ? F_ONE : (long)mlib_profile(k);
+}
+
+/* Follow a planned path (plan_T, plan_Ta) through `point`, one segment a
+ * 10 ms tick.  `every`: how many ticks apart `point` is asked (the
+ * straight line's inverse kinematics takes half a tick, so it is solved
+ * every fourth tick and the joints interpolated in between: chords of a
+ * few mm, far inside the path's tolerance).  On Ctrl-C / ESC or XMOVE's
+ * input the arm slows down at the profile's deceleration and stops on the
+ * path.  X_NEXT, X_ABORT or X_ERROR. */
+static int follow(point, every)
+int (*point)();
+int every;
+{
+    long c[NAXES], c0[NAXES], c1[NAXES];
+    unsigned g;
+    int k, a, r = X_NEXT, settle, k0 = 0, k1 = 0, dry = dp_peek(DP_RDRY);
+    f_acc = F_ONE / ((long)plan_Ta * (plan_T - plan_Ta)) + 1;
+    f_stopping = 0;
+    f_end = plan_T;
     motion_stopped = 0;
-    for (k = 1; k <= plan_T; k++) {
+    for (a = 0; a < NAXES; a++)
+        c0[a] = c1[a] = c[a] = sent[a];
+    for (k = 1; k <= f_end; k++) {
         if (servo_fault())
             return X_ERROR;
-        if (!stopping && x_abort_key()) {
-            stopping = 1;
-            r = X_ABORT;
-        }
-        if (!stopping && motion_input && (inb(PPI_A) >> (motion_input - 1) & 1)) {
-            stopping = 1;
-            motion_stopped = 1;
-        }
-        if (stopping) {
-            df -= acc;
-            if (df <= 0)
+        if (!f_stopping && (x_abort_key() ||
+                            motion_input && (inb(PPI_A) >> (motion_input - 1) & 1))) {
+            if (motion_input && (inb(PPI_A) >> (motion_input - 1) & 1))
+                motion_stopped = 1;
+            else
+                r = X_ABORT;
+            f_fs = k > 1 ? f_at(k - 1) : 0;   /* from the last tick's fraction and speed */
+            f_dfs = f_fs - (k > 2 ? f_at(k - 2) : 0);
+            f_stopping = 1;
+            f_ks = k - 1;
+            f_end = f_ks + (int)(f_dfs / f_acc);
+            k0 = k - 1;                       /* and from the point it reached */
+            for (a = 0; a < NAXES; a++)
+                c0[a] = c[a];
+            k1 = k0;
+            if (f_end < k)
                 break;
-            f += df;
-            if (f >= F_ONE)
-                f = F_ONE - 1;
-        } else if (k < plan_T) {
-            long g = mlib_profile(k);
-            df = g - f;
-            f = g;
-        } else
-            f = F_ONE;
-        if ((*point)(f, c)) {
-            seg_flush();
-            return x_fail_name("the path leaves the arm's reach: ", m_what);
         }
+        if (k > k1) {                         /* the next point to aim at */
+            k0 = k1;
+            for (a = 0; a < NAXES; a++)
+                c0[a] = c1[a];
+            k1 = k0 + every > f_end ? f_end : k0 + every;
+            if ((*point)(f_at(k1), c1)) {
+                seg_flush();
+                return m_fail("the path leaves the arm's reach", m_what);
+            }
+        }
+        g = k == k1 ? 0 : (unsigned)(((unsigned long)(k - k0) << 16) / (k1 - k0));
+        for (a = 0; a < NAXES; a++)
+            c[a] = g ? c0[a] + mulfrac(c1[a] - c0[a], g) : c1[a];
         emit(c, 0);
     }
-    if (!stopping)
-        emit(c, 1);
+    if (f_stopping)                   /* stopped short: on the whole count it reached */
+        for (a = 0; a < NAXES; a++)
+            c[a] = sent[a];
+    emit(c, 1);
+    if (dp_peek(DP_RDRY) != dry)
+        seg_starved++;                /* the servo board waited for the planner */
     wait_idle();
     for (settle = 0; settle < INPOS_TICKS; settle++) {
         if (servo_fault())
@@ -494,13 +560,38 @@ int (*point)();
     return r;
 }
 
+/* A refused or failed move: "MOVES: <text>: <name>". */
+static int m_fail(text, name)
+char *text;
+char *name;
+{
+    int n = 0;
+    char *s;
+    for (s = m_cmd; *s && n < 8; )
+        exec_errbuf[n++] = *s++;
+    exec_errbuf[n++] = ':';
+    exec_errbuf[n++] = ' ';
+    for (s = text; *s && n < 54; )
+        exec_errbuf[n++] = *s++;
+    if (*name) {
+        exec_errbuf[n++] = ':';
+        exec_errbuf[n++] = ' ';
+    }
+    for (s = name; *s && n < 62; )
+        exec_errbuf[n++] = *s++;
+    exec_errbuf[n] = 0;
+    return x_fail(exec_errbuf);
+}
+
 /* Ready to move?  X_NEXT, or the error. */
-static int motion_start(what)
+static int motion_start(cmd, what)
+char *cmd;
 char *what;
 {
+    m_cmd = cmd;
     m_what = what;
     if (!homed)
-        return x_fail_name(what, ": the arm is not homed (ZERO-RETURN first)");
+        return m_fail("the arm is not homed (ZERO-RETURN first)", "");
     if (servo_fault())
         return X_ERROR;
     wait_idle();
@@ -520,16 +611,18 @@ long *j;
         m_to[a] = to_counts(a, j[a]);
         d[a] = m_to[a] - m_from[a];
         v[a] = vmax100[a] * s / 100 + 1;
-        acc[a] = amax100[a] * s / 100 + 1;
+        acc[a] = amax100[a] * s * s / 10000 + 1;   /* s^2: the whole move slows by s */
     }
     if (mlib_plan(d, v, acc, NAXES))
-        return x_fail("the move would take longer than 5 minutes");
-    return follow(point_joint);
+        return m_fail("the move would take longer than 5 minutes", "");
+    return follow(point_joint, 1);
 }
 
+/* The elbow the arm has now (J2 >= 0: righty), righty when it stands
+ * straight (after ZERO-RETURN, J2 is within a hair of 0 either way). */
 static int is_righty()
 {
-    return to_joint(1, sent[1]) >= 0;
+    return to_joint(1, sent[1]) > -10000L;
 }
 
 /* MOVE loc */
@@ -539,12 +632,12 @@ char *name;
 {
     long j[NAXES];
     char *why;
-    int r = motion_start(name);
+    int r = motion_start("MOVE", name);
     if (r != X_NEXT)
         return r;
     why = pose_joints(pose, is_righty(), j, 1);
     if (why)
-        return x_fail_name(why, name);
+        return m_fail(why, name);
     return joint_move(j);
 }
 
@@ -556,7 +649,7 @@ int input;
 {
     long d[3], v[3], acc[3], dx, dy;
     char *why;
-    int k, r = motion_start(name), s = speed_pct();
+    int k, r = motion_start(input ? "XMOVE" : "MOVES", name), s = speed_pct();
     if (r != X_NEXT)
         return r;
     sent_joints(kin_joint);
@@ -571,10 +664,10 @@ int input;
     for (k = 1; k <= 32; k++) {
         long f = k == 32 ? F_ONE : 2048L * k, c[NAXES];
         if (point_line(f, c))
-            return x_fail_name("the straight line leaves the arm's reach: ", name);
+            return m_fail("the straight line leaves the arm's reach", name);
         why = limits_check(kin_joint);
         if (why)
-            return x_fail_name(why, name);
+            return m_fail(why, name);
     }
     l_j4 = to_joint(3, sent[3]);
     dx = (l_to[0] - l_from[0]) / 4;                /* in 0.04 mm, so that the squares fit */
@@ -587,15 +680,15 @@ int input;
     d[1] = l_to[2] - l_from[2];
     d[2] = (l_to[3] - l_from[3]) * 6;              /* 0.01 deg: 5.6 of J4's counts */
     v[0] = LINE_V * s / 100 + 1;
-    acc[0] = LINE_A * s / 100 + 1;
+    acc[0] = LINE_A * s * s / 10000 + 1;
     v[1] = vmax100[2] * s / 200 + 1;
-    acc[1] = amax100[2] * s / 200 + 1;
+    acc[1] = amax100[2] * s * s / 20000 + 1;
     v[2] = vmax100[3] * s / 100 + 1;
-    acc[2] = amax100[3] * s / 100 + 1;
+    acc[2] = amax100[3] * s * s / 10000 + 1;
     if (mlib_plan(d, v, acc, 3))
-        return x_fail("the move would take longer than 5 minutes");
+        return m_fail("the move would take longer than 5 minutes", "");
     motion_input = input;
-    r = follow(point_line);
+    r = follow(point_line, 4);
     motion_input = 0;
     return r;
 }
@@ -610,7 +703,7 @@ char *name;
         return x_fail("VPNT: more than 8 via points before MOVEP");
     for (k = 0; k < 4; k++)
         via_pose[via_n][k] = pose[k];
-    via_n++;
+    via_name[via_n++] = name;
     return X_NEXT;
 }
 
@@ -622,7 +715,7 @@ char *name;
 {
     long j[NAXES], d, len, top, v, acc;
     char *why;
-    int i, a, righty, r = motion_start(name), n = via_n, s = speed_pct();
+    int i, a, righty, r = motion_start("MOVEP", name), n = via_n, s = speed_pct();
     via_n = 0;
     if (r != X_NEXT)
         return r;
@@ -632,7 +725,7 @@ char *name;
     for (i = 0; i <= n; i++) {
         why = pose_joints(i < n ? via_pose[i] : pose, righty, j, 0);
         if (why)
-            return x_fail_name(why, i < n ? "a via point of MOVEP " : name);
+            return m_fail(why, i < n ? via_name[i] : name);
         top = 0;
         for (a = 0; a < NAXES; a++) {
             p_joint[i + 1][a] = to_counts(a, j[a]);
@@ -650,12 +743,12 @@ char *name;
     for (i = 0; i < p_legs; i++)
         p_total += p_len[i];
     v = 100L * s / 100 + 1;
-    acc = 4L * s / 100 + 1;
+    acc = 4L * s * s / 10000 + 1;
     if (mlib_plan(&p_total, &v, &acc, 1))
-        return x_fail("the move would take longer than 5 minutes");
+        return m_fail("the move would take longer than 5 minutes", "");
     for (a = 0; a < NAXES; a++)
         m_to[a] = p_joint[p_legs][a];
-    return follow(point_path);
+    return follow(point_path, 1);
 }
 
 /* UP d / DOWN d: the quill alone, d x 0.1 mm. */
@@ -665,14 +758,14 @@ char *name;
 {
     long j[NAXES];
     char *why;
-    int r = motion_start(name);
+    int r = motion_start(name, "");
     if (r != X_NEXT)
         return r;
     sent_joints(j);
     j[2] += dz;
     why = limits_check(j);
     if (why)
-        return x_fail_name(why, name);
+        return m_fail(why, "");
     return joint_move(j);
 }
 
@@ -680,7 +773,7 @@ char *name;
 int motion_ready()
 {
     long j[NAXES];
-    int r = motion_start("READY"), a;
+    int r = motion_start("READY", ""), a;
     if (r != X_NEXT)
         return r;
     sent_joints(j);

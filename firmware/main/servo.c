@@ -58,19 +58,21 @@ void servo_report()
 
 /* ---- the setpoint ring ---------------------------------------------------
  * Motion reaches the servo board as segments: per axis a step (counts
- * added to its setpoint on every 2 ms servo tick) and a length in ticks,
- * normally 5 (10 ms).  The planner (MCOM-30) queues them here, waiting
- * when the queue is full; the 10 ms timer interrupt hands them on to the
- * ring in dual-port RAM (docs/dpram.md), keeping it RING_AHEAD segments
- * ahead of the 8085 so that the servo board never waits for one. */
+ * and 1/256 counts added to its setpoint on every 2 ms servo tick), a
+ * feed-forward for the servo output, and a length in ticks, normally 5
+ * (10 ms).  The planner (MCOM-30) queues them here, waiting when the
+ * queue is full; the 10 ms timer interrupt hands them on to the ring in
+ * dual-port RAM (docs/dpram.md), keeping it RING_AHEAD segments ahead of
+ * the 8085 so that the servo board never waits for one. */
 #define MQ_N 4                   /* the queue: 40 ms of motion (the latency of an abort) */
 #define RING_AHEAD 2
 
 static int mq_step[MQ_N][4];
+static unsigned char mq_frac[MQ_N][4];
+static int mq_ff[MQ_N][4];
 static unsigned char mq_len[MQ_N];
 static int mq_head;              /* written by the planner */
 static int mq_tail;              /* written by the tick */
-unsigned seg_starved;            /* ticks the ring ran dry with segments still queued */
 
 /* From the 10 ms timer interrupt (io.s): at most two segments a tick, so
  * that the ring fills up after a start and then stays RING_AHEAD ahead. */
@@ -83,27 +85,37 @@ void servo_tick()
         fill = (head - tail) & (RING_N - 1);
         if (fill >= RING_AHEAD)
             return;
-        if (!fill && !k && dp_peek(DP_RBUSY))
-            seg_starved++;
         at = DP_RING + RING_ENTRY * head;
-        for (a = 0; a < 4; a++)
+        for (a = 0; a < 4; a++) {
             dp_pokew(at + RE_STEP + 2 * a, mq_step[mq_tail][a]);
+            dp_poke(at + RE_FRAC + a, mq_frac[mq_tail][a]);
+            dp_pokew(at + RE_FF + 2 * a, mq_ff[mq_tail][a]);
+        }
         dp_poke(at + RE_TICKS, mq_len[mq_tail]);
         dp_poke(DP_RHEAD, (head + 1) & (RING_N - 1));
         mq_tail = (mq_tail + 1) % MQ_N;
     }
 }
 
-/* Queue a segment; waits while the queue is full. */
-void seg_push(steps, len)
-int *steps;
+/* Queue a segment: each axis' step in 1/256 counts per servo tick, its
+ * feed-forward (DAC steps), the length in ticks.  Waits while the queue
+ * is full. */
+void seg_push(step256, ff, len)
+long *step256;
+int *ff;
 int len;
 {
     int a, next = (mq_head + 1) % MQ_N;
     while (next == mq_tail)
         irq_wait();
-    for (a = 0; a < 4; a++)
-        mq_step[mq_head][a] = steps[a];
+    for (a = 0; a < 4; a++) {
+        /* The step's bytes, little-endian: the fraction, then the whole
+         * counts (floor, so that the fraction is positive); |step| < 2^23. */
+        char *b = (char *)&step256[a];
+        mq_frac[mq_head][a] = b[0];
+        mq_step[mq_head][a] = *(int *)(b + 1);
+        mq_ff[mq_head][a] = ff[a];
+    }
     mq_len[mq_head] = len;
     mq_head = next;
 }

@@ -5,9 +5,9 @@
 int servo_ping(int token);
 void servo_report(void);
 void servo_tick(void);
-void seg_push(int *steps, int len);
+void seg_push(long *step256, int *ff, int len);
 void seg_flush(void);
 int seg_idle(void);
-extern unsigned seg_starved;
+
 
 #endif

@@ -31,13 +31,17 @@ R_COUNT EQU     0               ;  the count at the last tick (TICK)
 R_INTEG EQU     2               ;  the integral (foreground)
 R_LASTE EQU     4               ;  e at the last tick (TICK)
 R_OFFS  EQU     6               ;  O = I + 4 x bias (foreground)
-R_STEP  EQU     8               ;  this segment's step (TICK)
 R_POSC  EQU     10              ;  the count the 32-bit position was last brought up to (foreground)
+R_FRAC  EQU     13              ;  the setpoint's fraction, 1/256 count (TICK)
 RLEFT   EQU     2840H           ; ticks left in the segment
 TICKED  EQU     2841H           ; set by TICK, cleared by the foreground
 ESGN    EQU     2843H           ; e's sign (80h: negative)
 VSGN    EQU     2844H           ; de's sign
 PTERM   EQU     2846H           ; P - D, signed
+CURSEG  EQU     2848H           ; which segment buffer TICK moves the setpoints by (0, 1)
+NREADY  EQU     2849H           ; the other buffer holds the next segment (foreground -> TICK)
+SEG0    EQU     2860H           ; two segment buffers, each laid out as a ring entry
+SEG1    EQU     2880H           ;  (RING_LAYOUT): the foreground fills one while TICK uses the other
 STACK   EQU     2C00H           ; grows down from here
 QL      EQU     2C00H           ; Q(n) low bytes, n = 0..511 (two pages)
 QH      EQU     2E00H           ; Q(n) high bytes
@@ -164,7 +168,7 @@ START:  LXI     SP,STACK
         ; This firmware's RAM from zero, then the 32-bit positions start at the
         ; counts where the arm stands (no jump on the first tick).
         LXI     H,RAMAX
-        MVI     C,50H
+        MVI     C,0A0H
         XRA     A
 CLR:    MOV     M,A
         INX     H
@@ -228,6 +232,45 @@ IDLE:   HLT
         BACK    1, 02H
         BACK    2, 04H
         BACK    3, 08H
+        ; the next segment from the ring into the buffer TICK is not using
+        LDA     NREADY
+        ORA     A
+        JNZ     IDLE
+        LDA     DP_RHEAD
+        MOV     B,A
+        LDA     DP_RTAIL
+        CMP     B
+        JZ      IDLE
+        MOV     B,A                     ; the entry: DP_RING + 32 x tail
+        RLC
+        RLC
+        RLC
+        RLC
+        RLC
+        ADI     LOW DP_RING
+        MOV     L,A
+        MVI     H,HIGH DP_RING
+        LXI     D,SEG1
+        LDA     CURSEG
+        ORA     A
+        JZ      FILL
+        LXI     D,SEG0
+FILL:   MVI     C,RE_TICKS + 1
+FILL1:  MOV     A,M
+        STAX    D
+        INX     H
+        INX     D
+        DCR     C
+        JNZ     FILL1
+        DI                              ; handed over at once: the main board must
+        MVI     A,1                     ; never see the ring empty and the servo
+        STA     DP_RBUSY                ; idle while a segment is still to run
+        STA     NREADY
+        MOV     A,B
+        INR     A
+        ANI     RING_N - 1
+        STA     DP_RTAIL
+        EI
         JMP     IDLE
 
 ; MUL8 -- DE = A x B (unsigned), by quarter squares, inline.  Uses A, C, H, L.
@@ -269,8 +312,10 @@ NEGHL   MACRO
         INX     H
         ENDM
 
-; One axis' update in the tick.  N: the axis, M: its bit in DP_SERVO.
-AXIS    MACRO   N, M
+; One axis' update in the tick.  N: the axis, M: its bit in DP_SERVO, S:
+; the segment buffer in use (the macro is expanded once for each, so that
+; every address stays a constant).
+AXIS    MACRO   N, M, S
         LDA     SERVO_IO + 16 * N       ; encoder low byte: latches the count
         MOV     E,A
         LDA     SERVO_IO + 16 * N + 1
@@ -282,11 +327,18 @@ AXIS    MACRO   N, M
         LDA     DP_SERVO
         ANI     M
         JZ      OFF@@
-        LHLD    RAMAX + 16 * N + R_STEP ; the setpoint moves on by this segment's step
+        LDA     S + RE_FRAC + N         ; the setpoint moves on by this segment's
+        MOV     C,A                     ; step: 24 bits, the fraction first
+        LDA     RAMAX + 16 * N + R_FRAC
+        ADD     C
+        STA     RAMAX + 16 * N + R_FRAC
+        LHLD    S + RE_STEP + 2 * N
         MOV     B,H
         MOV     C,L
         LHLD    DP_AXIS + 16 * N + AX_SETPT
-        DAD     B
+        JNC     SF@@
+        INX     H                       ; the fraction's carry
+SF@@:   DAD     B
         SHLD    DP_AXIS + 16 * N + AX_SETPT
         MOV     A,L
         SUB     E
@@ -370,7 +422,10 @@ DN@@:   XCHG
         DAD     D                       ; P - D
         XCHG
         LHLD    RAMAX + 16 * N + R_OFFS
-        DAD     D                       ; out = P - D + O
+        DAD     D
+        XCHG
+        LHLD    S + RE_FF + 2 * N
+        DAD     D                       ; out = P - D + O + the segment's feed-forward
         MOV     A,H                     ; within +-2047
         ORA     A
         JM      ON@@
@@ -396,6 +451,7 @@ FL@@:   MVI     A,N
 OFF@@:  XCHG
         SHLD    DP_AXIS + 16 * N + AX_SETPT ; the setpoint follows the count
         XRA     A                       ; 0 V, amplifier off
+        STA     RAMAX + 16 * N + R_FRAC
         STA     SERVO_IO + 16 * N + 2
         STA     SERVO_IO + 16 * N + 5
         MVI     A,08H
@@ -416,76 +472,74 @@ TICK:   PUSH    PSW
         SHLD    DP_TICKS
         MVI     A,1
         STA     TICKED
-        ; the setpoints' segment: go on with it, or take the next from the ring
+        ; the setpoints' segment: go on with it, or switch to the next one
+        ; (the foreground has put it in the other buffer), or stand still
         LDA     RLEFT
         ORA     A
         JNZ     SEGON
-        LDA     DP_RHEAD
-        MOV     B,A
-        LDA     DP_RTAIL
-        CMP     B
-        JZ      SEGDRY
-        MOV     B,A                     ; the entry: DP_RING + 16 x tail (RE_STEP at +0, RE_TICKS at +8)
-        MVI     A,1                     ; busy before the tail moves: the main board
-        STA     DP_RBUSY                ; never sees an empty ring and an idle servo
-        MOV     A,B                     ; while a segment is still to run
-        INR     A
-        ANI     RING_N - 1
-        STA     DP_RTAIL                ; taken (its steps are copied below)
-        MOV     A,B
-        RLC
-        RLC
-        RLC
-        RLC
-        ADI     LOW DP_RING
-        MOV     L,A
-        MVI     H,HIGH DP_RING
-        MOV     E,M
-        INX     H
-        MOV     D,M
-        INX     H
-        XCHG
-        SHLD    RAMAX + R_STEP
-        XCHG
-        MOV     E,M
-        INX     H
-        MOV     D,M
-        INX     H
-        XCHG
-        SHLD    RAMAX + 16 + R_STEP
-        XCHG
-        MOV     E,M
-        INX     H
-        MOV     D,M
-        INX     H
-        XCHG
-        SHLD    RAMAX + 32 + R_STEP
-        XCHG
-        MOV     E,M
-        INX     H
-        MOV     D,M
-        INX     H
-        XCHG
-        SHLD    RAMAX + 48 + R_STEP
-        XCHG
-        MOV     A,M                     ; RE_TICKS: its length (0 is taken as 1)
+        LDA     NREADY
         ORA     A
+        JZ      SEGDRY
+        XRA     A
+        STA     NREADY
+        LDA     CURSEG
+        XRI     1
+        STA     CURSEG
+        LDA     SEG0 + RE_TICKS
+        JZ      SEGLEN
+        LDA     SEG1 + RE_TICKS
+SEGLEN: ORA     A                       ; (0 is taken as 1)
         JNZ     SEGON
         INR     A
 SEGON:  DCR     A
         STA     RLEFT
-        JMP     AXES
-SEGDRY: LXI     H,0                     ; nothing more: the setpoints stand
-        SHLD    RAMAX + R_STEP
-        SHLD    RAMAX + 16 + R_STEP
-        SHLD    RAMAX + 32 + R_STEP
-        SHLD    RAMAX + 48 + R_STEP
+SEGRUN: LDA     CURSEG
+        ORA     A
+        JNZ     AXES1
+        AXIS    0, 01H, SEG0
+        AXIS    1, 02H, SEG0
+        AXIS    2, 04H, SEG0
+        AXIS    3, 08H, SEG0
+        JMP     TICKX
+AXES1:  AXIS    0, 01H, SEG1
+        AXIS    1, 02H, SEG1
+        AXIS    2, 04H, SEG1
+        AXIS    3, 08H, SEG1
+        JMP     TICKX
+SEGDRY: LDA     DP_RBUSY                ; the ring ran dry: the setpoints stand
+        ORA     A
+        JZ      SEGRUN                  ; (the buffer in use was cleared already)
         XRA     A
         STA     DP_RBUSY
-AXES:   AXIS    0, 01H
-        AXIS    1, 02H
-        AXIS    2, 04H
-        AXIS    3, 08H
+        LDA     DP_RDRY                 ; counted: the main board tells a stand
+        INR     A                       ; in mid-move from the end of one
+        STA     DP_RDRY
+        LXI     H,0
+        LDA     CURSEG
+        ORA     A
+        JNZ     SEGZ1
+        SHLD    SEG0 + RE_STEP
+        SHLD    SEG0 + RE_STEP + 2
+        SHLD    SEG0 + RE_STEP + 4
+        SHLD    SEG0 + RE_STEP + 6
+        SHLD    SEG0 + RE_FRAC
+        SHLD    SEG0 + RE_FRAC + 2
+        SHLD    SEG0 + RE_FF
+        SHLD    SEG0 + RE_FF + 2
+        SHLD    SEG0 + RE_FF + 4
+        SHLD    SEG0 + RE_FF + 6
+        JMP     SEGRUN
+SEGZ1:  SHLD    SEG1 + RE_STEP
+        SHLD    SEG1 + RE_STEP + 2
+        SHLD    SEG1 + RE_STEP + 4
+        SHLD    SEG1 + RE_STEP + 6
+        SHLD    SEG1 + RE_FRAC
+        SHLD    SEG1 + RE_FRAC + 2
+        SHLD    SEG1 + RE_FF
+        SHLD    SEG1 + RE_FF + 2
+        SHLD    SEG1 + RE_FF + 4
+        SHLD    SEG1 + RE_FF + 6
+        JMP     SEGRUN
 TICKX:  POP     H
         POP     D
         POP     B

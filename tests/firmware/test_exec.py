@@ -122,11 +122,12 @@ def test_runtime_errors():
     assert "? RUN: no program NOPE" in s.script(["RUN NOPE"])
 
 
-def test_motion_is_refused_before_the_servo_system_exists():
+def test_motion_without_the_servo_board_is_refused():
     s = Session()
     s.program("MV", ["SIGNAL 1", "MOVE PICK"])
     t = s.script(["LSET PICK = 400, 0, 0, 0", "RUN MV"])
-    assert "? line 2: MOVE needs the servo system" in t
+    assert "? line 2: MOVE: the arm is not homed (ZERO-RETURN first)" in t
+    assert "ZERO-RETURN: no servo board" in s.script(["ZERO-RETURN"])
 
 
 def test_step_mode_waits_for_return_and_esc_stops():

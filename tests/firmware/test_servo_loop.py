@@ -41,15 +41,20 @@ class Rig:
     def block(axis):
         return L["DP_AXIS"] + A["AX_SIZE"] * axis
 
-    def push(self, steps, ticks=5):
-        """Append a segment to the setpoint ring: per axis, counts per 2 ms
-        tick, for `ticks` ticks (what the 8086's timer interrupt does)."""
+    def push(self, steps, ticks=5, fracs=(0, 0, 0, 0), ff=(0, 0, 0, 0)):
+        """Append a segment to the setpoint ring: per axis, counts (and
+        1/256 counts) per 2 ms tick, for `ticks` ticks, and a feed-forward
+        (what the 8086's timer interrupt does)."""
         n = B.RING_N
         while (self.dp[L["DP_RHEAD"]] + 1) % n == self.dp[L["DP_RTAIL"]]:
             self.run(0.002)                              # full: wait for the 8085
         head = self.dp[L["DP_RHEAD"]]
-        at = L["DP_RING"] + B.RING_LAYOUT["RING_ENTRY"] * head
-        self.dp[at:at + 9] = struct.pack("<4hB", *steps, ticks)
+        R = B.RING_LAYOUT
+        at = L["DP_RING"] + R["RING_ENTRY"] * head
+        self.dp[at + R["RE_STEP"]:at + R["RE_STEP"] + 8] = struct.pack("<4h", *steps)
+        self.dp[at + R["RE_FRAC"]:at + R["RE_FRAC"] + 4] = bytes(fracs)
+        self.dp[at + R["RE_FF"]:at + R["RE_FF"] + 8] = struct.pack("<4h", *ff)
+        self.dp[at + R["RE_TICKS"]] = ticks
         self.dp[L["DP_RHEAD"]] = (head + 1) % n
 
     def idle(self):
@@ -179,6 +184,22 @@ def test_the_setpoints_are_interpolated_tick_by_tick_from_the_ring():
     assert seen[seen.index(7):][:11] == [7, 14, 21, 28, 35, 28, 21, 14, 7, 0, 0]
     assert [r.setpoint_now(a) for a in range(4)] == start
     assert r.dp[L["DP_RBUSY"]] == 0
+
+
+def test_a_step_with_a_fraction_adds_up_over_the_segment():
+    r = Rig()
+    r.servo(0x01)
+    r.run(0.01)
+    start = r.setpoint_now(0)
+    r.push([2, 0, 0, 0], 8, fracs=(0x40, 0, 0, 0))        # 2.25 counts a tick ...
+    r.push([-3, 0, 0, 0], 8, fracs=(0xC0, 0, 0, 0))       # ... and back: -2.25
+    seen = []
+    for _ in range(20):
+        r.run(0.002)
+        seen.append(r.setpoint_now(0) - start)
+    up = seen[seen.index(2):][:8]
+    assert up == [2, 4, 6, 9, 11, 13, 15, 18]             # 2.25 k, the fraction carried
+    assert seen[-1] == 0
 
 
 def test_an_axis_off_the_loop_keeps_its_setpoint_on_its_count():

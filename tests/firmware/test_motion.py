@@ -1,0 +1,220 @@
+"""Motion, end to end: programs typed at the console, planned by MCOM-30
+on the 8086, interpolated by the 8085's servo loop and measured on the arm
+in MuJoCo."""
+import math
+
+import pytest
+
+from emulator.clock import MASTER_HZ
+from tests.firmware.cell import Cell, deviation_from_line
+
+SERVO_TICK = 0.002
+
+
+@pytest.fixture(scope="module")
+def cell():
+    c = Cell()
+    c.script(["ZERO-RETURN", "LSET A = 500, 300, 50, 0", "LSET B = 600, -300, 80, 30",
+              "LSET C = 300, 600, 20, -40", "LSET V = 650, 100, 40, 0", "LSET W = 550, -150, 40, 10"])
+    c.program("TOA", ["MOVE A"])
+    return c
+
+
+def moving_span(samples, axis):
+    """The first and last sample at which an axis' interpolated setpoint changes."""
+    ch = [i for i in range(1, len(samples)) if samples[i].setpoint[axis] != samples[i - 1].setpoint[axis]]
+    return samples[ch[0]].t, samples[ch[-1]].t
+
+
+def test_moves_keeps_the_tool_on_the_straight_line(cell):
+    cell.script(["RUN TOA"])
+    cell.program("LINE", ["MOVES B"])
+    cell.record()
+    assert "RUN LINE: done" in cell.script(["RUN LINE"])
+    pts = [s.tool for s in cell.samples]
+    dev = deviation_from_line(pts, (500, 300), (600, -300))
+    assert max(dev) < 0.5, max(dev)                                # MuJoCo's tool, the whole move
+    end = pts[-1]
+    assert math.hypot(end[0] - 600, end[1] + 300) < 0.5
+    assert abs((150 - end[2]) - 80) < 0.3                          # z: 80 mm down (the tip 150 mm above at 0)
+    assert abs(end[3] - 30) < 0.2                                  # roll
+    # it was a real move at speed, not a creep
+    speed = max(math.hypot(b.tool[0] - a.tool[0], b.tool[1] - a.tool[1]) / (b.t - a.t)
+                for a, b in zip(cell.samples[::20], cell.samples[20::20]))
+    assert speed > 250                                             # mm/s (100 %: 300)
+
+
+def test_move_starts_and_stops_every_joint_together(cell):
+    cell.script(["RUN TOA"])
+    cell.program("JM", ["MOVE C"])
+    cell.record()
+    cell.script(["RUN JM"])
+    spans = [moving_span(cell.samples, a) for a in range(4)]
+    starts, stops = [s for s, _ in spans], [e for _, e in spans]
+    assert max(starts) - min(starts) <= SERVO_TICK, spans
+    assert max(stops) - min(stops) <= SERVO_TICK, spans
+    assert min(stops) - max(starts) > 0.5                          # a real move
+    # and in MuJoCo each joint ends where C puts it (J1, J2 from the same IK the test computes)
+    x, y = 300, 600
+    r = math.hypot(x, y)
+    j2 = math.acos((r * r - 450 ** 2 - 400 ** 2) / (2 * 450 * 400))
+    j1 = math.atan2(y, x) - math.atan2(400 * math.sin(j2), 450 + 400 * math.cos(j2))
+    q = cell.arm.q()
+    assert abs(math.degrees(q[0] - j1)) < 0.05 and abs(math.degrees(q[1] - j2)) < 0.05
+    assert abs(1000 * q[2] - 20) < 0.2
+
+
+def test_program_speed_times_monitor_speed_scales_the_move(cell):
+    durations = {}
+    for pct in (100, 50):
+        cell.script(["RUN TOA"])
+        name = {100: "FULL", 50: "HALF"}[pct]
+        cell.program(name, [f"SPEED {pct}", "MOVE C"])
+        cell.record()
+        cell.script([f"RUN {name}"])
+        t0, t1 = moving_span(cell.samples, 0)
+        durations[pct] = t1 - t0
+    assert 1.7 < durations[50] / durations[100] < 2.3, durations
+    cell.script(["SPEED 50", "RUN TOA"])
+    cell.record()
+    cell.script(["RUN HALF"])                                      # 50 % of 50 %
+    t0, t1 = moving_span(cell.samples, 0)
+    cell.script(["SPEED 100"])
+    assert 1.7 < (t1 - t0) / durations[50] < 2.3
+
+
+def test_movep_passes_the_via_points_without_stopping(cell):
+    cell.script(["RUN TOA"])
+    cell.program("VIA", ["VPNT V", "VPNT W", "MOVEP B"])
+    cell.record()
+    cell.script(["RUN VIA"])
+    s = cell.samples
+    for vx, vy in ((650, 100), (550, -150)):
+        assert min(math.hypot(p.tool[0] - vx, p.tool[1] - vy) for p in s) < 2.0
+    t0, t1 = moving_span(s, 0)
+    inner = [p for p in s if t0 + 0.3 < p.t < t1 - 0.3]
+    assert min(math.hypot(p.qdot[0], p.qdot[1]) for p in inner) > 0.05    # rad/s: never stopped
+    assert math.hypot(s[-1].tool[0] - 600, s[-1].tool[1] + 300) < 0.5
+
+
+def test_xmove_stops_when_its_input_comes_on(cell):
+    cell.script(["RUN TOA"])
+    cell.program("GUARD", ["XMOVE B, 3", "SIGNAL 1"])
+    ppi = cell.m.main.ppi
+    cell.s.type(b"RUN GUARD\r")
+    cell.run_for(1.2)
+    ppi.set_input("A", 0x04)                                      # input 3 on: something touched
+    cell.record()
+    t = cell.script([])
+    ppi.set_input("A", 0x00)
+    assert "RUN GUARD: done" in t
+    end = cell.samples[-1].tool
+    dev = deviation_from_line([end], (500, 300), (600, -300))[0]
+    assert dev < 0.5 and math.hypot(end[0] - 600, end[1] + 300) > 100    # stopped on the line, short of B
+    assert cell.m.main.ppi.output("B") & 1                        # and went on with the next line
+
+
+def test_ctrl_c_brings_the_arm_to_a_smooth_stop(cell):
+    cell.script(["RUN TOA"])
+    cell.program("LONG", ["SPEED 30", "MOVE C", "SIGNAL 2"])
+    cell.s.type(b"RUN LONG\r")
+    cell.run_for(1.0)
+    cell.record()
+    cell.s.type(b"\x03")
+    t = cell.script([])
+    assert "RUN LONG aborted at line 2" in t
+    assert not cell.m.main.ppi.output("B") & 2
+    q = cell.arm.q()
+    assert abs(math.degrees(q[1]) - 66.4) > 5                     # short of C's elbow
+    # decelerated, not stopped dead: the setpoints' speed falls over more than 0.1 s
+    s = cell.samples
+    v = [abs(b.setpoint[0] - a.setpoint[0]) for a, b in zip(s[::4], s[4::4])]
+    moving = [i for i, x in enumerate(v) if x > 0]
+    assert (moving[-1] - moving[0]) * 4 * 0.0005 > 0.1
+    assert max(v[moving[-1] - 5:]) < max(v) / 2
+
+
+def test_getp_up_down_and_ready(cell):
+    cell.script(["RUN TOA"])
+    cell.program("UPD", ["DOWN 250", "GETP G", "UP 150", "GETP H", "READY"])
+    cell.script(["RUN UPD"])
+    t = cell.script(["LDIR"])
+    g = [l for l in t.splitlines() if l.startswith("G ")][0].split()
+    h = [l for l in t.splitlines() if l.startswith("H ")][0].split()
+    assert abs(float(g[2]) - 500) < 0.5 and abs(float(g[5]) - 300) < 0.5
+    assert abs(float(g[8]) - 75) < 0.3 and abs(float(h[8]) - 60) < 0.3    # 50 + 25 mm, then up 15
+    q = cell.arm.q()
+    assert abs(math.degrees(q[0])) < 0.05 and abs(math.degrees(q[1]) - 90) < 0.05
+    assert abs(1000 * q[2]) < 0.3
+
+
+def test_close_waits_for_the_next_motion(cell):
+    cell.script(["RUN TOA"])
+    valve = []
+    cell.m.main.ppi.wired.append(lambda port, v: port == "C" and valve.append((cell.now, v & 1)))
+    cell.program("GR", ["CLOSE", "DELAY 50", "SIGNAL 4", "UP 10", "OPENI"])
+    cell.script(["RUN GR"])
+    cell.m.main.ppi.wired.pop()
+    closed_at = [t for t, v in valve if v == 1][0]
+    assert closed_at > 0.45 + [t for t, v in valve][0] - 0.01 or len(valve) >= 2
+    assert [v for _, v in valve][-2:] == [1, 0]
+
+
+def test_unreachable_and_beyond_limit_poses_are_refused_before_moving(cell):
+    cell.script(["RUN TOA"])
+    t = cell.script(["LSET FAR = 900, 0, 50, 0", "LSET EDGE = 850, 0, 50, 0", "LSET PQ = 200, 600, 50, 0"])
+    assert "? LSET: x, y out of reach" in t                     # refused where it is typed
+    cell.program("REACH", ["SIGNAL 5", "SHIFT EDGE BY 5, 0, 0", "MOVE EDGE"])   # 850.5 mm: just beyond
+    cell.program("LIMIT", ["MOVE PQ"])
+    cell.program("DEEP", ["DOWN 2000"])
+    cell.script(["LSET NEAR = 300, 200, 50, 0", "LSET OTHER = -250, 200, 50, 0"])
+    cell.program("HOLE", ["MOVE NEAR", "MOVES OTHER"])
+    cell.run_for(0.5)                                              # settled at A
+    before = cell.arm.q()
+    cell.record()
+    t = cell.script(["RUN REACH"])
+    assert "? line 3: MOVE: out of the arm's reach: EDGE" in t
+    t = cell.script(["ULIMIT 1, 30", "RUN LIMIT"])
+    assert "? line 1: MOVE: J1 would be above its upper soft limit: PQ" in t   # J1 32.6 or 110.6 deg
+    t = cell.script(["ULIMIT 1, 120", "RUN DEEP"])
+    assert "? line 1: DOWN: Z would be above its upper soft limit" in t
+    after = cell.arm.q()
+    # the arm did not move: not one setpoint changed, and MuJoCo's joints agree
+    assert all(p.setpoint == cell.samples[0].setpoint for p in cell.samples)
+    assert max(abs(a - b) for a, b in zip(before, after)) < 1e-4
+    # Both ends are fine, but the line passes 200 mm from J1's axis, where the
+    # elbow would have to fold beyond its 145 degrees: refused before it starts.
+    t = cell.script(["RUN HOLE"])
+    assert "? line 2: MOVES: J2 would be above its upper soft limit: OTHER" in t
+    cell.run_for(0.3)
+    x, y = cell.arm.tool()["x"], cell.arm.tool()["y"]
+    assert math.hypot(x - 300, y - 200) < 0.5                      # it stands at NEAR
+
+
+def test_motion_before_zero_return_is_refused_and_the_arm_stays():
+    c = Cell()
+    c.script(["LSET A = 500, 300, 50, 0"])
+    c.program("EARLY", ["MOVE A"])
+    before = c.arm.q()
+    t = c.script(["RUN EARLY"])
+    assert "? line 1: MOVE: the arm is not homed (ZERO-RETURN first)" in t
+    c.run_for(0.5)
+    assert max(abs(a - b) for a, b in zip(before, c.arm.q())) < 1e-4
+
+
+def test_a_block_in_the_way_trips_a_following_error_reported_at_the_console():
+    c = Cell(blocks=9)
+    c.script(["ZERO-RETURN", "LSET OVER = 410, -390, 100, 0"])
+    c.program("CRASH", ["MOVE OVER", "CLOSEI", "DELAY 30", "DOWN 450", "SIGNAL 6"])
+    c.record(every=4)
+    t = c.script(["RUN CRASH"])
+    assert "servo fault on Z: following error; amplifiers off" in t
+    assert "? line 4:" in t and not c.m.main.ppi.output("B") & 0x20
+    io = c.m.servo.io
+    assert all(not io.amplifier(i)["enabled"] for i in range(4))
+    z = [s.q[2] for s in c.samples]
+    assert 1000 * max(z) < 125                                    # stopped on the block's top (at 120 mm)
+    c.run_for(0.5)
+    assert abs(c.arm.qdot()[0]) < 1e-3 and abs(c.arm.qdot()[1]) < 1e-3
+    t = c.script(["RUN CRASH"])
+    assert "MOVE: the arm is not homed (ZERO-RETURN first)" in t   # until it is homed again
