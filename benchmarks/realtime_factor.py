@@ -1,8 +1,10 @@
 """The whole machine's real-time factor: emulated seconds per wall second.
 
-Both boards and the arm in MuJoCo, the committed ROMs, through ZERO-RETURN
-(every axis under closed-loop control in turn, the 8085's servo loop and
-2 kHz physics all the way) and a wait at the prompt.
+Both boards and the arm in MuJoCo, the committed ROMs, through the demo
+(examples/palletize.txt: ZERO-RETURN, then the palletizing program: every
+axis under closed-loop control, the setpoint ring streaming, the 8085's
+servo loop and 2 kHz physics all the way).  Also prints how busy each CPU
+was: the 8086 (planning and the console) and the 8085 (the servo loop).
 
     python benchmarks/realtime_factor.py
 """
@@ -22,21 +24,25 @@ from emulator.romimage import load, load_servo  # noqa: E402
 from emulator.symbols import SymbolMap  # noqa: E402
 from sim.arm import POWER_ON_POSE, Arm  # noqa: E402
 from tests.conftest import MAIN_ROM  # noqa: E402
+from tools.cli import DEMO_PROGRAM  # noqa: E402
 
 
 def main() -> int:
     m = Machine(load(str(MAIN_ROM)), symbols=SymbolMap.beside(str(MAIN_ROM)),
                 servo_rom=load_servo(str(MAIN_ROM.with_name("servo.rom"))), arm=Arm(initial=POWER_ON_POSE))
     s = ConsoleSession(m)
+    lines = open(DEMO_PROGRAM).read().splitlines()
     t0 = time.perf_counter()
-    done = s.run_script(["ZERO-RETURN"], 120 * MASTER_HZ)
+    done = s.run_script(lines, 300 * MASTER_HZ)
     wall = time.perf_counter() - t0
     emulated = m.clock.now / MASTER_HZ
-    assert done and "all axes homed" in s.transcript
-    print(f"ZERO-RETURN session: {emulated:.2f} emulated s in {wall:.2f} wall s: "
+    assert done and "RUN PALT: done" in s.transcript, s.transcript[-400:]
+    print(f"the demo (homing + palletizing 9 blocks): {emulated:.2f} emulated s in {wall:.2f} wall s: "
           f"real-time factor {emulated / wall:.2f}")
-    print(f"  8086 {m.main.cpu.cycles} clocks ({m.main.cpu.busy_cycles} busy), "
-          f"8085 {m.servo.cpu.cycles} T-states, physics {m.bridge.steps} steps")
+    c86, c85 = m.main.cpu, m.servo.cpu
+    print(f"  8086 {c86.cycles} clocks, {100 * c86.busy_cycles / c86.cycles:.0f} % busy; "
+          f"8085 {c85.cycles} T-states, {100 * c85.busy_cycles / c85.cycles:.0f} % busy; "
+          f"physics {m.bridge.steps} steps")
     return 0
 
 

@@ -1,8 +1,10 @@
 """The servo interrupt's duration, in 8085 T-states, against its period.
 
 All four axes under closed-loop control with the arm in MuJoCo, moving
-to new setpoints: prints the shortest, mean and longest tick over 100
-ticks, and the longest as a share of the 6144-T-state (2 ms) period.
+on setpoints interpolated from the dual-port RAM ring until it runs dry:
+prints the shortest, mean and longest tick, and the longest as a share of
+the 6144-T-state (2 ms) period; then the 8085's whole load (tick and
+foreground) over the same run.
 
     python benchmarks/servo_isr.py
 """
@@ -21,12 +23,15 @@ from tools.servotiming import default_map, isr_durations  # noqa: E402
 
 def main() -> int:
     r = every_axis_moving()
-    d = isr_durations(r.m, 100, default_map())
+    d = isr_durations(r.m, 115, default_map())
     worst = max(d)
-    print(f"servo tick ISR, 4 axes closed loop, 100 ticks: min {min(d)}, mean {sum(d) / len(d):.0f}, "
+    print(f"servo tick ISR, 4 axes closed loop, {len(d)} ticks (7 ring segments, then dry): "
+          f"min {min(d)}, mean {sum(d) / len(d):.0f}, "
           f"max {worst} T-states")
     print(f"  worst case {100 * worst / B.SERVO_TICK_COUNT:.0f} % of the {B.SERVO_TICK_COUNT}-T-state period"
           f" ({worst / 3.072:.0f} us of 2000)")
+    c = r.m.servo.cpu
+    print(f"  the 8085 busy {100 * c.busy_cycles / c.cycles:.0f} % of the time since reset (tick + foreground)")
     return 0
 
 

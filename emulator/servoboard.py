@@ -36,6 +36,11 @@ class ServoCPU:
         return self.core.icount
 
     @property
+    def busy_cycles(self) -> int:
+        """T-states not spent halted: the servo firmware's load."""
+        return self.core.t - self.core.halted_t
+
+    @property
     def halted(self) -> bool:
         return self.core.halted
 

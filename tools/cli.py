@@ -162,17 +162,50 @@ def cmd_boot(args) -> int:
         return _fail(str(e))
 
 
-# Until motion arrives, the demo shows the monitor, the editor's syntax
-# check, the store, and a run that drives the external outputs.
-DEMO_SCRIPT = ["HELLO", "EDIT BLINK", "FOR I = 1 TO 9 STEP 4", "SIGNAL 1", "DELAY 10", "SIGNAL -1",
-               "NEXT I", "E", "RUN BLINK, 2", "EDIT PICK", "FOR I = 1 TO 10", "10 MOVE PICK",
-               "FOR J = 1 T0 3", "NEXT I", "L", "E", "FDIR", "RUN PICK"]
+# The demonstration: the palletizing program of examples/palletize.txt,
+# typed at the console (homing, two taught locations, the program, RUN).
+DEMO_PROGRAM = os.path.join(os.path.dirname(HERE), "examples", "palletize.txt")
+
+
+def pallet_targets() -> list:
+    """Where each feeder block belongs on the pallet (mm): block k comes from
+    feeder row k // 3, column k % 3 and goes to the same cell of the pallet."""
+    from sim import params as P
+    px, py = P.PALLET
+    return [(1000 * (px + (k % 3) * P.PALLET_PITCH), 1000 * (py + (k // 3) * P.PALLET_PITCH)) for k in range(9)]
+
+
+def block_report(robot: dict) -> str:
+    import math
+    lines = ["", "block  ended at x, y, z (mm)          pallet cell (mm)   off by"]
+    for k, ((x, y, z), (tx, ty)) in enumerate(zip(robot["blocks_mm"], pallet_targets())):
+        lines.append(f"  {k}    {x:8.2f} {y:8.2f} {z:6.2f}      {tx:6.1f} {ty:6.1f}      {math.hypot(x - tx, y - ty):5.2f} mm")
+    return "\n".join(lines) + "\n"
 
 
 def cmd_demo(args) -> int:
     args.script = None
     try:
-        return run_script(args, DEMO_SCRIPT)
+        with open(DEMO_PROGRAM) as f:
+            lines = f.read().splitlines()
+    except OSError as e:
+        return _fail(f"demo: cannot read its program: {e}")
+    try:
+        if args.json:
+            return run_script(args, lines)
+        import contextlib
+        import io
+        args.json = True
+        buf = io.StringIO()
+        with contextlib.redirect_stdout(buf):
+            rc = run_script(args, lines)
+        rep = json.loads(buf.getvalue())
+        sys.stdout.write(rep["console"])
+        if "robot" in rep:
+            sys.stdout.write(block_report(rep["robot"]))
+        print(f"\n{rep['emulated_s']:.1f} s of the controller's time in {rep['wall_s']:.1f} s "
+              f"(x{rep['emulated_s'] / max(rep['wall_s'], 1e-9):.2f} real time)")
+        return rc
     except ROMError as e:
         return _fail(str(e))
 
@@ -242,9 +275,10 @@ def main(argv=None) -> int:
     p.add_argument("--nvram", default=DEFAULT_NVRAM, help=f"the CMOS RAM file (default ./{DEFAULT_NVRAM})")
     p.add_argument("--no-checksum", action="store_true")
     p.set_defaults(fn=cmd_icode)
-    p = sub.add_parser("demo", help="the demonstration run")
+    p = sub.add_parser("demo", help="the demonstration: home, then palletize 9 blocks (examples/palletize.txt)")
     _machine_args(p)
-    p.add_argument("--seconds", type=float, default=60.0)
+    p.set_defaults(nvram="none")          # a fresh store: the demo types its program into it
+    p.add_argument("--seconds", type=float, default=240.0)
     p.set_defaults(fn=cmd_demo)
     p = sub.add_parser("asm85", help="the 8085 assembler (see python -m tools.asm85 --help)", add_help=False)
     p.add_argument("rest", nargs=argparse.REMAINDER)

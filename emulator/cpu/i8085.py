@@ -374,6 +374,7 @@ class I8085:
         self.sp = 0
         self.pc = 0
         self.t = 0                   # T-states since power-on
+        self.halted_t = 0            # of which halted (waiting for an interrupt)
         self.icount = 0
         self.limit = 0
         self.ie = False
@@ -510,6 +511,7 @@ class I8085:
                 self._take(which)
                 continue
             if self.halted:
+                self.halted_t += self.limit - self.t
                 self.t = self.limit                  # nothing to do until an interrupt
                 return
             blk = blocks.get(self.pc)

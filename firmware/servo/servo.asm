@@ -14,10 +14,11 @@
 ; amplifier off, and its setpoint follows the count (so that switching it on
 ; holds it where it stands).  A following error beyond DP_FLIMIT switches
 ; every amplifier off, reports the axis in DP_FAULT and raises IRQ3.
-; What need not be done inside the tick runs in the foreground after it:
-; the 32-bit positions, the integrals (I = integral / 256, integral +=
-; e x 2^(8-Ki) while |e| < 128, within +-127 x 256; Ki 1..8, 0: none; one
-; axis per tick, in turn) and the switches for the main board.
+; What need not be done inside the tick runs in the foreground after it,
+; one axis per tick in turn: its 32-bit position and its integral (I =
+; integral / 256, integral += e x 2^(8-Ki) while |e| < 128, within +-127 x
+; 256; Ki 1..8, 0: none); and every tick the switches for the main board
+; and the next segment from the ring.
 ; The doorbell (RST 6.5) answers the main board's commands.
 ; Layout of the dual-port RAM: docs/dpram.md.  Multiplies use a table of
 ; quarter squares (ab = Q(a+b) - Q(|a-b|), Q(n) = n*n/4), built at reset.
@@ -40,6 +41,7 @@ VSGN    EQU     2844H           ; de's sign
 PTERM   EQU     2846H           ; P - D, signed
 CURSEG  EQU     2848H           ; which segment buffer TICK moves the setpoints by (0, 1)
 NREADY  EQU     2849H           ; the other buffer holds the next segment (foreground -> TICK)
+OZERO   EQU     284AH           ; the other buffer holds zeros: a stand (foreground -> TICK)
 SEG0    EQU     2860H           ; two segment buffers, each laid out as a ring entry
 SEG1    EQU     2880H           ;  (RING_LAYOUT): the foreground fills one while TICK uses the other
 STACK   EQU     2C00H           ; grows down from here
@@ -49,10 +51,14 @@ NAXES   EQU     4
 FLIMIT0 EQU     4000            ; the default following-error limit, counts
 ARHL    EQU     10H             ; the undocumented 8085 ARHL: HL >>= 1, arithmetic
 
-; The foreground's share of one axis, after each tick.  N: the axis, M:
-; its bit in DP_SERVO; B: the axis whose turn it is for the integral.
+; The foreground's share of one axis, on its turn (every fourth tick).  N:
+; the axis, M: its bit in DP_SERVO; B: the axis whose turn it is.
 BACK    MACRO   N, M
-        ; the position, 32 bits: += the counts moved since the last time
+        MOV     A,B
+        CPI     N
+        JNZ     BX@@
+        ; the position, 32 bits: += the counts moved since the last time (8 ms:
+        ; far less than the 32768 counts the 16-bit difference can tell)
         LHLD    RAMAX + 16 * N + R_POSC
         XCHG
         LHLD    RAMAX + 16 * N + R_COUNT
@@ -77,10 +83,7 @@ BACK    MACRO   N, M
         ADC     H
         MOV     H,A
         SHLD    DP_AXIS + 16 * N + AX_ACTUAL + 2
-        ; the integral and O, on this axis' turn
-        MOV     A,B
-        CPI     N
-        JNZ     BX@@
+        ; the integral and O
         LXI     H,0                     ; off the loop, or no integral action:
         LDA     DP_SERVO                ; the integral starts afresh
         ANI     M
@@ -240,7 +243,7 @@ IDLE:   HLT
         MOV     B,A
         LDA     DP_RTAIL
         CMP     B
-        JZ      IDLE
+        JZ      ZERO                    ; nothing waiting: zeros ready for the stand
         MOV     B,A                     ; the entry: DP_RING + 32 x tail
         RLC
         RLC
@@ -250,6 +253,8 @@ IDLE:   HLT
         ADI     LOW DP_RING
         MOV     L,A
         MVI     H,HIGH DP_RING
+        XRA     A
+        STA     OZERO                   ; (not zeros any more)
         LXI     D,SEG1
         LDA     CURSEG
         ORA     A
@@ -271,6 +276,23 @@ FILL1:  MOV     A,M
         ANI     RING_N - 1
         STA     DP_RTAIL
         EI
+        JMP     IDLE
+ZERO:   LDA     OZERO                   ; the other buffer all zeros, once
+        ORA     A
+        JNZ     IDLE
+        LXI     D,SEG1
+        LDA     CURSEG
+        ORA     A
+        JZ      ZERO1
+        LXI     D,SEG0
+ZERO1:  MVI     C,RE_TICKS
+        XRA     A
+ZERO2:  STAX    D
+        INX     D
+        DCR     C
+        JNZ     ZERO2
+        INR     A
+        STA     OZERO
         JMP     IDLE
 
 ; MUL8 -- DE = A x B (unsigned), by quarter squares, inline.  Uses A, C, H, L.
@@ -316,13 +338,9 @@ NEGHL   MACRO
 ; the segment buffer in use (the macro is expanded once for each, so that
 ; every address stays a constant).
 AXIS    MACRO   N, M, S
-        LDA     SERVO_IO + 16 * N       ; encoder low byte: latches the count
-        MOV     E,A
-        LDA     SERVO_IO + 16 * N + 1
-        MOV     D,A                     ; DE = the count
-        XCHG
-        SHLD    RAMAX + 16 * N + R_COUNT
-        XCHG
+        LHLD    SERVO_IO + 16 * N       ; the count: LHLD reads the low byte (which
+        SHLD    RAMAX + 16 * N + R_COUNT ; latches the counter) before the high
+        XCHG                            ; DE = the count
         ; under closed-loop control?
         LDA     DP_SERVO
         ANI     M
@@ -508,13 +526,22 @@ AXES1:  AXIS    0, 01H, SEG1
         JMP     TICKX
 SEGDRY: LDA     DP_RBUSY                ; the ring ran dry: the setpoints stand
         ORA     A
-        JZ      SEGRUN                  ; (the buffer in use was cleared already)
+        JZ      SEGRUN                  ; (on a buffer of zeros already)
         XRA     A
         STA     DP_RBUSY
         LDA     DP_RDRY                 ; counted: the main board tells a stand
         INR     A                       ; in mid-move from the end of one
         STA     DP_RDRY
-        LXI     H,0
+        LDA     OZERO                   ; the foreground has zeroed the other buffer
+        ORA     A                       ; (it always has, unless it was held up):
+        JZ      SEGZAP                  ; over to it
+        XRA     A
+        STA     OZERO
+        LDA     CURSEG
+        XRI     1
+        STA     CURSEG
+        JMP     SEGRUN
+SEGZAP: LXI     H,0                     ; else zero the buffer in use here
         LDA     CURSEG
         ORA     A
         JNZ     SEGZ1

@@ -96,11 +96,14 @@ def test_every_axis_settles_on_its_setpoint():
     for axis, s in enumerate(steps):
         r.setpoint(axis, s)
     r.run(2.0)
+    # within 3 counts; the wrist within 5 (its friction against the integral:
+    # a slow hunt of +-4 counts, 0.007 deg)
     for axis, s in enumerate(steps):
         d = P.DRIVES[axis]
-        assert abs(r.ferr(axis)) <= 3, (d.name, r.ferr(axis))
-        assert r.actual(axis) == pytest.approx(s, abs=3)
-        assert r.q[axis] * d.counts_per_unit == pytest.approx(s, abs=4)   # the arm is really there
+        tol = 5 if d.name == "J4" else 3
+        assert abs(r.ferr(axis)) <= tol, (d.name, r.ferr(axis))
+        assert r.actual(axis) == pytest.approx(s, abs=tol)
+        assert r.q[axis] * d.counts_per_unit == pytest.approx(s, abs=tol + 1)   # the arm is really there
     assert r.dp[L["DP_FAULT"]] == 0
 
 
@@ -159,7 +162,7 @@ def test_servo_interrupt_timing_is_measured_and_deterministic():
 def every_axis_moving():
     """All four axes under control and moving, their setpoints interpolated
     from a full ring (a segment taken every 15 ticks): the servo interrupt's
-    worst case (also benchmarks/servo_isr.py's, over 100 ticks)."""
+    worst case (also benchmarks/servo_isr.py's)."""
     r = Rig()
     r.servo(0x0F)
     r.run(0.01)
@@ -167,6 +170,16 @@ def every_axis_moving():
         r.push([40, -30, 10, 25] if k % 2 else [-40, 30, -10, -25], 15)
     r.run(0.004)
     return r
+
+
+def test_the_servo_interrupt_fits_its_period_with_every_axis_moving():
+    """Every kind of tick: inside a segment, at a switch to the next, and the
+    one that finds the ring dry (7 segments of 15 ticks: dry at the 106th).
+    Worst case within 80 % of the period (benchmarks/servo_isr.py prints it)."""
+    r = every_axis_moving()
+    durations = isr_durations(r.m, 115, default_map())
+    assert r.dp[L["DP_RBUSY"]] == 0                                 # it did run dry
+    assert max(durations) < 0.8 * B.SERVO_TICK_COUNT, max(durations)
 
 
 def test_the_setpoints_are_interpolated_tick_by_tick_from_the_ring():

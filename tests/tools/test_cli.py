@@ -162,6 +162,31 @@ def test_nvram_file_is_written_at_power_off(tmp_path, hello):
     assert nv.stat().st_size == 0x8000
 
 
-def test_demo_runs(tmp_path):
-    r = scara86("demo", "--nvram", "none")
-    assert r.returncode == 0 and "SCARA86 robot controller" in r.stdout and "> " in r.stdout
+@pytest.fixture(scope="module")
+def demo():
+    r = scara86("demo", "--json")
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+def test_demo_palletizes_nine_blocks_within_2_mm(demo):
+    """The demo's program (examples/palletize.txt: FOR/NEXT and SHIFT, the
+    cells computed, not taught) moves the 9 blocks from the feeder to the
+    pallet; where they ended up is measured in MuJoCo."""
+    import math
+    from tools.cli import pallet_targets
+    c = demo["console"]
+    assert "ZERO-RETURN: all axes homed" in c and "RUN PALT: done, 1 time" in c
+    robot = demo["robot"]
+    assert robot["homed"] and robot["gripper"] == "open" and demo["faults"] == []
+    for (x, y, z), (tx, ty) in zip(robot["blocks_mm"], pallet_targets()):
+        assert math.hypot(x - tx, y - ty) < 2.0, (x, y, tx, ty)
+        assert abs(z - 15.0) < 0.5                     # resting on the table, upright
+    # and the arm is back at READY: the quill up, the elbow at 90 degrees
+    assert abs(robot["joints_deg"][1] - 90) < 0.1 and abs(robot["z_mm"]) < 0.3
+
+
+def test_demo_reports_where_each_block_ended_up(demo):
+    from tools.cli import block_report
+    rows = [l for l in block_report(demo["robot"]).splitlines() if l.strip()[:1].isdigit()]
+    assert len(rows) == 9 and all(l.endswith(" mm") and float(l.split()[-2]) < 2.0 for l in rows)
