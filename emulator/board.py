@@ -134,7 +134,7 @@ DPRAM_LAYOUT = {
     # DP_AXIS + 16 x axis, 16-bit values little-endian (DPRAM_AXIS below).
     "DP_AXIS": 0x040,
     "DP_SERVO": 0x090,                # bit n: axis n under closed-loop control (amplifier on)
-    "DP_FAULT": 0x091,                # 0, or 10h x fault + axis + 1 (fault 1: following error)
+    "DP_FAULT": 0x091,                # 0, or 10h x fault + axis + 1 (fault 1: following error, 2: limit switch)
     "DP_FLIMIT": 0x092,               # following-error limit, counts (16 bits)
     # The setpoint ring (docs/dpram.md): the 8086 appends a segment every
     # 10 ms from its timer interrupt, the 8085 interpolates it tick by tick.

@@ -144,6 +144,8 @@ int step;
     while (exec_line >= 1 && exec_line <= exec_lines) {
         if (x_abort_key())
             return X_ABORT;
+        if (servo_fault_new())        /* the arm stopped under us (a DELAY, a PAUSE ...) */
+            return X_ERROR;
         if (step) {
             list_line(img, exec_line);
             if (x_wait_return() == X_ABORT)

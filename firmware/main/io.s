@@ -114,6 +114,11 @@ _con_getc:
 	call	_con_poll
 	cmp	ax,#-1
 	jne	getc_done
+	mov	ax,[_con_idle]		! while it waits: the firmware's hook (C; it
+	test	ax,ax			! may use AX-DX, as a call from C may)
+	jz	getc_sleep
+	call	ax
+getc_sleep:
 	cli
 	mov	bl,[_con_tail]
 	cmp	bl,[_con_head]
@@ -474,6 +479,7 @@ trap:
 
 .data
 export _con_wait
+export _con_idle
 _con_wait:	.byte 0
 
 .bss
@@ -487,6 +493,7 @@ export _servo_irqs
 export _trap_last
 export _trap_count
 _ticks:		.blkw 2
+_con_idle:	.blkw 1		! void (*)(void): called whenever con_getc waits
 _con_rxbuf:	.blkb CON_RING
 _con_head:	.blkb 1
 _con_tail:	.blkb 1

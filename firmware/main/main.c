@@ -203,6 +203,18 @@ char *s;
     con_puts("\n");
 }
 
+/* While the console waits for a line: a servo fault is told at once. */
+extern void (*con_idle)();
+static void fault_watch()
+{
+    extern char *exec_error;
+    if (servo_fault_new()) {
+        con_puts("\n! ");
+        con_puts(exec_error);
+        con_puts("\n");
+    }
+}
+
 void main()
 {
     init_chips();
@@ -211,6 +223,7 @@ void main()
     store_open();
     servo_report();
     servo_init();
+    con_idle = fault_watch;
     for (;;) {
         con_puts("> ");
         con_getline(line, LINE_MAX);

@@ -141,7 +141,7 @@ char *args;
         return;
     }
     homed = 0;
-    dp_poke(DP_FAULT, 0);
+    dp_poke(DP_FAULT, 0);                        /* a fault is cleared by homing again */
     for (k = 0; k < NAXES; k++) {
         a = order[k];
         con_puts("ZERO-RETURN ");
@@ -444,7 +444,12 @@ long *c;
     return 0;
 }
 
-/* A fault on the servo board: which axis, and the arm is off now. */
+/* A fault on the servo board (DP_FAULT: 10h x kind + axis + 1): which
+ * axis and why, and the arm is off now.  Every fault is told once, where
+ * it is seen first: in a move, between a program's lines, or at the
+ * console while it waits (main.c). */
+static int fault_told;                /* the fault last reported */
+
 static int servo_fault()
 {
     int f = dp_peek(DP_FAULT), n;
@@ -453,16 +458,28 @@ static int servo_fault()
         return 0;
     seg_flush();
     homed = 0;
+    fault_told = f;
     n = 0;
     for (s = "servo fault on "; *s; )
         exec_errbuf[n++] = *s++;
-    for (s = axis_name((f & 15) - 1); *s; )
+    for (s = axis_name((f & 15) - 1 & 3); *s; )
         exec_errbuf[n++] = *s++;
-    for (s = ": following error; amplifiers off"; *s; )
+    for (s = (f >> 4) == 2 ? ": limit switch; amplifiers off" : ": following error; amplifiers off"; *s; )
         exec_errbuf[n++] = *s++;
     exec_errbuf[n] = 0;
     exec_error = exec_errbuf;
     return 1;
+}
+
+/* A fault not told yet?  Then it is composed in exec_error. */
+int servo_fault_new()
+{
+    int f = dp_peek(DP_FAULT);
+    if (!f) {
+        fault_told = 0;
+        return 0;
+    }
+    return f != fault_told && servo_fault();
 }
 
 /* The path's fraction at tick k: the planned profile, or once stopping

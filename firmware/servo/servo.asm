@@ -12,8 +12,9 @@
 ;     O = I + 4 x bias    computed by the foreground (below)
 ; and the 12-bit DAC is written.  An axis off the loop gets 0 V, its
 ; amplifier off, and its setpoint follows the count (so that switching it on
-; holds it where it stands).  A following error beyond DP_FLIMIT switches
-; every amplifier off, reports the axis in DP_FAULT and raises IRQ3.
+; holds it where it stands).  A following error beyond DP_FLIMIT (in the
+; tick) or a limit switch made on an axis under control (in the foreground)
+; switches every amplifier off, reports the axis in DP_FAULT and raises IRQ3.
 ; What need not be done inside the tick runs in the foreground after it,
 ; one axis per tick in turn: its 32-bit position and its integral (I =
 ; integral / 256, integral += e x 2^(8-Ki) while |e| < 128, within +-127 x
@@ -50,6 +51,23 @@ QH      EQU     2E00H           ; Q(n) high bytes
 NAXES   EQU     4
 FLIMIT0 EQU     4000            ; the default following-error limit, counts
 ARHL    EQU     10H             ; the undocumented 8085 ARHL: HL >>= 1, arithmetic
+
+; A limit switch made on an axis under closed-loop control: the arm is
+; beyond its range (a soft limit was passed, or it was pushed there): a
+; fault of kind 2.  N: the axis, M: its bit in DP_SERVO.
+LIMIT   MACRO   N, M
+        LDA     DP_AXIS + 16 * N + AX_SWITCH
+        ANI     06H                     ; lower, upper
+        JZ      LN@@
+        LDA     DP_SERVO
+        ANI     M
+        JZ      LN@@
+        DI                              ; (TICK must not run the axes meanwhile)
+        MVI     A,N
+        CALL    FAULTL
+        EI
+LN@@:
+        ENDM
 
 ; The foreground's share of one axis, on its turn (every fourth tick).  N:
 ; the axis, M: its bit in DP_SERVO; B: the axis whose turn it is.
@@ -228,6 +246,10 @@ IDLE:   HLT
         STA     DP_AXIS + 32 + AX_SWITCH
         LDA     SERVO_IO + 34H
         STA     DP_AXIS + 48 + AX_SWITCH
+        LIMIT   0, 01H
+        LIMIT   1, 02H
+        LIMIT   2, 04H
+        LIMIT   3, 08H
         LDA     DP_TICKS
         ANI     NAXES - 1
         MOV     B,A                     ; the axis whose integral moves now
@@ -595,9 +617,12 @@ BG1:    LHLD    DP_FLIMIT
         MVI     A,0FFH
         RET
 
-; A following-error fault on axis A: every amplifier off, reported, IRQ3.
+; A fault on axis A: every amplifier off, reported (DP_FAULT: 10h x the
+; kind + axis + 1), IRQ3.  FAULT: a following error; FAULTL: a limit switch.
+FAULTL: ADI     21H
+        JMP     FAULTC
 FAULT:  ADI     11H
-        STA     DP_FAULT
+FAULTC: STA     DP_FAULT
         STA     SIO_IRQ_MAIN
         CALL    AMPOFF
         XRA     A

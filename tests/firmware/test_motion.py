@@ -149,15 +149,17 @@ def test_getp_up_down_and_ready(cell):
 
 
 def test_close_waits_for_the_next_motion(cell):
+    """CLOSE closes the valve as the next motion starts; OPENI at once."""
     cell.script(["RUN TOA"])
-    valve = []
-    cell.m.main.ppi.wired.append(lambda port, v: port == "C" and valve.append((cell.now, v & 1)))
+    events = []
+    wire = lambda port, v: events.append((port, v))     # noqa: E731
+    cell.m.main.ppi.wired.append(wire)
     cell.program("GR", ["CLOSE", "DELAY 50", "SIGNAL 4", "UP 10", "OPENI"])
     cell.script(["RUN GR"])
-    cell.m.main.ppi.wired.pop()
-    closed_at = [t for t, v in valve if v == 1][0]
-    assert closed_at > 0.45 + [t for t, v in valve][0] - 0.01 or len(valve) >= 2
-    assert [v for _, v in valve][-2:] == [1, 0]
+    cell.m.main.ppi.wired.remove(wire)
+    order = [("signal" if p == "B" and v & 0x08 else "valve %d" % (v & 1)) for p, v in events
+             if p == "C" or (p == "B" and v & 0x08)]
+    assert order[:3] == ["signal", "valve 1", "valve 0"], order    # closed only after SIGNAL 4
 
 
 def test_unreachable_and_beyond_limit_poses_are_refused_before_moving(cell):
@@ -180,8 +182,9 @@ def test_unreachable_and_beyond_limit_poses_are_refused_before_moving(cell):
     assert "? line 1: DOWN: Z would be above its upper soft limit" in t
     after = cell.arm.q()
     # the arm did not move: not one setpoint changed, and MuJoCo's joints agree
+    # (but for the servo's hold: the wrist hunts a few counts against its friction)
     assert all(p.setpoint == cell.samples[0].setpoint for p in cell.samples)
-    assert max(abs(a - b) for a, b in zip(before, after)) < 1e-4
+    assert max(abs(a - b) for a, b in zip(before, after)) < 5e-4
     # Both ends are fine, but the line passes 200 mm from J1's axis, where the
     # elbow would have to fold beyond its 145 degrees: refused before it starts.
     t = cell.script(["RUN HOLE"])
@@ -218,3 +221,18 @@ def test_a_block_in_the_way_trips_a_following_error_reported_at_the_console():
     assert abs(c.arm.qdot()[0]) < 1e-3 and abs(c.arm.qdot()[1]) < 1e-3
     t = c.script(["RUN CRASH"])
     assert "MOVE: the arm is not homed (ZERO-RETURN first)" in t   # until it is homed again
+
+
+def test_a_fault_while_the_console_waits_is_told_at_once():
+    """Somebody leans on the homed arm while it stands at the prompt: the
+    following error trips, and the console says so without being asked."""
+    c = Cell()
+    c.script(["ZERO-RETURN"])
+    dof = c.arm._vadr[0]
+    c.arm.data.qfrc_applied[dof] = 900.0                  # N m on J1: more than its drive has
+    start = len(c.s.transcript)
+    c.run_for(1.0)
+    c.arm.data.qfrc_applied[dof] = 0.0
+    assert "! servo fault on J1: following error; amplifiers off" in c.s.transcript[start:]
+    assert "MOVE: the arm is not homed" in c.script(["LSET A = 500, 300, 50, 0", "EDIT T", "MOVE A", "E",
+                                                     "RUN T"])

@@ -1,5 +1,6 @@
 """The servo firmware in closed loop with the arm: the 8085's PID through
 the servo I/O block, the bridge and MuJoCo, and back."""
+import math
 import struct
 
 import pytest
@@ -252,3 +253,16 @@ def test_a_setpoint_moving_every_servo_tick_is_followed(axis, per_tick, bound):
         if k > 20:                                         # after the start's transient
             worst = max(worst, abs(r.ferr(axis)))
     assert worst < bound and r.dp[L["DP_FAULT"]] == 0
+
+
+def test_a_limit_switch_on_an_axis_under_control_is_a_fault():
+    """J1 driven past the end of its range (120 deg): its upper limit switch
+    (2 deg further) trips a fault of kind 2."""
+    r = Rig(initial=(2.05, 0, 0, 0))                      # 117.5 deg
+    r.servo(0x01)
+    r.run(0.01)
+    r.push([30, 0, 0, 0], 250)                            # on at 13.5 deg/s, for 0.5 s
+    r.run(0.6)
+    assert r.dp[L["DP_FAULT"]] == 0x20 + 0 + 1            # limit switch, axis 0 (J1)
+    assert r.dp[L["DP_SERVO"]] == 0 and not r.m.servo.io.amplifier(0)["enabled"]
+    assert math.degrees(r.q[0]) >= 120 + 2                # it is there (and coasts on to the stop)
