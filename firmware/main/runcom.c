@@ -360,62 +360,35 @@ int motion_z(long dz, char *name);
 int motion_ready(void);
 extern int via_n;
 
-/* A location operand's pose, or -1 (with the error) if it has none. */
-static int loc_pose(i, pose)
-int i;
-long *pose;
+/* The pose of the record's location operand (REC[3]), or -1 (with the
+ * error) if it has none. */
+static long pose[4];
+
+static int target()
 {
     int k;
-    if (!loc_defined(i)) {
-        x_fail_name("location not set: ", LOC(i));
+    if (!loc_defined(REC[3])) {
+        x_fail_name("location not set: ", LOC(REC[3]));
         return -1;
     }
     for (k = 0; k < 4; k++)
-        pose[k] = get32(LOC(i) + LOC_POSE + 4 * k);
+        pose[k] = get32(LOC(REC[3]) + LOC_POSE + 4 * k);
     return 0;
 }
 
-int mov_ser()
-{
-    long pose[4];
-    if (loc_pose(REC[3], pose))
-        return X_ERROR;
-    return motion_move(pose, LOC(REC[3]));
-}
-
-int mvs_ser()
-{
-    long pose[4];
-    if (loc_pose(REC[3], pose))
-        return X_ERROR;
-    return motion_line(pose, LOC(REC[3]), 0);
-}
+int mov_ser() { return target() ? X_ERROR : motion_move(pose, LOC(REC[3])); }
+int mvs_ser() { return target() ? X_ERROR : motion_line(pose, LOC(REC[3]), 0); }
+int vpt_ser() { return target() ? X_ERROR : motion_via(pose, LOC(REC[3])); }
+int mvp_ser() { return target() ? X_ERROR : motion_path(pose, LOC(REC[3])); }
 
 int mvt_ser()
 {
-    long pose[4];
     unsigned n;
-    if (loc_pose(REC[3], pose) || x_val(REC + 4, &n))
+    if (target() || x_val(REC + 4, &n))
         return X_ERROR;
     if (n < 1 || n > 8)
         return x_fail("XMOVE: external inputs are 1..8");
     return motion_line(pose, LOC(REC[3]), (int)n);
-}
-
-int vpt_ser()
-{
-    long pose[4];
-    if (loc_pose(REC[3], pose))
-        return X_ERROR;
-    return motion_via(pose, LOC(REC[3]));
-}
-
-int mvp_ser()
-{
-    long pose[4];
-    if (loc_pose(REC[3], pose))
-        return X_ERROR;
-    return motion_path(pose, LOC(REC[3]));
 }
 
 int rdy_ser()
