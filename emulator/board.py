@@ -54,7 +54,7 @@ MAIN_PORTS = (
     PortRange(0x40, 4, "pit", ("PIT_CH0", "PIT_CH1", "PIT_CH2", "PIT_CTRL"),
               "8253 timer: ch0 tick, ch1 console baud, ch2 pendant baud"),
     PortRange(0x60, 4, "ppi", ("PPI_A", "PPI_B", "PPI_C", "PPI_CTRL"),
-              "8255: A external inputs, B external outputs, C gripper/brake/E-stop"),
+              "8255: A external inputs, B external outputs, C brake/E-stop"),
     PortRange(0x80, 2, "console", ("CON_DATA", "CON_STAT"), "8251A operator console"),
     PortRange(0x84, 2, "pendant", ("PND_DATA", "PND_STAT"), "8251A teach pendant"),
     PortRange(0xC0, 1, "doorbell", ("DOORBELL",), "write: RST 6.5 on the servo board"),
@@ -93,10 +93,11 @@ FIRMWARE_CONSTANTS = {
 }
 
 # 8255 port C bits (lower half outputs, upper half inputs).
-PPI_C_GRIPPER = 0x01      # out: gripper solenoid valve, 1 = closed
+# (PC0, which board.md also names for the gripper valve, is left unconnected:
+# the valve is driven by the servo board, its I/O slot 4; docs/board.md.)
 PPI_C_BRAKE = 0x02        # out: Z-axis brake, 1 = released
 PPI_C_ESTOP = 0x10        # in: 1 = E-stop chain closed (machine may run)
-FIRMWARE_CONSTANTS.update(PPI_C_GRIPPER=PPI_C_GRIPPER, PPI_C_BRAKE=PPI_C_BRAKE, PPI_C_ESTOP=PPI_C_ESTOP)
+FIRMWARE_CONSTANTS.update(PPI_C_BRAKE=PPI_C_BRAKE, PPI_C_ESTOP=PPI_C_ESTOP)
 
 
 # --- servo board (8085A) ----------------------------------------------------
@@ -142,6 +143,7 @@ DPRAM_LAYOUT = {
     "DP_RTAIL": 0x095,                # 8085: the next entry it will take
     "DP_RBUSY": 0x096,                # 8085: 1 while a segment moves the setpoints
     "DP_RDRY": 0x097,                 # 8085: times the setpoints came to a stand (the ring ran dry), mod 256
+    "DP_GRIP": 0x098,                 # 8086: the gripper valve, 1 = closed (the 8085 drives it)
     "DP_RING": 0x100,                 # RING_N entries of RING_ENTRY bytes (RING_LAYOUT), to 1FFh
 }
 RING_N = 8                            # a power of two: the indices wrap by masking

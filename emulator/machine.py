@@ -120,11 +120,7 @@ class Machine:
             if self.servo is None:
                 raise ValueError("the arm needs the servo board (give a servo ROM)")
             from sim.bridge import ServoBridge
-            from .board import PPI_C_GRIPPER
             self.bridge = ServoBridge(self.clock, self.servo.io, arm)
-            # The gripper's solenoid valve hangs on the main board's 8255, port C.
-            self.main.ppi.wired.append(
-                lambda port, value: port == "C" and arm.set_gripper(bool(value & PPI_C_GRIPPER)))
         self.quantum = quantum or (LOCKSTEP_QUANTUM if self.servo else QUANTUM)
 
     @property

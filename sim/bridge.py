@@ -15,6 +15,9 @@ BRAKE_DAMPING = 1.0e5     # N s/m, integrated implicitly by MuJoCo
 BRAKE_STIFFNESS = 1.0e6   # N/m about where the brake caught: 0.03 mm under the quill's weight
 
 
+GRIPPER_SLOT = 4          # the servo I/O block's slot for the gripper: bit 0 of its +5 byte opens the valve (closes the jaws)
+
+
 class ServoBridge:
     def __init__(self, clock, servo_io, arm, drives=P.DRIVES):
         self.clock = clock
@@ -56,6 +59,9 @@ class ServoBridge:
 
     def _step(self) -> None:
         self._brake()
+        closed = bool(self.io.amp[GRIPPER_SLOT] & 1)         # the valve, from the servo board
+        if closed != self.arm.gripper_closed:
+            self.arm.set_gripper(closed)
         self.arm.set_efforts(self.efforts())
         self.arm.step()
         self.steps += 1

@@ -312,11 +312,11 @@ int gan_ser()
     return X_NEXT;
 }
 
-/* ---- the gripper: a valve on 8255 port C bit 0 (1 = closed) ---- */
+/* ---- the gripper: its valve is switched by the servo board (DP_GRIP) ---- */
 static void valve(closed)
 int closed;
 {
-    outb(PPI_CTRL, closed ? 0x01 : 0x00);      /* bit set/reset: PC0 */
+    dp_poke(DP_GRIP, closed);
 }
 
 int opi_ser()

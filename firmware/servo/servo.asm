@@ -181,6 +181,8 @@ START:  LXI     SP,STACK
         STA     DP_REPLY
         STA     DP_SERVO
         STA     DP_FAULT
+        STA     DP_GRIP                 ; the gripper open
+        STA     SERVO_IO + 45H
         LXI     H,FLIMIT0
         SHLD    DP_FLIMIT
         STA     DP_RTAIL                ; the ring is empty
@@ -246,6 +248,9 @@ IDLE:   HLT
         STA     DP_AXIS + 32 + AX_SWITCH
         LDA     SERVO_IO + 34H
         STA     DP_AXIS + 48 + AX_SWITCH
+        LDA     DP_GRIP                 ; the gripper valve, as the main board wants it
+        ANI     01H
+        STA     SERVO_IO + 45H
         LIMIT   0, 01H
         LIMIT   1, 02H
         LIMIT   2, 04H
@@ -676,13 +681,13 @@ ESTOP:  CALL    AMPOFF
 ESTOPL: HLT
         JMP     ESTOPL
 
-; Every axis: amplifier disabled, brake applied.
+; Every axis: amplifier disabled, brake applied.  (Not the gripper: a
+; fault does not drop what it holds.)
 AMPOFF: XRA     A
         STA     SERVO_IO+05H
         STA     SERVO_IO+15H
         STA     SERVO_IO+25H
         STA     SERVO_IO+35H
-        STA     SERVO_IO+45H
         RET
 
         END

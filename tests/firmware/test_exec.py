@@ -174,12 +174,15 @@ def test_locations_set_and_shift():
 
 def test_gain_goes_to_the_servo_board_and_the_gripper_valve_follows():
     s = Session(servo=True)
-    s.program("GRIP", ["GAIN 2, 40, 6, 90", "CLOSEI", "DELAY 1", "OPENI"])
-    valve = []
-    s.m.main.ppi.on_output = lambda port, v: port == "C" and valve.append(v & B.PPI_C_GRIPPER)
+    s.program("GRIP", ["GAIN 2, 40, 6, 90", "CLOSEI", "DELAY 2"])
+    s.program("LET", ["OPENI", "DELAY 2"])
+    valve = s.m.servo.io.amp                  # the servo I/O block: slot 4 is the gripper's valve
+    assert valve[4] & 1 == 0
     s.script(["RUN GRIP"])
     block = B.DPRAM_LAYOUT["DP_AXIS"] + B.DPRAM_AXIS["AX_SIZE"] * 1
     dp = s.m.servo.dpram
     assert (dp[block + B.DPRAM_AXIS["AX_KP"]], dp[block + B.DPRAM_AXIS["AX_KI"]],
             dp[block + B.DPRAM_AXIS["AX_KD"]]) == (40, 6, 90)
-    assert valve[-2:] == [1, 0]                # closed, then open
+    assert valve[4] & 1 == 1                   # closed, by the 8085 ...
+    s.script(["RUN LET"])
+    assert valve[4] & 1 == 0                   # ... and open again

@@ -149,17 +149,18 @@ def test_getp_up_down_and_ready(cell):
 
 
 def test_close_waits_for_the_next_motion(cell):
-    """CLOSE closes the valve as the next motion starts; OPENI at once."""
+    """CLOSE closes the gripper as the next motion starts; OPENI at once."""
     cell.script(["RUN TOA"])
-    events = []
-    wire = lambda port, v: events.append((port, v))     # noqa: E731
-    cell.m.main.ppi.wired.append(wire)
-    cell.program("GR", ["CLOSE", "DELAY 50", "SIGNAL 4", "UP 10", "OPENI"])
+    seen = []
+    watch = lambda br: seen.append((bool(cell.m.main.ppi.output("B") & 0x08), br.arm.gripper_closed))   # noqa: E731
+    cell.m.bridge.observers.append(watch)
+    cell.program("GR", ["SIGNAL -4", "CLOSE", "DELAY 50", "SIGNAL 4", "UP 10", "OPENI"])
     cell.script(["RUN GR"])
-    cell.m.main.ppi.wired.remove(wire)
-    order = [("signal" if p == "B" and v & 0x08 else "valve %d" % (v & 1)) for p, v in events
-             if p == "C" or (p == "B" and v & 0x08)]
-    assert order[:3] == ["signal", "valve 1", "valve 0"], order    # closed only after SIGNAL 4
+    cell.m.bridge.observers.remove(watch)
+    signal = [i for i, (sig, _) in enumerate(seen) if sig][0]
+    closed = [i for i, (_, c) in enumerate(seen) if c]
+    assert closed and closed[0] > signal                          # not before SIGNAL 4: at UP
+    assert not seen[-1][1]                                         # OPENI: open again
 
 
 def test_unreachable_and_beyond_limit_poses_are_refused_before_moving(cell):
