@@ -16,6 +16,7 @@ int dp_peek(int offset);
 void dp_poke(int offset, int value);
 unsigned dp_peekw(int offset);
 void dp_pokew(int offset, unsigned value);
+void dp_copy(int offset, char *src, int n);
 void servo_ring(void);
 
 extern unsigned ticks[2];        /* 10 ms ticks since reset, low word first */

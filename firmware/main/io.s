@@ -31,6 +31,7 @@ export _servo_ring
 import _servo_tick
 export _dp_peekw
 export _dp_pokew
+export _dp_copy
 export _isqrt32
 export _frac20
 export _mulfrac
@@ -253,6 +254,28 @@ _dp_pokew:
 	seg	es
 	mov	[bx],ax
 	pop	es
+	pop	bp
+	ret
+
+! void dp_copy(int offset, char *src, int n): n bytes from DS:src into the
+! dual-port RAM at offset (a ring segment in one go).
+_dp_copy:
+	push	bp
+	mov	bp,sp
+	push	si
+	push	di
+	push	es
+	mov	ax,#DPRAM_SEG
+	mov	es,ax
+	mov	di,4[bp]
+	mov	si,6[bp]
+	mov	cx,8[bp]
+	cld
+	rep
+	movsb
+	pop	es
+	pop	di
+	pop	si
 	pop	bp
 	ret
 

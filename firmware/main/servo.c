@@ -67,10 +67,7 @@ void servo_report()
 #define MQ_N 4                   /* the queue: 40 ms of motion (the latency of an abort) */
 #define RING_AHEAD 2
 
-static int mq_step[MQ_N][4];
-static unsigned char mq_frac[MQ_N][4];
-static int mq_ff[MQ_N][4];
-static unsigned char mq_len[MQ_N];
+static char mq[MQ_N][RING_ENTRY];     /* each laid out as a ring entry (RING_LAYOUT) */
 static int mq_head;              /* written by the planner */
 static int mq_tail;              /* written by the tick */
 
@@ -78,20 +75,14 @@ static int mq_tail;              /* written by the tick */
  * that the ring fills up after a start and then stays RING_AHEAD ahead. */
 void servo_tick()
 {
-    int head, tail, fill, at, a, k;
+    int head, tail, fill, k;
     for (k = 0; k < 2 && mq_tail != mq_head; k++) {
         head = dp_peek(DP_RHEAD);
         tail = dp_peek(DP_RTAIL);
         fill = (head - tail) & (RING_N - 1);
         if (fill >= RING_AHEAD)
             return;
-        at = DP_RING + RING_ENTRY * head;
-        for (a = 0; a < 4; a++) {
-            dp_pokew(at + RE_STEP + 2 * a, mq_step[mq_tail][a]);
-            dp_poke(at + RE_FRAC + a, mq_frac[mq_tail][a]);
-            dp_pokew(at + RE_FF + 2 * a, mq_ff[mq_tail][a]);
-        }
-        dp_poke(at + RE_TICKS, mq_len[mq_tail]);
+        dp_copy(DP_RING + RING_ENTRY * head, mq[mq_tail], RE_TICKS + 1);
         dp_poke(DP_RHEAD, (head + 1) & (RING_N - 1));
         mq_tail = (mq_tail + 1) % MQ_N;
     }
@@ -106,17 +97,18 @@ int *ff;
 int len;
 {
     int a, next = (mq_head + 1) % MQ_N;
+    char *e = mq[mq_head];
     while (next == mq_tail)
         irq_wait();
     for (a = 0; a < 4; a++) {
         /* The step's bytes, little-endian: the fraction, then the whole
          * counts (floor, so that the fraction is positive); |step| < 2^23. */
         char *b = (char *)&step256[a];
-        mq_frac[mq_head][a] = b[0];
-        mq_step[mq_head][a] = *(int *)(b + 1);
-        mq_ff[mq_head][a] = ff[a];
+        e[RE_FRAC + a] = b[0];
+        *(int *)(e + RE_STEP + 2 * a) = *(int *)(b + 1);
+        *(int *)(e + RE_FF + 2 * a) = ff[a];
     }
-    mq_len[mq_head] = len;
+    e[RE_TICKS] = len;
     mq_head = next;
 }
 

@@ -30,7 +30,11 @@ def test_moves_keeps_the_tool_on_the_straight_line(cell):
     cell.script(["RUN TOA"])
     cell.program("LINE", ["MOVES B"])
     cell.record()
+    starved = cell.m.main.read_symbol("_seg_starved", 2)
     assert "RUN LINE: done" in cell.script(["RUN LINE"])
+    # the 8086 kept ahead of the servo board all the way (the line's inverse
+    # kinematics is the heaviest planning there is)
+    assert cell.m.main.read_symbol("_seg_starved", 2) == starved
     pts = [s.tool for s in cell.samples]
     dev = deviation_from_line(pts, (500, 300), (600, -300))
     assert max(dev) < 0.5, max(dev)                                # MuJoCo's tool, the whole move
