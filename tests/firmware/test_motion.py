@@ -50,6 +50,7 @@ def test_moves_keeps_the_tool_on_the_straight_line(cell):
 
 def test_move_starts_and_stops_every_joint_together(cell):
     cell.script(["RUN TOA"])
+    cell.run_for(0.5)                                              # at rest at A
     cell.program("JM", ["MOVE C"])
     cell.record()
     cell.script(["RUN JM"])
@@ -58,6 +59,14 @@ def test_move_starts_and_stops_every_joint_together(cell):
     assert max(starts) - min(starts) <= SERVO_TICK, spans
     assert max(stops) - min(stops) <= SERVO_TICK, spans
     assert min(stops) - max(starts) > 0.5                          # a real move
+    # The arm itself, in MuJoCo: every joint leaves within 10 ms of the others
+    # and is within 0.1 % of its travel from the end within 60 ms of them
+    # (each joint's servo lag: J2, the lightest gains, is the last).
+    s = cell.samples
+    q0, q1 = s[0].q, s[-1].q
+    left = [next(p.t for p in s if abs(p.q[a] - q0[a]) > 0.001 * abs(q1[a] - q0[a])) for a in range(4)]
+    came = [next(p.t for p in s if abs(p.q[a] - q0[a]) > 0.999 * abs(q1[a] - q0[a])) for a in range(4)]
+    assert max(left) - min(left) < 0.010 and max(came) - min(came) < 0.060, (left, came)
     # and in MuJoCo each joint ends where C puts it (J1, J2 from the same IK the test computes)
     x, y = 300, 600
     r = math.hypot(x, y)
@@ -241,3 +250,18 @@ def test_a_fault_while_the_console_waits_is_told_at_once():
     assert "! servo fault on J1: following error; amplifiers off" in c.s.transcript[start:]
     assert "MOVE: the arm is not homed" in c.script(["LSET A = 500, 300, 50, 0", "EDIT T", "MOVE A", "E",
                                                      "RUN T"])
+
+
+def test_a_move_is_the_same_cycle_for_cycle_every_time():
+    """Both boards and MuJoCo, twice from power-on: the same clocks, the same
+    setpoints tick for tick, the same arm to the last bit."""
+    runs = []
+    for _ in range(2):
+        c = Cell()
+        c.script(["ZERO-RETURN", "LSET A = 500, 300, 50, 0"])
+        c.program("TOA", ["MOVE A"])
+        c.record(every=8)
+        c.script(["RUN TOA"])
+        runs.append((c.m.cycles(), c.m.main.cpu.busy_cycles, c.s.transcript,
+                     [(p.t, p.setpoint, p.q) for p in c.samples]))
+    assert runs[0] == runs[1]
