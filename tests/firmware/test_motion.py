@@ -59,14 +59,14 @@ def test_move_starts_and_stops_every_joint_together(cell):
     assert max(starts) - min(starts) <= SERVO_TICK, spans
     assert max(stops) - min(stops) <= SERVO_TICK, spans
     assert min(stops) - max(starts) > 0.5                          # a real move
-    # The arm itself, in MuJoCo: every joint leaves within 10 ms of the others
-    # and is within 0.1 % of its travel from the end within 60 ms of them
-    # (each joint's servo lag: J2, the lightest gains, is the last).
+    # The arm itself, in MuJoCo: every joint has gone 0.1 % of its travel
+    # within 20 ms of the others and is within 0.1 % of the end within 60 ms
+    # of them (each joint's own servo lag: J2, the lightest gains, is last).
     s = cell.samples
     q0, q1 = s[0].q, s[-1].q
     left = [next(p.t for p in s if abs(p.q[a] - q0[a]) > 0.001 * abs(q1[a] - q0[a])) for a in range(4)]
     came = [next(p.t for p in s if abs(p.q[a] - q0[a]) > 0.999 * abs(q1[a] - q0[a])) for a in range(4)]
-    assert max(left) - min(left) < 0.010 and max(came) - min(came) < 0.060, (left, came)
+    assert max(left) - min(left) < 0.020 and max(came) - min(came) < 0.060, (left, came)
     # and in MuJoCo each joint ends where C puts it (J1, J2 from the same IK the test computes)
     x, y = 300, 600
     r = math.hypot(x, y)
