@@ -164,6 +164,8 @@ DPRAM_AXIS = {
     "AX_KI": 10,                      # integrator shift (0 = no integral action)
     "AX_BIAS": 11,                    # x 4 DAC LSB, signed: gravity and friction feed-forward
     "AX_SWITCH": 12,                  # the axis' switches as the 8085 last read them (home, lower, upper)
+    "AX_EDGES": 13,                   # 8085: changes of the home switch seen, mod 256
+    "AX_EDGE": 14,                    # 8085: the count (16 bits) at the tick of the last change
     "AX_SIZE": 16,
 }
 CMD_PING = 0x01

@@ -113,7 +113,8 @@ int axis;
 {
     int step = home_step[axis];
     int dir = axis == 2 ? -1 : 1;                /* Z: home is at the top, up is negative */
-    int slow = step / 8 ? step / 8 : 1;
+    int slow = step / 8 ? step / 8 : 1, edges;
+    long act;
     wait_idle();
     dp_poke(DP_SERVO, dp_peek(DP_SERVO) | (1 << axis));   /* held where it stands */
     wait_tick();
@@ -123,7 +124,14 @@ int axis;
         return -1;
     if (seek(axis, -dir * step, 0))              /* ... off again ... */
         return -1;
-    return seek(axis, dir * slow, 1);            /* ... and slowly on */
+    edges = dp_peek(block(axis) + AX_EDGES);
+    if (seek(axis, dir * slow, 1))               /* ... and slowly on: */
+        return -1;
+    if (dp_peek(block(axis) + AX_EDGES) == edges)
+        return -1;                               /* (cannot be: the switch changed) */
+    act = servo_actual(axis);                    /* the zero: the count the 8085 caught at the edge */
+    home_count[axis] = act + (int)(dp_peekw(block(axis) + AX_EDGE) - (unsigned)act);
+    return 0;
 }
 
 void mcom_zero_return(args)
@@ -155,7 +163,6 @@ char *args;
                                        : ": no home switch within 60 s; amplifiers off\n");
             return;
         }
-        home_count[a] = servo_actual(a);
     }
     homed = 1;
     con_puts("ZERO-RETURN: all axes homed\n");

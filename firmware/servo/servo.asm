@@ -52,6 +52,25 @@ NAXES   EQU     4
 FLIMIT0 EQU     4000            ; the default following-error limit, counts
 ARHL    EQU     10H             ; the undocumented 8085 ARHL: HL >>= 1, arithmetic
 
+; An axis' switches, for the main board to see; when its home switch has
+; changed, the count at this tick goes to AX_EDGE and AX_EDGES counts it:
+; ZERO-RETURN's zero, caught to within a tick of the edge.
+SWITCH  MACRO   N
+        LDA     SERVO_IO + 16 * N + 4
+        MOV     C,A
+        LDA     DP_AXIS + 16 * N + AX_SWITCH
+        XRA     C
+        ANI     01H
+        JZ      SW@@
+        LHLD    RAMAX + 16 * N + R_COUNT
+        SHLD    DP_AXIS + 16 * N + AX_EDGE
+        LDA     DP_AXIS + 16 * N + AX_EDGES
+        INR     A
+        STA     DP_AXIS + 16 * N + AX_EDGES
+SW@@:   MOV     A,C
+        STA     DP_AXIS + 16 * N + AX_SWITCH
+        ENDM
+
 ; A limit switch made on an axis under closed-loop control: the arm is
 ; beyond its range (a soft limit was passed, or it was pushed there): a
 ; fault of kind 2.  N: the axis, M: its bit in DP_SERVO.
@@ -239,15 +258,10 @@ IDLE:   HLT
         JZ      IDLE
         XRA     A
         STA     TICKED
-        ; the switches, for the main board to see
-        LDA     SERVO_IO + 04H
-        STA     DP_AXIS + AX_SWITCH
-        LDA     SERVO_IO + 14H
-        STA     DP_AXIS + 16 + AX_SWITCH
-        LDA     SERVO_IO + 24H
-        STA     DP_AXIS + 32 + AX_SWITCH
-        LDA     SERVO_IO + 34H
-        STA     DP_AXIS + 48 + AX_SWITCH
+        SWITCH  0
+        SWITCH  1
+        SWITCH  2
+        SWITCH  3
         LDA     DP_GRIP                 ; the gripper valve, as the main board wants it
         ANI     01H
         STA     SERVO_IO + 45H
