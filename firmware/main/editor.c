@@ -195,6 +195,44 @@ char *text;
     return 0;
 }
 
+/* T loc / TS loc: the arm's pose (its encoders, MLIB-C's forward
+ * kinematics) into loc, and MOVE loc / MOVES loc stored at the cursor. */
+static void teach(args, cmd)
+char *args;
+char *cmd;
+{
+    extern long kin_pose[], kin_joint[];
+    char text[LINE_MAX + 1];
+    char *p = skip_spaces(args), *s;
+    int n = 0;
+    for (s = cmd; *s; )
+        text[n++] = *s++;
+    text[n++] = ' ';
+    while (is_letter(*p) && n < str_len(cmd) + 1 + NAME_MAX)
+        text[n++] = *p++;
+    text[n] = 0;
+    if (n == str_len(cmd) + 1 || is_letter(*p) || !at_end(p)) {
+        con_puts(cmd[4] == 'S' ? "? TS loc" : "? T loc");
+        con_puts(": one location name (letters, at most 5)\n");
+        return;
+    }
+    if (!homed) {
+        con_puts(cmd[4] == 'S' ? "? TS" : "? T");
+        con_puts(": the arm is not homed (ZERO-RETURN first)\n");
+        return;
+    }
+    arm_joints(kin_joint);
+    mlib_fk();
+    if (loc_store(text + str_len(cmd) + 1, kin_pose, cmd[4] == 'S' ? "TS" : "T"))
+        return;
+    if (inter_line(text))
+        inter_report(text);
+    else if (!store_line(text)) {
+        con_puts(text + str_len(cmd) + 1);
+        con_puts(" taught\n");
+    }
+}
+
 static void prompt()
 {
     if (cursor < 100)
@@ -264,13 +302,13 @@ char *name;
                 }
                 break;
             case 'T':
-                con_puts("? T needs teach mode and the servo system (not in this firmware yet)\n");
+                teach(args + 1, "MOVE");
                 break;
             }
             continue;
         }
         if (args[0] == 'T' && args[1] == 'S' && (n == 2 || args[2] == ' ')) {
-            con_puts("? TS needs teach mode and the servo system (not in this firmware yet)\n");
+            teach(args + 2, "MOVES");
             continue;
         }
         if (inter_line(args))

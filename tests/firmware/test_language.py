@@ -239,7 +239,8 @@ def test_commands_that_need_the_servo_system_say_so():
     assert "? HERE: the arm is not homed (ZERO-RETURN first)" in t
     assert "? ZERO-RETURN: no servo board (it did not answer at power-on)" in t
     assert t.count("needs the servo system") == 1          # TEACH
-    assert "? T needs teach mode" in t and "? TS needs teach mode" in t
+    assert "? T: the arm is not homed (ZERO-RETURN first)" in t
+    assert "? TS: the arm is not homed (ZERO-RETURN first)" in t
 
 
 def test_icode_command_prints_a_decoded_table(tmp_path):

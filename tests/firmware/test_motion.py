@@ -265,3 +265,16 @@ def test_a_move_is_the_same_cycle_for_cycle_every_time():
         runs.append((c.m.cycles(), c.m.main.cpu.busy_cycles, c.s.transcript,
                      [(p.t, p.setpoint, p.q) for p in c.samples]))
     assert runs[0] == runs[1]
+
+
+def test_t_and_ts_teach_the_arms_pose_into_the_program(cell):
+    cell.script(["RUN TOA"])
+    cell.run_for(0.3)
+    t = cell.script(["EDIT TEACH", "T TA", "TS TB", "TS TOOLONG", "L", "E", "LDIR"])
+    assert "TA taught" in t and "TB taught" in t and "? TS loc: one location name" in t
+    assert "  1  MOVE TA\n  2  MOVES TB\n" in t
+    rows = [l for l in t.splitlines() if l.startswith("TA ") and " X " in l]
+    assert rows, t
+    row = rows[0].split()
+    tool = cell.arm.tool()
+    assert abs(float(row[2]) - tool["x"]) < 0.1 and abs(float(row[5]) - tool["y"]) < 0.1
