@@ -19,7 +19,7 @@
 int exec_line;
 int exec_target;
 char *exec_error;
-char exec_errbuf[64];
+char exec_errbuf[80];
 unsigned char *exec_rec;
 int exec_lines;
 

@@ -17,7 +17,7 @@
 extern int exec_line;           /* the line running (1-based) */
 extern int exec_target;         /* where X_JUMP goes */
 extern char *exec_error;
-extern char exec_errbuf[];
+extern char exec_errbuf[];       /* 80 bytes */
 extern unsigned char *exec_rec;  /* the record running */
 extern int prog_speed;          /* SPEED n in the program, % */
 extern int exec_lines;          /* the running program's line count */

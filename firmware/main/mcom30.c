@@ -65,8 +65,7 @@ static void wait_tick()
 
 static void wait_idle()
 {
-    while (!seg_idle())
-        irq_wait();
+    seg_wait();
 }
 
 /* At power-on: the gains and the following-error limit. */
@@ -251,6 +250,8 @@ static long m_from[NAXES], m_to[NAXES];       /* a joint move's ends, counts */
 static long l_from[4], l_to[4];               /* a line's ends (pose units) */
 static int l_righty;
 static long l_j4;                             /* the wrist on the line, last tick */
+static int m_fail();
+static int stalled();
 static char *m_cmd;                           /* the command, for messages */
 static char *m_what;                          /* and its location's name */
 int motion_input;                             /* XMOVE: the input that stops the move (1..8), or 0 */
@@ -529,6 +530,8 @@ int every;
     for (k = 1; k <= f_end; k++) {
         if (servo_fault())
             return X_ERROR;
+        if (seg_stalled)
+            return stalled();
         if (!f_stopping && (x_abort_key() ||
                             motion_input && (inb(PPI_A) >> (motion_input - 1) & 1))) {
             if (motion_input && (inb(PPI_A) >> (motion_input - 1) & 1))
@@ -568,7 +571,8 @@ int every;
     emit(c, 1);
     if (dp_peek(DP_RDRY) != dry)
         seg_starved++;                /* the servo board waited for the planner */
-    wait_idle();
+    if (seg_wait())
+        return stalled();
     for (settle = 0; settle < INPOS_TICKS; settle++) {
         if (servo_fault())
             return X_ERROR;
@@ -595,16 +599,25 @@ char *name;
         exec_errbuf[n++] = *s++;
     exec_errbuf[n++] = ':';
     exec_errbuf[n++] = ' ';
-    for (s = text; *s && n < 54; )
+    for (s = text; *s && n < 70; )
         exec_errbuf[n++] = *s++;
     if (*name) {
         exec_errbuf[n++] = ':';
         exec_errbuf[n++] = ' ';
     }
-    for (s = name; *s && n < 62; )
+    for (s = name; *s && n < 78; )
         exec_errbuf[n++] = *s++;
     exec_errbuf[n] = 0;
     return x_fail(exec_errbuf);
+}
+
+/* The servo board stopped taking setpoints (E-stop, or it hung): the arm
+ * stands where it was left; nothing more is sent. */
+static int stalled()
+{
+    homed = 0;
+    dp_poke(DP_SERVO, 0);
+    return m_fail("the servo board stopped taking setpoints (E-stop?)", "");
 }
 
 /* Ready to move?  X_NEXT, or the error. */
@@ -618,7 +631,9 @@ char *what;
         return m_fail("the arm is not homed (ZERO-RETURN first)", "");
     if (servo_fault())
         return X_ERROR;
-    wait_idle();
+    seg_stalled = 0;
+    if (seg_wait())
+        return stalled();
     sync_sent();
     runcom_grip();
     return X_NEXT;

@@ -90,7 +90,12 @@ void servo_tick()
 
 /* Queue a segment: each axis' step in 1/256 counts per servo tick, its
  * feed-forward (DAC steps), the length in ticks.  Waits while the queue
- * is full. */
+ * is full; if the servo board takes nothing for 0.5 s (halted by the
+ * E-stop, say), the queue is dropped and seg_stalled set, for the planner
+ * to report. */
+#define STALL_TICKS 50
+int seg_stalled;
+
 void seg_push(step256, ff, len)
 long *step256;
 int *ff;
@@ -98,8 +103,15 @@ int len;
 {
     int a, next = (mq_head + 1) % MQ_N;
     char *e = mq[mq_head];
-    while (next == mq_tail)
+    unsigned t0 = ticks[0];
+    while (next == mq_tail) {
+        if (ticks[0] - t0 > STALL_TICKS) {
+            seg_stalled = 1;
+            seg_flush();
+            return;
+        }
         irq_wait();
+    }
     for (a = 0; a < 4; a++) {
         /* The step's bytes, little-endian: the fraction, then the whole
          * counts (floor, so that the fraction is positive); |step| < 2^23. */
@@ -125,4 +137,20 @@ void seg_flush()
 int seg_idle()
 {
     return mq_head == mq_tail && dp_peek(DP_RHEAD) == dp_peek(DP_RTAIL) && !dp_peek(DP_RBUSY);
+}
+
+/* Until the setpoints stand: 0, or -1 (seg_stalled) if the servo board
+ * has not got there in the queue's and the ring's time and 0.5 s more. */
+int seg_wait()
+{
+    unsigned t0 = ticks[0];
+    while (!seg_idle()) {
+        if (ticks[0] - t0 > STALL_TICKS + MQ_N + RING_N) {
+            seg_stalled = 1;
+            seg_flush();
+            return -1;
+        }
+        irq_wait();
+    }
+    return 0;
 }

@@ -8,6 +8,8 @@ void servo_tick(void);
 void seg_push(long *step256, int *ff, int len);
 void seg_flush(void);
 int seg_idle(void);
+int seg_wait(void);
+extern int seg_stalled;
 
 
 #endif

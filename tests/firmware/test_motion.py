@@ -278,3 +278,19 @@ def test_t_and_ts_teach_the_arms_pose_into_the_program(cell):
     row = rows[0].split()
     tool = cell.arm.tool()
     assert abs(float(row[2]) - tool["x"]) < 0.1 and abs(float(row[5]) - tool["y"]) < 0.1
+
+
+def test_an_estop_in_mid_move_ends_the_run_with_a_message_not_a_hang():
+    """TRAP on the servo board (the E-stop chain opened): its ROM switches
+    the amplifiers off and halts; the 8086's planner finds the ring no
+    longer emptying and says so."""
+    c = Cell()
+    c.script(["ZERO-RETURN", "LSET A = 500, 300, 50, 0"])
+    c.program("TOA", ["MOVE A", "SIGNAL 7"])
+    c.s.type(b"RUN TOA\r")
+    c.run_for(0.5)
+    c.m.servo.core.set_pin("trap", True)
+    t = c.script([], seconds=5)
+    assert "? line 1: MOVE: the servo board stopped taking setpoints (E-stop?)" in t
+    assert not c.m.main.ppi.output("B") & 0x40
+    assert all(not c.m.servo.io.amplifier(i)["enabled"] for i in range(4))
