@@ -245,7 +245,12 @@ long sent[NAXES];                     /* where the queued setpoints arrive, coun
 unsigned seg_starved;                 /* moves during which the setpoint ring ran dry */
 static long sent256[NAXES];           /* the same in 1/256 counts */
 static long last_step[NAXES];         /* the last segment's steps, 1/256 count per servo tick */
-static long ff_gain[NAXES][3] = FF_GAINS;     /* KV, KA, KC: sim/arm.py, through board.h */
+static unsigned ff_gain[NAXES][3] = FF_GAINS; /* KV, KA, KC: sim/arm.py, through board.h */
+
+/* A long's two words (the 8086 is little-endian): signs and zero tests
+ * without bcc's long-compare helpers, in the planner's every tick. */
+#define HI(x) (((int *)&(x))[1])
+#define LO(x) (((int *)&(x))[0])
 static long m_from[NAXES], m_to[NAXES];       /* a joint move's ends, counts */
 static long l_from[4], l_to[4];               /* a line's ends (pose units) */
 static int l_righty;
@@ -296,12 +301,22 @@ int a;
 long v;
 long dv;
 {
-    long f = mulfrac(v, (unsigned)ff_gain[a][0]) + mulfrac(dv, (unsigned)ff_gain[a][1]);
-    if (v > 0)
-        f += ff_gain[a][2];
-    else if (v < 0)
+    /* (each product is a few hundred steps at the arm's top speeds and
+     * accelerations: an int holds the sum) */
+    int f = (int)mulfrac(v, ff_gain[a][0]) + (int)mulfrac(dv, ff_gain[a][1]);
+    if (HI(v) < 0)
         f -= ff_gain[a][2];
-    return f > 1500 ? 1500 : f < -1500 ? -1500 : (int)f;
+    else if (HI(v) | LO(v))
+        f += ff_gain[a][2];
+    return f > 1500 ? 1500 : f < -1500 ? -1500 : f;
+}
+
+/* sent[] from sent256[], to the nearest count. */
+static void sent_round()
+{
+    int a;
+    for (a = 0; a < NAXES; a++)
+        sent[a] = (sent256[a] + 128) >> 8;
 }
 
 /* One 10 ms segment towards `c` (counts), or (last) the one servo tick
@@ -318,10 +333,10 @@ int last;
         sent256[a] += last ? d : 5 * steps[a];
         ff[a] = last ? 0 : feed_forward(a, steps[a], steps[a] - last_step[a]);
         last_step[a] = last ? 0 : steps[a];
-        any |= d != 0;
+        any |= HI(d) | LO(d);
     }
-    for (a = 0; a < NAXES; a++)
-        sent[a] = (sent256[a] + 128) >> 8;
+    if (last)
+        sent_round();                 /* (in a move only its end matters) */
     if (!last || any)
         seg_push(steps, ff, last ? 1 : 5);
 }
@@ -410,9 +425,9 @@ static int point_joint(f, c)
 long f;
 long *c;
 {
-    int a;
+    int a, end = f >= F_ONE;
     for (a = 0; a < NAXES; a++)
-        c[a] = f >= F_ONE ? m_to[a] : m_from[a] + mulfrac(m_to[a] - m_from[a], (unsigned)f);
+        c[a] = end ? m_to[a] : m_from[a] + mulfrac(m_to[a] - m_from[a], (unsigned)f);
     return 0;
 }
 
@@ -560,14 +575,21 @@ int every;
                 return m_fail("the path leaves the arm's reach", m_what);
             }
         }
-        g = k == k1 ? 0 : (unsigned)(((unsigned long)(k - k0) << 16) / (k1 - k0));
+        if (k == k1)
+            g = 0;
+        else if (k1 - k0 == 4)
+            g = (unsigned)(k - k0) << 14;     /* (the usual span: no division) */
+        else
+            g = (unsigned)(((unsigned long)(k - k0) << 16) / (k1 - k0));
         for (a = 0; a < NAXES; a++)
             c[a] = g ? c0[a] + mulfrac(c1[a] - c0[a], g) : c1[a];
         emit(c, 0);
     }
-    if (f_stopping)                   /* stopped short: on the whole count it reached */
+    if (f_stopping) {                 /* stopped short: on the whole count it reached */
+        sent_round();
         for (a = 0; a < NAXES; a++)
             c[a] = sent[a];
+    }
     emit(c, 1);
     if (dp_peek(DP_RDRY) != dry)
         seg_starved++;                /* the servo board waited for the planner */
