@@ -2,14 +2,17 @@
 ;
 ; Every 2 ms the 8155 timer raises RST 7.5 and TICK runs the servo loop.
 ; First the setpoints: the main board appends 10 ms segments to a ring in
-; dual-port RAM (DP_RING: a step per axis and a length in ticks); TICK
-; takes the next one when the last is done and adds each axis' step to
-; its setpoint on every tick of it, so the setpoints move every 2 ms.
-; Then for each of J1, J2, Z and J4 under closed-loop control (DP_SERVO):
-;     out = P - D + O               (DAC least significant bits, +-2047)
+; dual-port RAM (DP_RING: per axis a 24-bit step and a feed-forward, and
+; a length in ticks); the foreground puts the next one in the segment
+; buffer TICK is not using, and TICK switches to it when the last is done,
+; adding each axis' step to its setpoint on every tick of it, so the
+; setpoints move every 2 ms.  Then for each of J1, J2, Z and J4 under
+; closed-loop control (DP_SERVO):
+;     out = P - D + O + FF          (DAC least significant bits, +-2047)
 ;     P = Kp x e / 8      e = setpoint - count, clamped to +-255, Kp 0..127
 ;     D = Kd x de / 2     de = e - e at the last tick, clamped to +-255, Kd 0..127
 ;     O = I + 4 x bias    computed by the foreground (below)
+;     FF                  the segment's feed-forward (the main board's planner)
 ; and the 12-bit DAC is written.  An axis off the loop gets 0 V, its
 ; amplifier off, and its setpoint follows the count (so that switching it on
 ; holds it where it stands).  A following error beyond DP_FLIMIT (in the
@@ -18,13 +21,14 @@
 ; What need not be done inside the tick runs in the foreground after it,
 ; one axis per tick in turn: its 32-bit position and its integral (I =
 ; integral / 256, integral += e x 2^(8-Ki) while |e| < 128, within +-127 x
-; 256; Ki 1..8, 0: none); and every tick the switches for the main board
-; and the next segment from the ring.
+; 256; Ki 1..8, 0: none); and every tick the switches (the home switch's
+; edges caught for ZERO-RETURN), the gripper valve, and the next segment.
 ; The doorbell (RST 6.5) answers the main board's commands.
 ; Layout of the dual-port RAM: docs/dpram.md.  Multiplies use a table of
 ; quarter squares (ab = Q(a+b) - Q(|a-b|), Q(n) = n*n/4), built at reset.
-; The per-axis code is a macro expanded once per axis, so every address in
-; it is a constant (direct LDA/STA/LHLD/SHLD instead of pointer arithmetic).
+; The per-axis code is a macro expanded once per axis (and per segment
+; buffer), so every address in it is a constant (direct LDA/STA/LHLD/SHLD
+; instead of pointer arithmetic).
 
         INCLUDE 'servo.inc'
 
