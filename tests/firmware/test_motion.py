@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from emulator.clock import MASTER_HZ
+from emulator import board as B
 from tests.firmware.cell import Cell, deviation_from_line
 
 SERVO_TICK = 0.002
@@ -294,3 +294,21 @@ def test_an_estop_in_mid_move_ends_the_run_with_a_message_not_a_hang():
     assert "? line 1: MOVE: the servo board stopped taking setpoints (E-stop?)" in t
     assert not c.m.main.ppi.output("B") & 0x40
     assert all(not c.m.servo.io.amplifier(i)["enabled"] for i in range(4))
+
+
+def test_a_limit_switch_fault_is_told_as_such():
+    """J1 parked at 118.5 deg and pushed on past its range: the limit switch
+    (at 122) trips before the following error does, and the console says
+    which."""
+    c = Cell()
+    c.script(["ZERO-RETURN", "LSET EDGE = -463.73, 708.51, 50, 128.5"])
+    c.program("PARK", ["MOVE EDGE"])
+    c.script(["RUN PARK"])
+    assert abs(math.degrees(c.arm.q()[0]) - 118.5) < 0.05
+    dof = c.arm._vadr[0]
+    start = len(c.s.transcript)
+    c.arm.data.qfrc_applied[dof] = 400.0
+    c.run_for(1.0)
+    c.arm.data.qfrc_applied[dof] = 0.0
+    assert "! servo fault on J1: limit switch; amplifiers off" in c.s.transcript[start:]
+    assert c.m.servo.dpram[B.DPRAM_LAYOUT["DP_FAULT"]] == 0x20 + 0 + 1   # kind 2, axis J1
