@@ -23,10 +23,12 @@ A = B.DPRAM_AXIS
 
 
 class Sample:
-    __slots__ = ("t", "tool", "q", "qdot", "setpoint", "blocks")
+    """One physics step: time (s), the tool (x, y, z mm above the table,
+    roll deg), the joints and their speeds, and the 8085's four setpoints."""
+    __slots__ = ("t", "tool", "q", "qdot", "setpoint")
 
-    def __init__(self, t, tool, q, qdot, setpoint, blocks):
-        self.t, self.tool, self.q, self.qdot, self.setpoint, self.blocks = t, tool, q, qdot, setpoint, blocks
+    def __init__(self, t, tool, q, qdot, setpoint):
+        self.t, self.tool, self.q, self.qdot, self.setpoint = t, tool, q, qdot, setpoint
 
 
 class Cell:
@@ -52,9 +54,10 @@ class Cell:
             arm = bridge.arm
             t = arm.tool()
             self.samples.append(Sample(arm.time, (t["x"], t["y"], t["z"], t["roll"]), arm.q(), arm.qdot(),
-                                       [self.setpoint(a) for a in range(4)], None))
+                                       [self.setpoint(a) for a in range(4)]))
 
     def record(self, every=1):
+        """Keep a Sample every `every` physics steps from now on."""
         self.samples = []
         self.every = every
 
