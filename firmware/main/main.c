@@ -138,10 +138,11 @@ char *args;
     editor(name);
 }
 
-static void needs_servo(args)
+static void mon_teach(args)
 char *args;
 {
-    con_puts("? this command needs the servo system and execution mode (not in this firmware yet)\n");
+    con_puts("? TEACH: teach mode (jogging from the pendant) is not in this firmware yet;\n"
+             "  HERE loc, or T loc in the editor, takes the pose where the arm stands\n");
 }
 
 static void mon_llimit(args)
@@ -165,7 +166,7 @@ struct moncmd {
 static struct moncmd moncmds[] = {
     {"EDIT", mon_edit},          {"INITIAL", mcom_initial},
     {"SPEED", mcom_speed},       {"RUN", mcom_run},
-    {"HERE", mcom_here},         {"TEACH", needs_servo},
+    {"HERE", mcom_here},         {"TEACH", mon_teach},
     {"LDIR", mcom_ldir},         {"LSET", mcom_lset},
     {"LLIMIT", mon_llimit},      {"ULIMIT", mon_ulimit},
     {"LDELETE", mcom_ldelete},   {"ZERO-RETURN", mcom_zero_return},
