@@ -201,13 +201,10 @@ static void teach(args, cmd)
 char *args;
 char *cmd;
 {
-    extern long kin_pose[], kin_joint[];
+    extern long kin_pose[];
     char text[LINE_MAX + 1];
-    char *p = skip_spaces(args), *s;
-    int n = 0;
-    for (s = cmd; *s; )
-        text[n++] = *s++;
-    text[n++] = ' ';
+    char *p = skip_spaces(args);
+    int n = str_cat(text, str_cat(text, 0, cmd, LINE_MAX), " ", LINE_MAX);
     while (is_letter(*p) && n < str_len(cmd) + 1 + NAME_MAX)
         text[n++] = *p++;
     text[n] = 0;
@@ -221,8 +218,7 @@ char *cmd;
         con_puts(": the arm is not homed (ZERO-RETURN first)\n");
         return;
     }
-    arm_joints(kin_joint);
-    mlib_fk();
+    arm_pose();
     if (loc_store(text + str_len(cmd) + 1, kin_pose, cmd[4] == 'S' ? "TS" : "T"))
         return;
     if (inter_line(text))

@@ -75,12 +75,7 @@ int x_fail_name(msg, name)
 char *msg;
 char *name;
 {
-    int n = 0;
-    while (*msg && n < 50)
-        exec_errbuf[n++] = *msg++;
-    while (*name && n < 62)
-        exec_errbuf[n++] = *name++;
-    exec_errbuf[n] = 0;
+    str_cat(exec_errbuf, str_cat(exec_errbuf, 0, msg, 50), name, 62);
     return x_fail(exec_errbuf);
 }
 

@@ -52,6 +52,7 @@ void put32(char *p, long v);
 void mem_move(char *dst, char *src, int n);
 void mem_set(char *dst, int c, int n);
 int str_len(char *s);
+int str_cat(char *buf, int n, char *s, int max);
 
 /* EDITOR */
 void editor(char *name);
@@ -80,10 +81,10 @@ void mcom_zero_return(char *args);
 void mcom_here(char *args);
 void mlib_fk(void);
 void arm_joints(long *j);
+void arm_pose(void);
 extern int homed;
 
 char *skip_spaces(char *s);
-int read_name(char **p, char *out);
 int at_end(char *s);
 int ask_yes(char *question);
 extern char line[];

@@ -1,7 +1,8 @@
 /* MCOM-30 -- demo program, path planning, teach mode and interrupt
  * programs (the paper's Table 1).  So far: the servo system's start-up
- * (default gains), ZERO-RETURN (homing every axis on its home switch) and
- * HERE (the arm's pose into a location). */
+ * (default gains), ZERO-RETURN (homing every axis on its home switch),
+ * HERE (the arm's pose into a location), and the planner behind every
+ * motion command (MOVE, MOVES, MOVEP, XMOVE, UP, DOWN, READY). */
 #include "board.h"
 #include "io.h"
 #include "conio.h"
@@ -50,6 +51,16 @@ int axis;
     return v;
 }
 
+/* A 16-bit count of the axis (a setpoint, a caught edge) as a 32-bit
+ * position: the one nearest the axis' position now. */
+static long extend(axis, count)
+int axis;
+unsigned count;
+{
+    long act = servo_actual(axis);
+    return act + (int)(count - (unsigned)act);
+}
+
 static int home_made(axis)
 int axis;
 {
@@ -61,11 +72,6 @@ static void wait_tick()
     unsigned t = ticks[0];
     while (ticks[0] == t)
         irq_wait();
-}
-
-static void wait_idle()
-{
-    seg_wait();
 }
 
 /* At power-on: the gains and the following-error limit. */
@@ -100,7 +106,7 @@ int want;
         seg_push(steps, no_ff, 5);
     }
     seg_flush();
-    wait_idle();
+    seg_wait();
     return 0;
 }
 
@@ -113,8 +119,7 @@ int axis;
     int step = home_step[axis];
     int dir = axis == 2 ? -1 : 1;                /* Z: home is at the top, up is negative */
     int slow = step / 8 ? step / 8 : 1, edges;
-    long act;
-    wait_idle();
+    seg_wait();
     dp_poke(DP_SERVO, dp_peek(DP_SERVO) | (1 << axis));   /* held where it stands */
     wait_tick();
     if (home_made(axis) && seek(axis, -dir * step, 0))
@@ -128,8 +133,7 @@ int axis;
         return -1;
     if (dp_peek(block(axis) + AX_EDGES) == edges)
         return -1;                               /* (cannot be: the switch changed) */
-    act = servo_actual(axis);                    /* the zero: the count the 8085 caught at the edge */
-    home_count[axis] = act + (int)(dp_peekw(block(axis) + AX_EDGE) - (unsigned)act);
+    home_count[axis] = extend(axis, dp_peekw(block(axis) + AX_EDGE));   /* the count the 8085 caught at the edge */
     return 0;
 }
 
@@ -209,15 +213,24 @@ long *j;
         j[a] = to_joint(a, servo_actual(a));
 }
 
+/* ... and its pose (kin_pose), through the forward kinematics: HERE,
+ * GETP and the editor's T. */
+void arm_pose()
+{
+    extern long kin_joint[];
+    arm_joints(kin_joint);
+    mlib_fk();
+}
+
 /* ---- motion --------------------------------------------------------------
  * A move is a path from where the setpoints stand to a target, a point on
  * it for every fraction f (0..65536) of the way; the planner (MLIB-C's
  * trapezoidal profile) gives f for every 10 ms tick, and each tick's
  * point becomes one segment of the setpoint ring: a step per axis for the
- * five servo ticks of it (the 8085 interpolates).  The steps are whole
- * counts, so `sent` keeps where the queued setpoints will be, and each
- * tick's step makes up what the last left over (never more than 4 counts
- * behind); the move's last segment closes the rest. */
+ * five servo ticks of it (the 8085 interpolates).  The steps are in 1/256
+ * counts, so `sent256` keeps where the queued setpoints will be, and each
+ * tick's step makes up what the last left over; the move's last segment,
+ * one servo tick long, lands on the whole count. */
 #define F_ONE 65536L
 
 int mlib_ik();
@@ -259,8 +272,7 @@ static int m_fail();
 static int stalled();
 static char *m_cmd;                           /* the command, for messages */
 static char *m_what;                          /* and its location's name */
-int motion_input;                             /* XMOVE: the input that stops the move (1..8), or 0 */
-int motion_stopped;                           /* the last move ended early (XMOVE's input) */
+static int motion_input;                      /* XMOVE: the input that stops the move (1..8), or 0 */
 
 #define VIA_MAX 8
 static long via_pose[VIA_MAX][4];
@@ -285,10 +297,8 @@ static int speed_pct()
 static void sync_sent()
 {
     int a;
-    long act;
     for (a = 0; a < NAXES; a++) {
-        act = servo_actual(a);
-        sent[a] = act + (int)(dp_peekw(DP_AXIS + AX_SIZE * a + AX_SETPT) - (unsigned)act);
+        sent[a] = extend(a, dp_peekw(block(a) + AX_SETPT));
         sent256[a] = sent[a] * 256;
         last_step[a] = 0;
     }
@@ -341,33 +351,21 @@ int last;
         seg_push(steps, ff, last ? 1 : 5);
 }
 
-static char *axis_name(a)
-int a;
-{
-    return axis_names[a];
-}
-
 /* The joints (joint units) within the soft limits?  0, or the message. */
 static char limit_msg[48];
 static char *limits_check(j)
 long *j;
 {
-    int a, n;
+    int a;
     long v, lo, hi;
-    char *s;
     for (a = 0; a < NAXES; a++) {
         v = a == 2 ? j[a] : j[a] / 100;                        /* the store's 0.01 units */
         lo = get32(ST(ST_LIMITS + 8 * a));
         hi = get32(ST(ST_LIMITS + 8 * a + 4));
         if (v < lo || v > hi) {
-            n = 0;
-            for (s = axis_name(a); *s; )
-                limit_msg[n++] = *s++;
-            for (s = v < lo ? " would be below its lower" : " would be above its upper"; *s; )
-                limit_msg[n++] = *s++;
-            for (s = " soft limit"; *s; )
-                limit_msg[n++] = *s++;
-            limit_msg[n] = 0;
+            str_cat(limit_msg, str_cat(limit_msg, str_cat(limit_msg, 0, axis_names[a], 47),
+                                       v < lo ? " would be below its lower" : " would be above its upper", 47),
+                    " soft limit", 47);
             return limit_msg;
         }
     }
@@ -475,21 +473,15 @@ static int fault_told;                /* the fault last reported */
 
 static int servo_fault()
 {
-    int f = dp_peek(DP_FAULT), n;
-    char *s;
+    int f = dp_peek(DP_FAULT);
     if (!f)
         return 0;
     seg_flush();
     homed = 0;
     fault_told = f;
-    n = 0;
-    for (s = "servo fault on "; *s; )
-        exec_errbuf[n++] = *s++;
-    for (s = axis_name((f & 15) - 1 & 3); *s; )
-        exec_errbuf[n++] = *s++;
-    for (s = (f >> 4) == 2 ? ": limit switch; amplifiers off" : ": following error; amplifiers off"; *s; )
-        exec_errbuf[n++] = *s++;
-    exec_errbuf[n] = 0;
+    str_cat(exec_errbuf, str_cat(exec_errbuf, str_cat(exec_errbuf, 0, "servo fault on ", 79),
+                                 axis_names[(f & 15) - 1 & 3], 79),
+            (f >> 4) == 2 ? ": limit switch; amplifiers off" : ": following error; amplifiers off", 79);
     exec_error = exec_errbuf;
     return 1;
 }
@@ -535,11 +527,10 @@ int every;
 {
     long c[NAXES], c0[NAXES], c1[NAXES];
     unsigned g;
-    int k, a, r = X_NEXT, settle, k0 = 0, k1 = 0, dry = dp_peek(DP_RDRY);
+    int k, a, r = X_NEXT, settle, k0 = 0, k1 = 0, dry = dp_peek(DP_RDRY), abort, input;
     f_acc = F_ONE / ((long)plan_Ta * (plan_T - plan_Ta)) + 1;
     f_stopping = 0;
     f_end = plan_T;
-    motion_stopped = 0;
     for (a = 0; a < NAXES; a++)
         c0[a] = c1[a] = c[a] = sent[a];
     for (k = 1; k <= f_end; k++) {
@@ -547,12 +538,11 @@ int every;
             return X_ERROR;
         if (seg_stalled)
             return stalled();
-        if (!f_stopping && (x_abort_key() ||
-                            motion_input && (inb(PPI_A) >> (motion_input - 1) & 1))) {
-            if (motion_input && (inb(PPI_A) >> (motion_input - 1) & 1))
-                motion_stopped = 1;
-            else
-                r = X_ABORT;
+        abort = !f_stopping && x_abort_key();
+        input = !f_stopping && motion_input && (inb(PPI_A) >> (motion_input - 1) & 1);
+        if (abort || input) {
+            if (!input)
+                r = X_ABORT;                  /* (XMOVE's input: the run goes on) */
             f_fs = k > 1 ? f_at(k - 1) : 0;   /* from the last tick's fraction and speed */
             f_dfs = f_fs - (k > 2 ? f_at(k - 2) : 0);
             f_stopping = 1;
@@ -615,21 +605,11 @@ static int m_fail(text, name)
 char *text;
 char *name;
 {
-    int n = 0;
-    char *s;
-    for (s = m_cmd; *s && n < 8; )
-        exec_errbuf[n++] = *s++;
-    exec_errbuf[n++] = ':';
-    exec_errbuf[n++] = ' ';
-    for (s = text; *s && n < 70; )
-        exec_errbuf[n++] = *s++;
-    if (*name) {
-        exec_errbuf[n++] = ':';
-        exec_errbuf[n++] = ' ';
-    }
-    for (s = name; *s && n < 78; )
-        exec_errbuf[n++] = *s++;
-    exec_errbuf[n] = 0;
+    int n = str_cat(exec_errbuf, str_cat(exec_errbuf, 0, m_cmd, 8), ": ", 10);
+    n = str_cat(exec_errbuf, n, text, 70);
+    if (*name)
+        n = str_cat(exec_errbuf, n, ": ", 72);
+    str_cat(exec_errbuf, n, name, 78);
     return x_fail(exec_errbuf);
 }
 
@@ -708,7 +688,7 @@ long *pose;
 char *name;
 int input;
 {
-    long d[3], v[3], acc[3], dx, dy;
+    long d[3], v[3], acc[3], dx, dy, j4;
     char *why;
     int k, r = motion_start(input ? "XMOVE" : "MOVES", name), s = speed_pct();
     if (r != X_NEXT)
@@ -716,7 +696,7 @@ int input;
     sent_joints(kin_joint);
     mlib_fk();
     l_righty = kin_joint[1] >= 0;
-    l_j4 = kin_joint[3];
+    l_j4 = j4 = kin_joint[3];
     for (k = 0; k < 4; k++) {
         l_from[k] = kin_pose[k];
         l_to[k] = pose[k];
@@ -730,7 +710,7 @@ int input;
         if (why)
             return m_fail(why, name);
     }
-    l_j4 = to_joint(3, sent[3]);
+    l_j4 = j4;                                     /* (the check moved it) */
     dx = (l_to[0] - l_from[0]) / 4;                /* in 0.04 mm, so that the squares fit */
     dy = (l_to[1] - l_from[1]) / 4;
     if (dx < 0)
@@ -807,8 +787,6 @@ char *name;
     acc = 4L * s * s / 10000 + 1;
     if (mlib_plan(&p_total, &v, &acc, 1))
         return m_fail("the move would take longer than 5 minutes", "");
-    for (a = 0; a < NAXES; a++)
-        m_to[a] = p_joint[p_legs][a];
     return follow(point_path, 1);
 }
 
@@ -856,7 +834,7 @@ char *args;
     char name[NAME_MAX + 1];
     char *p = skip_spaces(args);
     int n = 0;
-    extern long kin_pose[], kin_joint[];
+    extern long kin_pose[];
     if (!homed) {
         con_puts("? HERE: the arm is not homed (ZERO-RETURN first)\n");
         return;
@@ -868,8 +846,7 @@ char *args;
         con_puts("? HERE loc: one location name (letters, at most 5)\n");
         return;
     }
-    arm_joints(kin_joint);
-    mlib_fk();
+    arm_pose();
     if (loc_store(name, kin_pose, "HERE"))
         return;
     con_puts(name);

@@ -60,6 +60,20 @@ int n;
         *dst++ = c;
 }
 
+/* Append s to buf at n, stopping at n = max; buf stays terminated.
+ * Returns the new length: messages are built from pieces with it. */
+int str_cat(buf, n, s, max)
+char *buf;
+int n;
+char *s;
+int max;
+{
+    while (*s && n < max)
+        buf[n++] = *s++;
+    buf[n] = 0;
+    return n;
+}
+
 int str_len(s)
 char *s;
 {

@@ -412,12 +412,11 @@ int dwn_ser() { return z_move(1, "DOWN"); }
 /* GETP loc: where the arm is, from its encoders. */
 int get_ser()
 {
-    extern long kin_pose[], kin_joint[];
+    extern long kin_pose[];
     int k;
     if (!homed)
         return x_fail("GETP: the arm is not homed (ZERO-RETURN first)");
-    arm_joints(kin_joint);
-    mlib_fk();
+    arm_pose();
     for (k = 0; k < 4; k++)
         put32(LOC(REC[3]) + LOC_POSE + 4 * k, kin_pose[k]);
     LOC(REC[3])[LOC_FLAGS] |= 1;

@@ -96,6 +96,19 @@ void servo_tick()
 #define STALL_TICKS 50
 int seg_stalled;
 
+/* Waited `limit` ticks since t0?  Then the servo board has stalled: the
+ * queue is dropped and seg_stalled set. */
+static int stalled_since(t0, limit)
+unsigned t0;
+unsigned limit;
+{
+    if (ticks[0] - t0 <= limit)
+        return 0;
+    seg_stalled = 1;
+    seg_flush();
+    return 1;
+}
+
 void seg_push(step256, ff, len)
 long *step256;
 int *ff;
@@ -105,11 +118,8 @@ int len;
     char *e = mq[mq_head];
     unsigned t0 = ticks[0];
     while (next == mq_tail) {
-        if (ticks[0] - t0 > STALL_TICKS) {
-            seg_stalled = 1;
-            seg_flush();
+        if (stalled_since(t0, STALL_TICKS))
             return;
-        }
         irq_wait();
     }
     for (a = 0; a < 4; a++) {
@@ -145,11 +155,8 @@ int seg_wait()
 {
     unsigned t0 = ticks[0];
     while (!seg_idle()) {
-        if (ticks[0] - t0 > STALL_TICKS + MQ_N + RING_N) {
-            seg_stalled = 1;
-            seg_flush();
+        if (stalled_since(t0, STALL_TICKS + MQ_N + RING_N))
             return -1;
-        }
         irq_wait();
     }
     return 0;
