@@ -300,12 +300,8 @@ IDLE:   HLT
         MVI     H,HIGH DP_RING
         XRA     A
         STA     OZERO                   ; (not zeros any more)
-        LXI     D,SEG1
-        LDA     CURSEG
-        ORA     A
-        JZ      FILL
-        LXI     D,SEG0
-FILL:   MVI     C,RE_TICKS + 1
+        CALL    OTHER
+        MVI     C,RE_TICKS + 1
 FILL1:  MOV     A,M
         STAX    D
         INX     H
@@ -325,12 +321,8 @@ FILL1:  MOV     A,M
 ZERO:   LDA     OZERO                   ; the other buffer all zeros, once
         ORA     A
         JNZ     IDLE
-        LXI     D,SEG1
-        LDA     CURSEG
-        ORA     A
-        JZ      ZERO1
-        LXI     D,SEG0
-ZERO1:  MVI     C,RE_TICKS
+        CALL    OTHER
+        MVI     C,RE_TICKS
         XRA     A
 ZERO2:  STAX    D
         INX     D
@@ -377,6 +369,20 @@ NEGHL   MACRO
         CMA
         MOV     H,A
         INX     H
+        ENDM
+
+; A segment buffer's steps, fractions and feed-forwards zeroed (HL = 0).
+ZAP     MACRO   S
+        SHLD    S + RE_STEP
+        SHLD    S + RE_STEP + 2
+        SHLD    S + RE_STEP + 4
+        SHLD    S + RE_STEP + 6
+        SHLD    S + RE_FRAC
+        SHLD    S + RE_FRAC + 2
+        SHLD    S + RE_FF
+        SHLD    S + RE_FF + 2
+        SHLD    S + RE_FF + 4
+        SHLD    S + RE_FF + 6
         ENDM
 
 ; One axis' update in the tick.  N: the axis, M: its bit in DP_SERVO, S:
@@ -590,33 +596,23 @@ SEGZAP: LXI     H,0                     ; else zero the buffer in use here
         LDA     CURSEG
         ORA     A
         JNZ     SEGZ1
-        SHLD    SEG0 + RE_STEP
-        SHLD    SEG0 + RE_STEP + 2
-        SHLD    SEG0 + RE_STEP + 4
-        SHLD    SEG0 + RE_STEP + 6
-        SHLD    SEG0 + RE_FRAC
-        SHLD    SEG0 + RE_FRAC + 2
-        SHLD    SEG0 + RE_FF
-        SHLD    SEG0 + RE_FF + 2
-        SHLD    SEG0 + RE_FF + 4
-        SHLD    SEG0 + RE_FF + 6
+        ZAP     SEG0
         JMP     SEGRUN
-SEGZ1:  SHLD    SEG1 + RE_STEP
-        SHLD    SEG1 + RE_STEP + 2
-        SHLD    SEG1 + RE_STEP + 4
-        SHLD    SEG1 + RE_STEP + 6
-        SHLD    SEG1 + RE_FRAC
-        SHLD    SEG1 + RE_FRAC + 2
-        SHLD    SEG1 + RE_FF
-        SHLD    SEG1 + RE_FF + 2
-        SHLD    SEG1 + RE_FF + 4
-        SHLD    SEG1 + RE_FF + 6
+SEGZ1:  ZAP     SEG1
         JMP     SEGRUN
 TICKX:  POP     H
         POP     D
         POP     B
         POP     PSW
         EI
+        RET
+
+; DE = the segment buffer TICK is not using (the foreground's to fill).
+OTHER:  LXI     D,SEG1
+        LDA     CURSEG
+        ORA     A
+        RZ
+        LXI     D,SEG0
         RET
 
 ; |e| > 255 (DE = e): CY set if beyond DP_FLIMIT (a fault), else A = 255
