@@ -72,7 +72,9 @@ def _report(machine, session, wall: float, done: bool) -> dict:
     }
 
 
-def run_script(args, lines) -> int:
+def run_script(args, lines, summary=None) -> int:
+    """Type `lines` at the prompts; print the JSON report, or the transcript
+    and then `summary(report)`'s text, if given."""
     from emulator.console import ConsoleSession
     machine = _machine(args)
     session = ConsoleSession(machine)
@@ -95,6 +97,8 @@ def run_script(args, lines) -> int:
         sys.stdout.write(rep["console"])
         if not rep["console"].endswith("\n"):
             sys.stdout.write("\n")
+        if summary is not None:
+            sys.stdout.write(summary(rep))
         for f in rep["faults"]:
             print(f"scara86: {f}", file=sys.stderr)
         if not done:
@@ -183,6 +187,13 @@ def block_report(robot: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def demo_summary(rep: dict) -> str:
+    """After the demo's transcript: where the blocks went, and how fast."""
+    text = block_report(rep["robot"]) if "robot" in rep else ""
+    return text + (f"\n{rep['emulated_s']:.1f} s of the controller's time in {rep['wall_s']:.1f} s "
+                   f"(x{rep['emulated_s'] / max(rep['wall_s'], 1e-9):.2f} real time)\n")
+
+
 def cmd_demo(args) -> int:
     args.script = None
     try:
@@ -191,21 +202,7 @@ def cmd_demo(args) -> int:
     except OSError as e:
         return _fail(f"demo: cannot read its program: {e}")
     try:
-        if args.json:
-            return run_script(args, lines)
-        import contextlib
-        import io
-        args.json = True
-        buf = io.StringIO()
-        with contextlib.redirect_stdout(buf):
-            rc = run_script(args, lines)
-        rep = json.loads(buf.getvalue())
-        sys.stdout.write(rep["console"])
-        if "robot" in rep:
-            sys.stdout.write(block_report(rep["robot"]))
-        print(f"\n{rep['emulated_s']:.1f} s of the controller's time in {rep['wall_s']:.1f} s "
-              f"(x{rep['emulated_s'] / max(rep['wall_s'], 1e-9):.2f} real time)")
-        return rc
+        return run_script(args, lines, summary=demo_summary)
     except ROMError as e:
         return _fail(str(e))
 
