@@ -18,12 +18,12 @@ sys.path.insert(0, ROOT)
 
 from emulator import board as B  # noqa: E402
 from tests.firmware.test_servo_loop import every_axis_moving  # noqa: E402
-from tools.servotiming import default_map, isr_durations  # noqa: E402
+from tools.servotiming import isr_durations  # noqa: E402
 
 
 def main() -> int:
     r = every_axis_moving()
-    d = isr_durations(r.m, 115, default_map())
+    d = isr_durations(r.m, 115)
     worst = max(d)
     print(f"servo tick ISR, 4 axes closed loop, {len(d)} ticks (7 ring segments, then dry): "
           f"min {min(d)}, mean {sum(d) / len(d):.0f}, "

@@ -101,6 +101,8 @@ FIRMWARE_CONSTANTS.update(PPI_C_BRAKE=PPI_C_BRAKE, PPI_C_ESTOP=PPI_C_ESTOP)
 
 
 # --- servo board (8085A) ----------------------------------------------------
+AXIS_NAMES = ("J1", "J2", "Z", "J4")  # the servo axes, in the order of their I/O slots and DPRAM blocks
+
 SERVO_MEMORY = (
     Region("rom", 0x0000, 0x2000, "rom", "8 KB EPROM; reset at 0000h"),
     Region("ram8155", 0x2000, 0x0100, "ram", "the 8155's 256 bytes"),
@@ -146,6 +148,11 @@ DPRAM_LAYOUT = {
     "DP_GRIP": 0x098,                 # 8086: the gripper valve, 1 = closed (the 8085 drives it)
     "DP_RING": 0x100,                 # RING_N entries of RING_ENTRY bytes (RING_LAYOUT), to 1FFh
 }
+# The bytes each top-level field spans (the blocks DP_AXIS and DP_RING are
+# laid out below); the rest of the 2 KB is unused.
+DPRAM_SIZES = {"DP_CMD": 1, "DP_ARGS": 15, "DP_REPLY": 1, "DP_REPLY_DATA": 15, "DP_TICKS": 2,
+               "DP_SERVO": 1, "DP_FAULT": 1, "DP_FLIMIT": 2, "DP_RHEAD": 1, "DP_RTAIL": 1,
+               "DP_RBUSY": 1, "DP_RDRY": 1, "DP_GRIP": 1}
 RING_N = 8                            # a power of two: the indices wrap by masking
 RING_LAYOUT = {
     # A segment moves each axis' setpoint by step + frac/256 counts on each of its ticks.
@@ -184,6 +191,47 @@ SERVO_CONSTANTS = {
 FIRMWARE_CONSTANTS.update({k: v for k, v in DPRAM_LAYOUT.items()}, CMD_PING=CMD_PING, REPLY_DONE=REPLY_DONE)
 FIRMWARE_CONSTANTS.update(DPRAM_AXIS)
 FIRMWARE_CONSTANTS.update(RING_LAYOUT, RING_N=RING_N)
+
+
+def _field(layout: dict, offset: int):
+    """(name, offset into it) of the field of `layout` (name -> start) that
+    holds `offset`: each field runs to the next one's start."""
+    best = None
+    for name, start in layout.items():
+        if start <= offset and (best is None or start > best[1]):
+            best = (name, start)
+    return best
+
+
+def dpram_field(offset: int) -> str:
+    """The dual-port RAM field an offset falls in, by the names of
+    DPRAM_LAYOUT / DPRAM_AXIS / RING_LAYOUT (docs/dpram.md): 'DP_RHEAD',
+    'J2 AX_ACTUAL+1', 'ring[3] RE_STEP Z'."""
+    axis_end = DPRAM_LAYOUT["DP_AXIS"] + DPRAM_AXIS["AX_SIZE"] * len(AXIS_NAMES)
+    ring = DPRAM_LAYOUT["DP_RING"]
+    entry = RING_LAYOUT["RING_ENTRY"]
+
+    def plus(name, k):
+        return f"{name}+{k}" if k else name
+    if DPRAM_LAYOUT["DP_AXIS"] <= offset < axis_end:
+        axis, rel = divmod(offset - DPRAM_LAYOUT["DP_AXIS"], DPRAM_AXIS["AX_SIZE"])
+        name, start = _field({k: v for k, v in DPRAM_AXIS.items() if k != "AX_SIZE"}, rel)
+        return f"{AXIS_NAMES[axis]} {plus(name, rel - start)}"
+    if ring <= offset < ring + entry * RING_N:
+        n, rel = divmod(offset - ring, entry)
+        name, start = _field({k: v for k, v in RING_LAYOUT.items() if k != "RING_ENTRY"}, rel)
+        k = rel - start
+        if name == "RE_TICKS":
+            return f"ring[{n}] RE_TICKS" if k == 0 else f"ring[{n}] +{rel} (unused)"
+        width = 1 if name == "RE_FRAC" else 2
+        axis, byte = divmod(k, width)
+        if axis >= len(AXIS_NAMES):
+            return f"ring[{n}] +{rel}"
+        return f"ring[{n}] {name} {AXIS_NAMES[axis]}{'+1' if byte else ''}"
+    name, start = _field({k: v for k, v in DPRAM_LAYOUT.items() if k in DPRAM_SIZES}, offset)
+    if offset - start >= DPRAM_SIZES[name] or offset >= ring:
+        return f"+{offset:03X}h (unused)"
+    return plus(name, offset - start)
 
 
 def region(name: str, memory=MAIN_MEMORY) -> Region:

@@ -122,6 +122,13 @@ class Machine:
             from sim.bridge import ServoBridge
             self.bridge = ServoBridge(self.clock, self.servo.io, arm)
         self.quantum = quantum or (LOCKSTEP_QUANTUM if self.servo else QUANTUM)
+        # A halted 8086 with nothing to take does nothing until an event
+        # wakes it, so the 8085 may run first: an IRQ3 it raises then pulls
+        # the horizon in, and the 8086 takes it at the 8085's time, not at
+        # the quantum's end.  Otherwise the 8086 runs first, and a doorbell
+        # it rings stops the 8085 at the ring's time.
+        self._servo_first = self.cpus[::-1]
+        self.probe = None          # emulator.probe.Probe, while instruments are attached
 
     @property
     def faults(self):
@@ -144,11 +151,16 @@ class Machine:
                 horizon = nxt
             clock.horizon = horizon
             start = clock.now
-            for cpu in self.cpus:
+            cpus = self.cpus
+            if self.servo is not None and self.main.cpu.halted and not self.main.pic.int_pending:
+                cpus = self._servo_first
+            for cpu in cpus:
                 clock.now = start
                 cpu.run_until(horizon)
             clock.now = start
             clock.fire_due(clock.horizon)
+            if self.probe is not None:
+                self.probe.flush(clock.now)
             if stop is not None and stop():
                 return
 

@@ -52,7 +52,10 @@ class ServoCPU:
         return -(-self.clock.horizon // self.tpc)
 
     def run_until(self, horizon: int) -> None:
-        self.core.run(-(-horizon // self.tpc))
+        """Run to the clock's horizon as it stands now: the CPU that ran
+        before this one in the quantum may have pulled it in (a doorbell
+        rung at its time), and the 8085 must stop there to see it."""
+        self.core.run(-(-min(horizon, self.clock.horizon) // self.tpc))
 
     def sync(self, t: int) -> None:
         """A device access at T-state t: the clock shows that time, and a

@@ -1,7 +1,10 @@
 """The `scara86` command.
 
     scara86 boot [--rom FILE] [--nvram FILE] [--script FILE] [--seconds S] [--json]
-    scara86 demo [--json]
+                 [--trace FILE.jsonl [--trace-filter EXPR]] [--vcd FILE.vcd]
+    scara86 demo [--json] [--trace ...] [--vcd ...]
+    scara86 trace FILE.jsonl [FIELD=VALUES ...] [--summary]
+    scara86 servo-timing [--script FILE] [--seconds S] [--baseline B.json [--update-baseline]] [--plot PNG]
     scara86 icode NAME [--nvram FILE]
     scara86 asm85 SOURCE -o OUT.bin [--hex ...] [--lst ...] [--map ...]
     scara86 lint IMAGE
@@ -50,6 +53,38 @@ def _machine(args):
         raise ROMError(str(e)) from None
 
 
+class InstrumentError(ValueError):
+    pass
+
+
+def _instruments(args, machine):
+    """The probe for --trace / --vcd, or None when neither is asked for."""
+    sinks = []
+    trace = getattr(args, "trace", None)
+    vcd = getattr(args, "vcd", None)
+    if getattr(args, "trace_filter", None) and not trace:
+        raise InstrumentError("--trace-filter needs --trace FILE")
+    if not trace and not vcd:
+        return None
+    from emulator.probe import Probe
+    from tools.trace import FilterError, TraceFilter, TraceWriter
+    try:
+        flt = TraceFilter(args.trace_filter or ())
+    except FilterError as e:
+        raise InstrumentError(str(e)) from None
+    try:
+        if trace:
+            sinks.append(TraceWriter(trace, flt))
+        if vcd:
+            from tools.vcd import VCDSink
+            sinks.append(VCDSink(vcd, machine))
+    except OSError as e:
+        for s in sinks:
+            s.close()
+        raise InstrumentError(f"cannot write {e.filename}: {e.strerror}") from None
+    return Probe(machine, sinks)
+
+
 def _robot(machine) -> dict:
     state = machine.bridge.state()
     if "_homed" in machine.main.symbols:
@@ -77,9 +112,17 @@ def run_script(args, lines, summary=None) -> int:
     and then `summary(report)`'s text, if given."""
     from emulator.console import ConsoleSession
     machine = _machine(args)
+    try:
+        probe = _instruments(args, machine)
+    except InstrumentError as e:
+        return _fail(str(e))
     session = ConsoleSession(machine)
     t0 = time.perf_counter()
-    done = session.run_script(lines, int(args.seconds * MASTER_HZ))
+    try:
+        done = session.run_script(lines, int(args.seconds * MASTER_HZ))
+    finally:
+        if probe is not None:
+            probe.close()
     wall = time.perf_counter() - t0
     machine.power_off()
     rep = _report(machine, session, wall, done)
@@ -114,6 +157,10 @@ def run_interactive(args) -> int:
     import tty
     from emulator.console import ConsoleSession
     machine = _machine(args)
+    try:
+        probe = _instruments(args, machine)
+    except InstrumentError as e:
+        return _fail(str(e))
     out = sys.stdout.buffer
 
     def echo(b):
@@ -144,6 +191,8 @@ def run_interactive(args) -> int:
                 time.sleep(ahead)
     finally:
         termios.tcsetattr(fd, termios.TCSADRAIN, old)
+        if probe is not None:
+            probe.close()
         machine.power_off()
     print("", file=sys.stderr)
     for f in machine.faults:
@@ -254,11 +303,30 @@ def _machine_args(p):
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the transcript")
 
 
+def _instrument_args(p):
+    p.add_argument("--trace", metavar="FILE.jsonl",
+                   help="write every I/O access and interrupt event of both CPUs, one JSON object a line, "
+                   "in emulated time order (read it with `scara86 trace`)")
+    p.add_argument("--trace-filter", metavar="EXPR", action="append",
+                   help="keep only the records EXPR selects (repeatable; all must hold); see below")
+    p.add_argument("--vcd", metavar="FILE.vcd",
+                   help="write waveforms (DACs, positions, setpoints, interrupt lines, handler spans, serial "
+                   "bytes, 8255 ports, gripper, brake) for GTKWave; time in emulated ns")
+
+
+def _servo_timing(args) -> int:
+    from tools import servotiming
+    return servotiming.main(args)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="scara86", description="SCARA robot controller emulator")
     sub = ap.add_subparsers(dest="cmd", required=True)
-    p = sub.add_parser("boot", help="boot the controller; the terminal is its console")
+    from tools.trace import FILTER_HELP
+    p = sub.add_parser("boot", help="boot the controller; the terminal is its console",
+                       epilog="trace " + FILTER_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     _machine_args(p)
+    _instrument_args(p)
     p.add_argument("--script", help="type each line of FILE when the firmware waits for input")
     p.add_argument("--seconds", type=float, default=None,
                    help="emulated seconds to run at most (script default 60)")
@@ -272,14 +340,30 @@ def main(argv=None) -> int:
     p.add_argument("--nvram", default=DEFAULT_NVRAM, help=f"the CMOS RAM file (default ./{DEFAULT_NVRAM})")
     p.add_argument("--no-checksum", action="store_true")
     p.set_defaults(fn=cmd_icode)
-    p = sub.add_parser("demo", help="the demonstration: home, then palletize 9 blocks (examples/palletize.txt)")
+    p = sub.add_parser("demo", help="the demonstration: home, then palletize 9 blocks (examples/palletize.txt)",
+                       epilog="trace " + FILTER_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     _machine_args(p)
+    _instrument_args(p)
     p.set_defaults(nvram="none")          # a fresh store: the demo types its program into it
     p.add_argument("--seconds", type=float, default=240.0)
     p.set_defaults(fn=cmd_demo)
     p = sub.add_parser("asm85", help="the 8085 assembler (see python -m tools.asm85 --help)", add_help=False)
     p.add_argument("rest", nargs=argparse.REMAINDER)
     p.set_defaults(fn=lambda a: __import__("tools.asm85", fromlist=["main"]).main(a.rest))
+    p = sub.add_parser("trace", help="print an I/O trace as readable lines, or --summary", add_help=False)
+    p.add_argument("rest", nargs=argparse.REMAINDER)
+    p.set_defaults(fn=lambda a: __import__("tools.trace", fromlist=["main"]).main(a.rest))
+    from tools.servotiming import __doc__ as st_doc
+    p = sub.add_parser("servo-timing", help="both boards' interrupt timing figures, checked against a baseline",
+                       description=st_doc.split("\n\n", 1)[1], formatter_class=argparse.RawDescriptionHelpFormatter)
+    _machine_args(p)
+    p.set_defaults(nvram="none")
+    p.add_argument("--script", help="type each line of FILE at the prompts (default: boot and stay idle)")
+    p.add_argument("--seconds", type=float, default=2.0, help="emulated seconds to measure (default 2)")
+    p.add_argument("--baseline", metavar="B.json", help="check the figures against this baseline (exit 1 if any regressed)")
+    p.add_argument("--update-baseline", action="store_true", help="write the figures as the new baseline B.json")
+    p.add_argument("--plot", metavar="OUT.png", help="draw the histograms and the per-tick timeline (matplotlib)")
+    p.set_defaults(fn=_servo_timing)
     p = sub.add_parser("lint", help="report instructions an 8086 does not have")
     p.add_argument("image")
     p.add_argument("--no-checksum", action="store_true")

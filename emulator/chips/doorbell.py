@@ -8,10 +8,16 @@ from __future__ import annotations
 
 
 class Doorbell:
+    PART = "doorbell"
+
     def __init__(self, name: str = "doorbell"):
         self.name = name
         self.rings = 0
         self.on_ring = None       # callback(): the pulse
+
+    @staticmethod
+    def register_name(offset: int, direction: str, value: int) -> str:
+        return "ring" if direction == "w" else "(not decoded)"
 
     def read(self, offset: int) -> int:
         return 0xFF

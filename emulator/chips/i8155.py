@@ -26,6 +26,9 @@ class I8155ModeError(ValueError):
 
 
 class I8155:
+    PART = "8155"
+    REGISTERS = ("command", "port A", "port B", "port C", "timer low", "timer high")
+
     def __init__(self, clock, tpc: int, name: str = "i8155"):
         self.name = name
         self.clock = clock
@@ -54,6 +57,11 @@ class I8155:
         return self.clock.now // self.tpc
 
     # --- registers ------------------------------------------------------
+    def register_name(self, offset: int, direction: str, value: int) -> str:
+        if offset == 0 and direction == "r":
+            return "status"
+        return self.REGISTERS[offset]
+
     def read(self, offset: int) -> int:
         if offset == 0:
             return self.read_status()

@@ -16,6 +16,8 @@ TXRDY, RXRDY, TXEMPTY, PE, OE, FE, SYNDET, DSR = (1 << i for i in range(8))
 
 
 class I8251:
+    PART = "8251A"
+
     def __init__(self, clock, baud_source, name: str = "usart"):
         """`baud_source()` returns master ticks per TxC/RxC period, or None."""
         self.name = name
@@ -61,6 +63,13 @@ class I8251:
         return (1 << (5 + ((self.mode >> 2) & 3))) - 1
 
     # --- CPU side -------------------------------------------------------
+    def register_name(self, offset: int, direction: str, value: int) -> str:
+        if offset == 0:
+            return "receive data" if direction == "r" else "transmit data"
+        if direction == "r":
+            return "status"
+        return "mode" if self.expect_mode else "command"
+
     def read(self, offset: int) -> int:
         return self.read_status() if offset else self.read_data()
 

@@ -220,11 +220,17 @@ class Counter:
 
 
 class I8253:
+    PART = "8253"
+
     def __init__(self, clock, tpc: int, name: str = "pit"):
         self.name = name
         self.clock = clock
         self.tpc = tpc            # master ticks per counter clock
         self.counters = [Counter(self, i) for i in range(3)]
+
+    @staticmethod
+    def register_name(offset: int, direction: str, value: int) -> str:
+        return "control word" if offset == 3 else f"counter {offset}"
 
     def read(self, offset: int) -> int:
         if offset == 3:

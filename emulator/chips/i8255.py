@@ -14,6 +14,8 @@ class PPIModeError(ValueError):
 
 
 class I8255:
+    PART = "8255A"
+
     def __init__(self, name: str = "ppi"):
         self.name = name
         self.on_output = None     # callback(port: "A"|"B"|"C", value): latch change
@@ -37,6 +39,12 @@ class I8255:
     def output(self, port: str) -> int:
         """What the chip drives on a port's output pins."""
         return self.latch[port] & ~self._input_mask(port) & 0xFF
+
+    @staticmethod
+    def register_name(offset: int, direction: str, value: int) -> str:
+        if offset < 3:
+            return "port " + "ABC"[offset]
+        return "control" if value & 0x80 or direction == "r" else "port C bit set/reset"
 
     def read(self, offset: int) -> int:
         if offset == 3:

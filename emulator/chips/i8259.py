@@ -8,9 +8,12 @@ from __future__ import annotations
 
 
 class I8259:
+    PART = "8259A"
+
     def __init__(self, name: str = "pic"):
         self.name = name
         self.on_int = None        # callback(level: bool): the INT pin
+        self.on_eoi = None        # callback(level): an EOI command ended level's service
         self.reset()
 
     # --- state ----------------------------------------------------------
@@ -98,6 +101,17 @@ class I8259:
         return (self.vector_base & 0xF8) | lv
 
     # --- registers ------------------------------------------------------
+    def register_name(self, offset: int, direction: str, value: int) -> str:
+        """The register an access is about to reach (the name depends on the
+        value written and on where the initialisation sequence stands)."""
+        if direction == "r":
+            if offset:
+                return "IMR"
+            return "poll" if self.poll else ("ISR" if self.read_isr else "IRR")
+        if offset == 0:
+            return "ICW1" if value & 0x10 else ("OCW3" if value & 0x08 else "OCW2")
+        return f"ICW{self._init_step}" if self._init_step else "OCW1"
+
     def read(self, offset: int) -> int:
         if offset == 0:
             return self.read_irr_isr()
@@ -177,10 +191,14 @@ class I8259:
                 self.isr &= ~(1 << served)
                 if cmd == 5:
                     self.lowest = served
+                if self.on_eoi:
+                    self.on_eoi(served)
         elif cmd in (3, 7):                         # specific EOI (7: and rotate)
             self.isr &= ~(1 << lv)
             if cmd == 7:
                 self.lowest = lv
+            if self.on_eoi:
+                self.on_eoi(lv)
         elif cmd == 6:                              # set priority
             self.lowest = lv
         elif cmd == 4:

@@ -22,10 +22,17 @@ Anything else in the page reads FFh and is reported.
 """
 from __future__ import annotations
 
-AXES = ("J1", "J2", "Z", "J4", "GRIP")
+from ..board import AXIS_NAMES
+
+AXES = AXIS_NAMES + ("GRIP",)
 SLOT = 16
+# A slot's registers, by offset (the table above); the names are what the
+# I/O trace shows.
+SLOT_REGS = ("encoder low", "encoder high", "DAC low", "DAC high", "switches", "amplifier", "clear count")
+ENC_LO, ENC_HI, DAC_LO, DAC_HI, SWITCHES, AMP, CLEAR = range(len(SLOT_REGS))
 DOORBELL_LATCH = 0xF0
 IRQ_TO_MAIN = 0xF1
+CONTROL_REGS = {DOORBELL_LATCH: "doorbell latch", IRQ_TO_MAIN: "IRQ3 to the main board"}
 DAC_ZERO = 0x800
 VOLTS_PER_LSB = 10.0 / 2048
 
@@ -65,19 +72,29 @@ class ServoIO:
             self.on_doorbell(True)
 
     # --- the 8085 side ------------------------------------------------------
+    @staticmethod
+    def register_name(offset: int) -> tuple:
+        """(device, register) an offset of the block addresses, as the trace names them."""
+        if offset in CONTROL_REGS:
+            return "servo I/O", CONTROL_REGS[offset]
+        axis, reg = divmod(offset, SLOT)
+        if axis < len(AXES) and reg < len(SLOT_REGS):
+            return f"servo I/O {AXES[axis]}", SLOT_REGS[reg]
+        return "servo I/O", f"+{offset:02X}h (no register)"
+
     def read(self, offset: int) -> int:
         if offset == DOORBELL_LATCH:
             return 1 if self.doorbell else 0
         axis, reg = divmod(offset, SLOT)
         if axis < len(AXES):
-            if reg == 0:
+            if reg == ENC_LO:
                 self._latched[axis] = self.count[axis]
                 return self._latched[axis] & 0xFF
-            if reg == 1:
+            if reg == ENC_HI:
                 return self._latched[axis] >> 8
-            if reg == 4:
+            if reg == SWITCHES:
                 return self.switches[axis]
-            if reg == 5:
+            if reg == AMP:
                 return self.amp[axis]
         self._fault(offset, "read: no register here")
         return 0xFF
@@ -94,18 +111,18 @@ class ServoIO:
             return
         axis, reg = divmod(offset, SLOT)
         if axis < len(AXES):
-            if reg == 2:
+            if reg == DAC_LO:
                 self._dac_low[axis] = value
                 return
-            if reg == 3:
+            if reg == DAC_HI:
                 self.dac[axis] = (value & 0x0F) << 8 | self._dac_low[axis]
                 if self.on_dac:
                     self.on_dac(axis, self.dac[axis])
                 return
-            if reg == 5:
+            if reg == AMP:
                 self.amp[axis] = value & 3
                 return
-            if reg == 6:
+            if reg == CLEAR:
                 self.count[axis] = 0
                 return
         self._fault(offset, f"write {value:02X}h: no register here")

@@ -343,7 +343,7 @@ MAX_BLOCK = 24
 
 
 class Block:
-    __slots__ = ("fn", "tmax", "pages", "count", "source")
+    __slots__ = ("fn", "tmax", "pages", "count", "source", "offsets")
 
 
 class I8085:
@@ -363,6 +363,9 @@ class I8085:
         self.on_out = on_out or (lambda port, value, t: None)
         self.on_sod = None           # callback(level)
         self.intr_vector = None      # callback() -> instruction bytes put on the bus by INTA
+        # Instruments (emulator/probe.py): None costs one test per run() / interrupt.
+        self.on_ack = None           # callback(pin): an interrupt acknowledged, before the push
+        self.on_block = None         # callback(): after every block or single step while set
         self._blocks = {}
         self._singles = {}
         self._code_pages = {}
@@ -454,6 +457,8 @@ class I8085:
         return None
 
     def _take(self, which) -> None:
+        if self.on_ack is not None:
+            self.on_ack(which)
         self.halted = False
         if which == "trap":
             self._trap_latch = False
@@ -500,11 +505,14 @@ class I8085:
         `self.limit` while the core runs)."""
         self.limit = limit
         blocks = self._blocks
+        observe = self.on_block
         while self.t < self.limit:
             if self.ei_pending:
                 self.ei_pending = False
                 self._single(self.pc).fn(self)       # the instruction after EI is shielded
                 self.ie = True
+                if observe is not None:
+                    observe()
                 continue
             which = self._pending()
             if which is not None:
@@ -521,6 +529,8 @@ class I8085:
             if self.t + blk.tmax > self.limit:
                 blk = self._single(self.pc)
             blk.fn(self)
+            if observe is not None:
+                observe()
 
     def step(self) -> None:
         """Exactly one instruction (or one interrupt acknowledge)."""
@@ -535,6 +545,8 @@ class I8085:
             return
         if not self.halted:
             self._single(self.pc).fn(self)
+            if self.on_block is not None:
+                self.on_block()
 
     def _single(self, pc):
         blk = self._singles.get(pc)
@@ -553,7 +565,9 @@ class I8085:
         p = pc
         ended = False
         pages = set()
+        offsets = {}                                 # T-states into the block -> the instruction's address
         while n < max_len:
+            offsets[off] = p
             op = OPS[mem[p]]
             b1, b2 = mem[(p + 1) & 0xFFFF], mem[(p + 2) & 0xFFFF]
             for k in range(op.size):
@@ -586,6 +600,7 @@ class I8085:
         blk.count = n
         blk.source = code
         blk.pages = pages
+        blk.offsets = offsets
         for page in pages:
             self._code_pages.setdefault(page, set()).add(pc)
             if self.wk[page] == 0:

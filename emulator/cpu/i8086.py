@@ -84,6 +84,9 @@ class I8086:
         self.buffers = buffers
         self.on_fault = None           # callback(kind, where, detail)
         self.intr_source = None        # object with int_pending and acknowledge()
+        # Instruments (emulator/probe.py); None costs nothing on the hot path.
+        self.on_ack = None             # callback(vector): INTR acknowledged, before the pushes
+        self.on_mmio = None            # callback(direction, linear, size, value): a dual-port RAM access
         self.cycles = 0                # 8086 clocks since power-on (the CPU's own time)
         self.busy_cycles = 0           # of which spent executing
         self.instructions = 0
@@ -145,12 +148,17 @@ class I8086:
 
         def read(uc, off, size, _):
             if lo <= off and off + size <= hi:
-                return int.from_bytes(buf[off - lo: off - lo + size], "little")
+                value = int.from_bytes(buf[off - lo: off - lo + size], "little")
+                if self.on_mmio is not None:
+                    self.on_mmio("r", page + off, size, value)
+                return value
             self._fault_at("unmapped-memory", page + off, f"read of {size} byte(s); nothing is mapped here")
             return (1 << (8 * size)) - 1
 
         def write(uc, off, size, value, _):
             if lo <= off and off + size <= hi:
+                if self.on_mmio is not None:
+                    self.on_mmio("w", page + off, size, value)
                 buf[off - lo: off - lo + size] = value.to_bytes(size, "little")
             else:
                 self._fault_at("unmapped-memory", page + off, f"write of {size} byte(s); nothing is mapped here")
@@ -291,6 +299,8 @@ class I8086:
             return False
         self._resolve_pending(self._linear_ip())
         vector = src.acknowledge()
+        if self.on_ack is not None:
+            self.on_ack(vector)
         self._vector(vector, self.uc.reg_read(U.UC_X86_REG_IP))
         self.cycles += INTR_CLOCKS
         self.busy_cycles += INTR_CLOCKS

@@ -12,7 +12,7 @@ from emulator.romimage import load_servo
 from sim import params as P
 from sim.arm import Arm
 from tests.conftest import MAIN_ROM, make_rom
-from tools.servotiming import default_map, isr_durations
+from tools.servotiming import isr_durations
 
 L = B.DPRAM_LAYOUT
 A = B.DPRAM_AXIS
@@ -156,7 +156,7 @@ def test_servo_interrupt_timing_is_measured_and_deterministic():
         r.servo(0x01)
         r.setpoint(0, 800)
         r.run(0.05)
-        runs.append(isr_durations(r.m, 5, default_map()))
+        runs.append(isr_durations(r.m, 5))
     assert runs[0] == runs[1] and all(d > 0 for d in runs[0])
 
 
@@ -178,7 +178,7 @@ def test_the_servo_interrupt_fits_its_period_with_every_axis_moving():
     one that finds the ring dry (7 segments of 15 ticks: dry at the 106th).
     Worst case within 80 % of the period (benchmarks/servo_isr.py prints it)."""
     r = every_axis_moving()
-    durations = isr_durations(r.m, 115, default_map())
+    durations = isr_durations(r.m, 115)
     assert r.dp[L["DP_RBUSY"]] == 0                                 # it did run dry
     assert max(durations) < 0.8 * B.SERVO_TICK_COUNT, max(durations)
 

@@ -1,0 +1,343 @@
+"""The instruments' tap on the machine: a logic analyser across both boards.
+
+A `Probe` turns what the machine does into records, one per event, in
+emulated time order:
+
+    io    a port access (IN/OUT) of either CPU
+    mem   a memory-mapped I/O access: the servo I/O block (8085), the
+          dual-port RAM (from either side)
+    irq   an interrupt line changing level (the 8259A's IR0-7, the 8085's
+          TRAP / RST 7.5 / 6.5 / 5.5 / INTR)
+    ack   a CPU acknowledging an interrupt (the vector it takes)
+    eoi   the 8259A ending a level's service
+    ret   a handler returning: the instruction that restores the PC and SP
+          the acknowledge saved (found by the stack, so any image works)
+
+Each record is a dict: `tick` (master ticks), `t_ns`, `cpu`, `cycle` (that
+CPU's clock count), `pc`, `kind`, and per kind `space`, `addr`, `value`,
+`width`, `dir`, `dev`, `reg` / `line`, `level` / `vector` / `start_tick`.
+Devices and registers are named by the chips themselves
+(`register_name`), the servo I/O block's slot table and the dual-port
+layout of `board.py`: no second table here.
+
+Sinks (the trace file, the VCD, the servo-timing figures) say which kinds
+they need (`needs`, a set of the names in `SOURCES`); only those taps are
+installed, each by replacing a callback, so a machine without a probe runs
+exactly the code it runs without instruments.  Records are produced out of
+order (the 8086 runs its quantum before the 8085 runs the same one) and
+handed to the sinks sorted, once no CPU or event can produce an earlier one.
+"""
+from __future__ import annotations
+
+from . import board as B
+from .clock import MASTER_HZ
+from .chips.servo_io import ServoIO
+
+# What a sink can ask for ("doorbell": just the 8086's OUT C0h, as an io
+# record, for a sink that needs no other port).
+SOURCES = ("io", "doorbell", "mmio", "dpram86", "dpram85", "irq", "ack", "eoi", "ret")
+
+# The 8085's interrupt pins: their trace names and restart addresses
+# (8085A data sheet: TRAP 24h, RST 7.5 3Ch, RST 6.5 34h, RST 5.5 2Ch).
+PIN_LINES = {"trap": "TRAP", "rst75": "RST7.5", "rst65": "RST6.5", "rst55": "RST5.5", "intr": "INTR"}
+PIN_VECTORS = {"trap": 0x24, "rst75": 0x3C, "rst65": 0x34, "rst55": 0x2C}
+
+
+def ns(tick: int) -> int:
+    """Master ticks as whole nanoseconds (rounded down)."""
+    return tick * 1_000_000_000 // MASTER_HZ
+
+
+def port_label(bus, port: int, direction: str, value: int) -> tuple:
+    """(device, register) of a port on a board's bus, as the chip names it."""
+    entry = bus.table.get(port)
+    if entry is None:
+        return "(nothing)", f"port {port:02X}h"
+    dev, off, name = entry
+    part = getattr(dev, "PART", name)
+    label = part if name.lower() in (part.lower(), "i" + part.lower()) else f"{part} {name}"
+    return label, dev.register_name(off, direction, value)
+
+
+class Probe:
+    def __init__(self, machine, sinks):
+        self.machine = machine
+        self.sinks = list(sinks)
+        self.needs = set()
+        for s in self.sinks:
+            self.needs |= set(s.needs)
+        unknown = self.needs - set(SOURCES)
+        if unknown:
+            raise ValueError(f"probe: unknown sources {sorted(unknown)}")
+        self._buf = []
+        self._seq = 0
+        self._frames86 = []          # (return linear, SS, SP, line, ack tick, CS:IP) per nested interrupt
+        self._frames85 = []          # (return PC, SP, line, ack tick)
+        self.clock = machine.clock
+        self.main = machine.main
+        self.servo = machine.servo
+        self._tpc86 = machine.main.cpu.tpc
+        self._tpc85 = machine.servo.cpu.tpc if machine.servo is not None else 1
+        self._attach()
+        machine.probe = self
+
+    # --- records ------------------------------------------------------------
+    def emit(self, tick: int, rec: dict) -> None:
+        rec["tick"] = tick
+        self._seq += 1
+        self._buf.append((tick, self._seq, rec))
+
+    def flush(self, safe: int | None = None) -> None:
+        """Hand the sinks every record up to master tick `safe` (all, if None)."""
+        buf = self._buf
+        if not buf:
+            return
+        buf.sort()
+        if safe is None:
+            out, self._buf = buf, []
+        else:
+            k = 0
+            while k < len(buf) and buf[k][0] <= safe:
+                k += 1
+            if not k:
+                return
+            out, self._buf = buf[:k], buf[k:]
+        for _, _, rec in out:
+            rec["t_ns"] = ns(rec["tick"])
+            for s in self.sinks:
+                s.record(rec)
+
+    def close(self) -> None:
+        self.flush()
+        for s in self.sinks:
+            s.close()
+        self.machine.probe = None
+
+    # --- where each CPU is --------------------------------------------------
+    def _at86(self) -> tuple:
+        cpu = self.main.cpu
+        cs, ip = cpu.cs_ip
+        return cpu.now_cycles(), f"{cs:04X}:{ip:04X}"
+
+    def _pc85(self, t: int) -> str:
+        core = self.servo.core
+        off = t - core.t
+        blk = core._blocks.get(core.pc)
+        pc = blk.offsets.get(off) if blk is not None else None
+        if pc is None:
+            pc = core.pc
+        return f"{pc:04X}"
+
+    # --- installing the taps ------------------------------------------------
+    def _attach(self) -> None:
+        need = self.needs
+        if "io" in need:
+            self._tap_bus(self.main.bus, "i8086")
+            if self.servo is not None:
+                self._tap_bus(self.servo.bus, "i8085")
+        elif "doorbell" in need:
+            self._tap_doorbell()
+        if "dpram86" in need:
+            self._tap_dpram86()
+        if self.servo is not None and need & {"mmio", "dpram85"}:
+            self._tap_servo_memory("mmio" in need, "dpram85" in need)
+        if "irq" in need:
+            self._tap_irq_lines()
+        if need & {"ack", "ret"}:
+            self._tap_acks("ack" in need, "ret" in need)
+        if "eoi" in need:
+            self.main.pic.on_eoi = self._eoi
+
+    def _tap_bus(self, bus, cpu_name: str) -> None:
+        read, write = bus.read, bus.write
+        main = cpu_name == "i8086"
+
+        def where():
+            if main:
+                return self._at86()
+            t = self.clock.now // self._tpc85
+            return t, self._pc85(t)
+
+        def traced_read(port):
+            dev, reg = port_label(bus, port, "r", 0)
+            value = read(port)
+            cycle, pc = where()
+            self.emit(self.clock.now, {"cpu": cpu_name, "cycle": cycle, "pc": pc, "kind": "io", "space": "io",
+                                       "addr": port, "value": value, "width": 1, "dir": "r",
+                                       "dev": dev, "reg": reg})
+            return value
+
+        def traced_write(port, value):
+            dev, reg = port_label(bus, port, "w", value)
+            cycle, pc = where()
+            self.emit(self.clock.now, {"cpu": cpu_name, "cycle": cycle, "pc": pc, "kind": "io", "space": "io",
+                                       "addr": port, "value": value & 0xFF, "width": 1, "dir": "w",
+                                       "dev": dev, "reg": reg})
+            write(port, value)
+
+        bus.read, bus.write = traced_read, traced_write
+
+    def _tap_doorbell(self) -> None:
+        bell = self.main.doorbell
+        port = next(p.base for p in B.MAIN_PORTS if p.device == "doorbell")
+        write = bell.write
+
+        def traced_write(offset, value):
+            cycle, pc = self._at86()
+            self.emit(self.clock.now, {"cpu": "i8086", "cycle": cycle, "pc": pc, "kind": "io", "space": "io",
+                                       "addr": port + offset, "value": value & 0xFF, "width": 1, "dir": "w",
+                                       "dev": "doorbell", "reg": bell.register_name(offset, "w", value)})
+            write(offset, value)
+        bell.write = traced_write
+
+    def _tap_dpram86(self) -> None:
+        cpu = self.main.cpu
+        base = B.region("dpram").base
+
+        def access(direction, linear, size, value):
+            cpu._sync_clock()
+            cycle, pc = self._at86()
+            self.emit(self.clock.now, {"cpu": "i8086", "cycle": cycle, "pc": pc, "kind": "mem", "space": "mem",
+                                       "addr": linear, "value": value, "width": size, "dir": direction,
+                                       "dev": "dual-port RAM", "reg": B.dpram_field(linear - base)})
+        cpu.on_mmio = access
+
+    def _tap_servo_memory(self, mmio: bool, dpram: bool) -> None:
+        core = self.servo.core
+        mem = core.mem
+        tpc = self._tpc85
+        dp = B.region("dpram", B.SERVO_MEMORY)
+        io = B.region("servo_io", B.SERVO_MEMORY)
+        read, write = core.on_read, core.on_write
+        if dpram:
+            for page in range(dp.base >> 8, dp.end >> 8):
+                core.rk[page] = 1
+                core.wk[page] = 1
+
+        def rec(direction, addr, value, t):
+            if dp.base <= addr < dp.end:
+                dev, reg = "dual-port RAM", B.dpram_field(addr - dp.base)
+            else:
+                dev, reg = ServoIO.register_name(addr - io.base)
+            self.emit(t * tpc, {"cpu": "i8085", "cycle": t, "pc": self._pc85(t), "kind": "mem", "space": "mem",
+                                "addr": addr, "value": value, "width": 1, "dir": direction,
+                                "dev": dev, "reg": reg})
+
+        def traced_read(addr, t):
+            if dp.base <= addr < dp.end:
+                value = mem[addr]
+                rec("r", addr, value, t)
+                return value
+            value = read(addr, t)
+            if mmio and io.base <= addr < io.end:
+                rec("r", addr, value, t)
+            return value
+
+        def traced_write(addr, value, t):
+            if dp.base <= addr < dp.end:
+                rec("w", addr, value, t)
+                mem[addr] = value
+                return
+            if mmio and io.base <= addr < io.end:
+                rec("w", addr, value, t)
+            write(addr, value, t)
+
+        core.on_read, core.on_write = traced_read, traced_write
+
+    def _tap_irq_lines(self) -> None:
+        pic = self.main.pic
+        set_irq = pic.set_irq
+        tpc86 = self._tpc86
+
+        cpu86 = self.main.cpu
+
+        def traced_set_irq(n, level):
+            if bool(pic._pins >> n & 1) != bool(level):
+                now = self.clock.now
+                # `cycle`: where the 8086's own clock stands as the line changes
+                # (ahead of the record's time when it ran on in its quantum).
+                cycle = cpu86.now_cycles() if cpu86._running else max(cpu86.cycles, now // tpc86)
+                self.emit(now, {"cpu": "i8086", "cycle": cycle, "pc": None, "kind": "irq",
+                                "line": f"IRQ{n}", "level": 1 if level else 0})
+            set_irq(n, level)
+        pic.set_irq = traced_set_irq
+        if self.servo is None:
+            return
+        core = self.servo.core
+        set_pin = core.set_pin
+        tpc85 = self._tpc85
+
+        def traced_set_pin(name, level):
+            if core.pins[name] != bool(level):
+                now = self.clock.now
+                self.emit(now, {"cpu": "i8085", "cycle": max(core.t, now // tpc85), "pc": None, "kind": "irq",
+                                "line": PIN_LINES[name], "level": 1 if level else 0})
+            set_pin(name, level)
+        core.set_pin = traced_set_pin
+
+    def _tap_acks(self, acks: bool, rets: bool) -> None:
+        from unicorn import UC_HOOK_BLOCK
+        from unicorn import x86_const as U
+        cpu = self.main.cpu
+        pic = self.main.pic
+        tpc86 = self._tpc86
+
+        def line86(vector):
+            n = vector - (pic.vector_base & 0xF8)
+            return f"IRQ{n}" if 0 <= n < 8 else f"INT {vector:02X}h"
+
+        def ack86(vector):
+            cs, ip = cpu.cs_ip
+            tick = cpu.cycles * tpc86
+            line = line86(vector)
+            if acks:
+                self.emit(tick, {"cpu": "i8086", "cycle": cpu.cycles, "pc": f"{cs:04X}:{ip:04X}", "kind": "ack",
+                                 "line": line, "vector": vector})
+            if rets:
+                rd = cpu._rd
+                self._frames86.append(((cs << 4) + ip, rd(U.UC_X86_REG_SS), rd(U.UC_X86_REG_SP), line, tick,
+                                       f"{cs:04X}:{ip:04X}"))
+        cpu.on_ack = ack86
+        if rets:
+            frames = self._frames86
+
+            def block86(uc, addr, size, _):
+                if frames and addr == frames[-1][0]:
+                    lin, ss, sp, line, start, pc = frames[-1]
+                    rd = cpu._rd
+                    if rd(U.UC_X86_REG_SP) == sp and rd(U.UC_X86_REG_SS) == ss:
+                        frames.pop()
+                        # The clock hook ran first: the block's start is where the return ended.
+                        end = cpu._blk_start
+                        self.emit(end * tpc86, {"cpu": "i8086", "cycle": end, "pc": pc,
+                                                "kind": "ret", "line": line, "start_tick": start})
+            cpu.uc.hook_add(UC_HOOK_BLOCK, block86)
+            cpu.uc.ctl_remove_cache(0, 0x110000)
+        if self.servo is None:
+            return
+        core = self.servo.core
+        tpc85 = self._tpc85
+        frames85 = self._frames85
+
+        def ack85(which):
+            tick = core.t * tpc85
+            line = PIN_LINES[which]
+            if acks:
+                self.emit(tick, {"cpu": "i8085", "cycle": core.t, "pc": f"{core.pc:04X}", "kind": "ack",
+                                 "line": line, "vector": PIN_VECTORS.get(which)})
+            if rets:
+                frames85.append((core.pc, core.sp, line, tick))
+        core.on_ack = ack85
+        if rets:
+            def block85():
+                if frames85:
+                    pc, sp, line, start = frames85[-1]
+                    if core.pc == pc and core.sp == sp:
+                        frames85.pop()
+                        self.emit(core.t * tpc85, {"cpu": "i8085", "cycle": core.t, "pc": f"{pc:04X}",
+                                                   "kind": "ret", "line": line, "start_tick": start})
+            core.on_block = block85
+
+    def _eoi(self, level: int) -> None:
+        cycle, pc = self._at86()
+        self.emit(self.clock.now, {"cpu": "i8086", "cycle": cycle, "pc": pc, "kind": "eoi", "line": f"IRQ{level}"})

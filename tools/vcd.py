@@ -1,0 +1,223 @@
+"""Waveforms: `scara86 boot ... --vcd FILE.vcd`, for GTKWave or any VCD viewer.
+
+Time is emulated nanoseconds (timescale 1 ns).  The signals, all derived
+from the probe's records (`emulator/probe.py`):
+
+    servo.J1 .. servo.J4   dac (real, volts: what the converter puts out),
+                           position (the encoder count extended to 32 bits,
+                           AX_ACTUAL) and setpoint (AX_SETPT, 16 bits signed),
+                           both read from the dual-port RAM as each servo
+                           tick starts
+    servo.TRAP RST7_5 RST6_5 RST5_5    the 8085's interrupt pins
+    servo.tick_handler     1 while the RST 7.5 handler runs (acknowledge to
+                           its return); doorbell_handler for RST 6.5
+    servo.gripper          1 = the valve closes the jaws (slot 4, amplifier bit 0)
+    servo.brake            1 = the Z brake holds (Z's amplifier byte, bit 1 clear)
+    main.IRQ0 .. IRQ4      the 8259A's inputs (a pulse, such as IRQ3, is
+                           drawn 1 us wide)
+    main.tick_handler      1 while the 8086's IRQ0 handler runs (to its IRET);
+                           console_handler IRQ1, pendant_handler IRQ2, servo_handler IRQ3
+    console.tx / rx, pendant.tx / rx   the byte the firmware wrote to (read
+                           from) the 8251A's data register, for one character
+                           time; z between characters
+    ppi.inputs             port A as the 8086 last read it (the external inputs)
+    ppi.outputs            port B as last written (the external outputs)
+    ppi.port_c             port C (brake release, E-stop chain) as last accessed
+"""
+from __future__ import annotations
+
+import heapq
+
+from emulator import board as B
+from emulator.chips import servo_io as SIO
+
+PULSE_NS = 1000
+_PINS = {"TRAP": "TRAP", "RST7.5": "RST7_5", "RST6.5": "RST6_5", "RST5.5": "RST5_5"}
+_SERVO_SPANS = {"RST7.5": "tick_handler", "RST6.5": "doorbell_handler"}
+_MAIN_SPANS = {"IRQ0": "tick_handler", "IRQ1": "console_handler", "IRQ2": "pendant_handler", "IRQ3": "servo_handler"}
+_UART_PORTS = {("8251A console", "transmit data"): ("console", "tx"), ("8251A console", "receive data"): ("console", "rx"),
+               ("8251A pendant", "transmit data"): ("pendant", "tx"), ("8251A pendant", "receive data"): ("pendant", "rx")}
+
+
+class VCDSink:
+    needs = {"io", "mmio", "irq", "ack", "ret"}
+
+    def __init__(self, path: str, machine):
+        from vcd import VCDWriter
+        self.machine = machine
+        self._f = open(path, "w")
+        self.w = VCDWriter(self._f, timescale="1 ns", date="emulated", version="scara86")
+        reg = self.w.register_var
+        self.vars = {}
+        self.last = {}
+        for axis in B.AXIS_NAMES:
+            self.vars[f"{axis}.dac"] = reg(f"servo.{axis}", "dac", "real", init=0.0)
+            self.vars[f"{axis}.position"] = reg(f"servo.{axis}", "position", "integer", size=32, init=0)
+            self.vars[f"{axis}.setpoint"] = reg(f"servo.{axis}", "setpoint", "integer", size=16, init=0)
+        for line, name in _PINS.items():
+            self.vars[line] = reg("servo", name, "wire", size=1, init=0)
+        for line, name in _SERVO_SPANS.items():
+            self.vars[("span", "i8085", line)] = reg("servo", name, "wire", size=1, init=0)
+        self.vars["gripper"] = reg("servo", "gripper", "wire", size=1, init=0)
+        self.vars["brake"] = reg("servo", "brake", "wire", size=1, init=1)
+        for n in range(8):
+            if n in B.MAIN_IRQS:
+                self.vars[f"IRQ{n}"] = reg("main", f"IRQ{n}", "wire", size=1, init=0)
+        for line, name in _MAIN_SPANS.items():
+            self.vars[("span", "i8086", line)] = reg("main", name, "wire", size=1, init=0)
+        for dev, d in (("console", "tx"), ("console", "rx"), ("pendant", "tx"), ("pendant", "rx")):
+            self.vars[(dev, d)] = reg(dev, d, "reg", size=8, init="z")
+        self.vars["ppi.A"] = reg("ppi", "inputs", "reg", size=8, init=0)
+        self.vars["ppi.B"] = reg("ppi", "outputs", "reg", size=8, init=0)
+        self.vars["ppi.C"] = reg("ppi", "port_c", "reg", size=8, init=0)
+        self._dac_low = [0] * len(SIO.AXES)
+        self._raised = {}
+        self._later = []                 # (t, seq, var key, value): changes drawn after their cause
+        self._seq = 0
+        self._dp = B.DPRAM_LAYOUT["DP_AXIS"]
+        self._ax = B.DPRAM_AXIS
+        self._t = 0
+
+    def _set(self, t: int, key, value) -> None:
+        if self.last.get(key, None) == value:
+            return
+        self.last[key] = value
+        self.w.change(self.vars[key], t, value)
+
+    def _defer(self, t: int, key, value) -> None:
+        self._seq += 1
+        heapq.heappush(self._later, (t, self._seq, key, value))
+
+    def _catch_up(self, t: int) -> None:
+        later = self._later
+        while later and later[0][0] <= t:
+            tl, _, key, value = heapq.heappop(later)
+            self._set(tl, key, value)
+
+    def _sample_axes(self, t: int) -> None:
+        dp = self.machine.servo.dpram
+        for n, axis in enumerate(B.AXIS_NAMES):
+            base = self._dp + n * self._ax["AX_SIZE"]
+            a = base + self._ax["AX_ACTUAL"]
+            s = base + self._ax["AX_SETPT"]
+            self._set(t, f"{axis}.position", int.from_bytes(dp[a:a + 4], "little", signed=True))
+            self._set(t, f"{axis}.setpoint", int.from_bytes(dp[s:s + 2], "little", signed=True))
+
+    def record(self, rec: dict) -> None:
+        t = rec["t_ns"]
+        self._catch_up(t)
+        k = rec["kind"]
+        if k == "mem" and rec["cpu"] == "i8085" and rec["dir"] == "w" and rec["dev"].startswith("servo I/O "):
+            axis = SIO.AXES.index(rec["dev"][len("servo I/O "):])
+            reg = rec["reg"]
+            if reg == SIO.SLOT_REGS[SIO.DAC_LO]:
+                self._dac_low[axis] = rec["value"]
+            elif reg == SIO.SLOT_REGS[SIO.DAC_HI] and axis < len(B.AXIS_NAMES):
+                code = (rec["value"] & 0x0F) << 8 | self._dac_low[axis]
+                self._set(t, f"{B.AXIS_NAMES[axis]}.dac", (code - SIO.DAC_ZERO) * SIO.VOLTS_PER_LSB)
+            elif reg == SIO.SLOT_REGS[SIO.AMP]:
+                if SIO.AXES[axis] == "GRIP":
+                    self._set(t, "gripper", rec["value"] & 1)
+                elif SIO.AXES[axis] == "Z":
+                    self._set(t, "brake", 0 if rec["value"] & 2 else 1)
+        elif k == "io":
+            key = (rec["dev"], rec["reg"])
+            if key in _UART_PORTS:
+                var = _UART_PORTS[key]
+                self._set(t, var, rec["value"])
+                usart = getattr(self.machine.main, var[0])
+                try:
+                    width = usart.char_ticks() * 1_000_000_000 // 3_840_000_000
+                except RuntimeError:
+                    width = PULSE_NS
+                self._defer(t + max(width, 1), var, "z")
+            elif rec["dev"] == "8255A ppi" and rec["reg"].startswith("port "):
+                port = rec["reg"][-1]
+                if (port == "A" and rec["dir"] == "r") or (port == "B" and rec["dir"] == "w") or port == "C":
+                    self._set(t, f"ppi.{port}", rec["value"])
+        elif k == "irq":
+            line = rec["line"]
+            key = line
+            if key not in self.vars:
+                return
+            if rec["level"]:
+                self._raised[key] = t
+                self._set(t, key, 1)
+            elif self._raised.get(key) == t:
+                self._defer(t + PULSE_NS, key, 0)       # a pulse: drawn 1 us wide
+            else:
+                self._set(t, key, 0)
+        elif k in ("ack", "ret"):
+            key = ("span", rec["cpu"], rec["line"])
+            if key in self.vars:
+                self._set(t, key, 1 if k == "ack" else 0)
+            if k == "ack" and rec["cpu"] == "i8085" and rec["line"] == "RST7.5" and self.machine.servo is not None:
+                self._sample_axes(t)
+        self._t = t
+
+    def close(self) -> None:
+        self._catch_up(1 << 62)
+        self.w.close(self._t)
+        self._f.close()
+
+
+# --- reading one back ---------------------------------------------------------
+def read_vcd(path: str) -> dict:
+    """{'scope.name': [(t_ns, value), ...]} from a VCD file: values as int
+    (integer variables signed), float, or the string 'z' / 'x'."""
+    ids = {}
+    signed = {}
+    scope = []
+    out = {}
+    t = 0
+    with open(path) as f:
+        text = f.read()
+    head, _, body = text.partition("$enddefinitions")
+    toks = head.split()
+    i = 0
+    while i < len(toks):
+        tok = toks[i]
+        if tok == "$scope":
+            scope.append(toks[i + 2])
+            i += 3
+        elif tok == "$upscope":
+            scope.pop()
+            i += 1
+        elif tok == "$var":
+            kind, size, ident, name = toks[i + 1:i + 5]
+            if kind == "integer":
+                signed[ident] = int(size)
+            full = ".".join(scope + [name])
+            ids.setdefault(ident, []).append(full)
+            out[full] = []
+            i += 5
+        else:
+            i += 1
+
+    def put(ident, value):
+        for name in ids.get(ident, ()):
+            out[name].append((t, value))
+
+    for line in body.split("\n")[1:]:
+        line = line.strip()
+        if not line or line.startswith("$"):
+            continue
+        c = line[0]
+        if c == "#":
+            t = int(line[1:])
+        elif c in "01xzXZ" and len(line) > 1 and " " not in line:
+            put(line[1:], int(c) if c in "01" else c.lower())
+        elif c in "bB":
+            bits, ident = line[1:].split()
+            if set(bits) <= {"0", "1"}:
+                v = int(bits, 2)
+                size = signed.get(ident)
+                if size and len(bits) == size and bits[0] == "1":
+                    v -= 1 << size
+                put(ident, v)
+            else:
+                put(ident, bits.lower())
+        elif c in "rR":
+            v, ident = line[1:].split()
+            put(ident, float(v))
+    return out
