@@ -191,8 +191,15 @@ class Probe:
         bell.write = traced_write
 
     def _tap_dpram86(self) -> None:
+        from unicorn import UC_HOOK_MEM_READ, UC_HOOK_MEM_WRITE
         cpu = self.main.cpu
-        base = B.region("dpram").base
+        dp = B.region("dpram")
+        base = dp.base
+        # Unicorn brings IP up to date for an access only where a memory hook
+        # covers it: this empty one makes the MMIO callback see the very
+        # instruction (and so its clock), not its block's start.
+        cpu.uc.hook_add(UC_HOOK_MEM_READ | UC_HOOK_MEM_WRITE, lambda *a: None, None, dp.base, dp.end - 1)
+        cpu.uc.ctl_remove_cache(0, 0x110000)
 
         def access(direction, linear, size, value):
             cpu._sync_clock()

@@ -202,25 +202,37 @@ def flat(figs: dict) -> dict:
 
 
 def _worse(name: str) -> str:
-    base = name.rsplit(".", 1)[0]
-    if base in COUNTS:
+    if name in COUNTS:
         return "higher"
     if name.endswith(".count"):
         return "either"
-    return METRICS[base][1]
+    return METRICS[name.rsplit(".", 1)[0]][1]
 
 
-def make_baseline(figs: dict, run: dict) -> dict:
-    """A baseline of these figures with default tolerances: 1 % (at least one
-    clock) for timings, none for counts.  Edit `tol` to taste."""
+def make_baseline(figs: dict, run: dict, old: dict | None = None) -> dict:
+    """A baseline of these figures.  Tolerances and directions come from the
+    `old` baseline where it has the figure (an engineer's edits survive an
+    update), else the defaults: 1 % (at least one clock) for timings, none
+    for counts."""
+    kept = (old or {}).get("figures", {})
     out = {}
     for name, v in flat(figs).items():
-        if name.endswith(".count") or name.rsplit(".", 1)[0] in COUNTS:
+        if name in kept:
+            out[name] = {"value": v, "tol": kept[name]["tol"], "worse": kept[name].get("worse", "higher")}
+            continue
+        if name.endswith(".count") or name in COUNTS:
             tol = 0
         else:
             tol = max(1, math.ceil(abs(v) * 0.01))
         out[name] = {"value": v, "tol": tol, "worse": _worse(name)}
     return {"format": BASELINE_FORMAT, "run": run, "figures": out}
+
+
+def baseline_text(doc: dict) -> str:
+    """A baseline as JSON with one line per figure, for reading and diffs."""
+    rows = [f"  {json.dumps(k)}: {json.dumps(v)}" for k, v in doc["figures"].items()]
+    return ("{\n" f' "format": {json.dumps(doc["format"])},\n' f' "run": {json.dumps(doc["run"])},\n'
+            ' "figures": {\n' + ",\n".join(rows) + "\n }\n}\n")
 
 
 class BaselineError(ValueError):
@@ -370,12 +382,17 @@ def main(args) -> int:
             lines = open(args.script, encoding="latin-1").read().splitlines()
         except OSError as e:
             return _fail(f"servo-timing: cannot read script {args.script}: {e.strerror}")
-    baseline = None
+    baseline = old = None
     if args.baseline and not args.update_baseline:
         try:
             baseline = load_baseline(args.baseline)
         except BaselineError as e:
             return _fail(f"servo-timing: {e}")
+    elif args.update_baseline and args.baseline and os.path.exists(args.baseline):
+        try:
+            old = load_baseline(args.baseline)
+        except BaselineError as e:
+            return _fail(f"servo-timing: --update-baseline: {e} (remove it to start afresh)")
     if args.update_baseline and not args.baseline:
         return _fail("servo-timing: --update-baseline needs --baseline FILE to write")
     if not (args.seconds > 0 and math.isfinite(args.seconds)):
@@ -390,13 +407,16 @@ def main(args) -> int:
     machine.power_off()
     if args.plot:
         plot(sink, figs, args.plot)
-    run = {"script": os.path.basename(args.script) if args.script else None, "seconds": args.seconds}
+    run = {"script": args.script, "seconds": args.seconds}
     status = 0
     bad = []
     if args.update_baseline:
-        with open(args.baseline, "w") as f:
-            json.dump(make_baseline(figs, run), f, indent=1)
-            f.write("\n")
+        text = baseline_text(make_baseline(figs, run, old))
+        try:
+            with open(args.baseline, "w") as f:
+                f.write(text)
+        except OSError as e:
+            return _fail(f"servo-timing: cannot write {args.baseline}: {e.strerror}")
     elif baseline is not None:
         bad = check(figs, baseline)
         status = 1 if bad else 0

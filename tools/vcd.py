@@ -19,7 +19,8 @@ from the probe's records (`emulator/probe.py`):
                            console_handler IRQ1, pendant_handler IRQ2, servo_handler IRQ3
     console.tx / rx, pendant.tx / rx   the byte the firmware wrote to (read
                            from) the 8251A's data register, for one character
-                           time; z between characters
+                           time; z between characters (and for 1 ns before a
+                           byte that repeats the one before)
     ppi.inputs             port A as the 8086 last read it (the external inputs)
     ppi.outputs            port B as last written (the external outputs)
     ppi.port_c             port C (brake release, E-stop chain) as last accessed
@@ -124,7 +125,11 @@ class VCDSink:
             key = (rec["dev"], rec["reg"])
             if key in _UART_PORTS:
                 var = _UART_PORTS[key]
-                self._set(t, var, rec["value"])
+                if self.last.get(var) == rec["value"]:
+                    self._set(t, var, "z")                   # a repeated byte: a gap of 1 ns before it
+                    self._defer(t + 1, var, rec["value"])
+                else:
+                    self._set(t, var, rec["value"])
                 usart = getattr(self.machine.main, var[0])
                 try:
                     width = usart.char_ticks() * 1_000_000_000 // 3_840_000_000

@@ -169,3 +169,34 @@ def test_int_pin_callback():
     p.set_irq(1, True)
     p.acknowledge()
     assert seen == [True, False]
+
+
+def test_register_names_follow_the_initialisation_and_the_command_bits():
+    """What the I/O trace calls each access: the name depends on the value and
+    on where the ICW sequence stands."""
+    p = I8259()
+    assert p.register_name(0, "w", 0x13) == "ICW1"
+    p.write(0, 0x13)
+    assert p.register_name(1, "w", 0x20) == "ICW2"
+    p.write(1, 0x20)
+    assert p.register_name(1, "w", 0x01) == "ICW4"
+    p.write(1, 0x01)
+    assert p.register_name(1, "w", 0x00) == "OCW1"
+    assert p.register_name(0, "w", 0x20) == "OCW2"
+    assert p.register_name(0, "w", 0x0B) == "OCW3"
+    assert p.register_name(0, "r", 0) == "IRR"
+    p.write(0, 0x0B)                              # OCW3: read ISR
+    assert p.register_name(0, "r", 0) == "ISR" and p.register_name(1, "r", 0) == "IMR"
+
+
+def test_eoi_reports_the_level_it_ended():
+    p = pic()
+    ended = []
+    p.on_eoi = ended.append
+    p.set_irq(3, True)
+    p.acknowledge()
+    p.write(0, 0x20)                              # non-specific EOI
+    p.set_irq(5, True)
+    p.acknowledge()
+    p.write(0, 0x65)                              # specific EOI, level 5
+    assert ended == [3, 5] and p.isr == 0

@@ -68,3 +68,12 @@ def test_holes_are_reported():
     assert io.read(0x80) == 0xFF
     io.write(0x0F, 1)
     assert faults == [0x80, 0x0F]
+
+
+def test_register_names_are_the_slot_table():
+    from emulator.chips.servo_io import SLOT, SLOT_REGS, ServoIO
+    assert ServoIO.register_name(1 * SLOT + 3) == ("servo I/O J2", "DAC high")
+    assert ServoIO.register_name(4 * SLOT + 5) == ("servo I/O GRIP", "amplifier")
+    assert ServoIO.register_name(0xF1) == ("servo I/O", "IRQ3 to the main board")
+    assert ServoIO.register_name(0x0E)[1].endswith("(no register)")
+    assert [ServoIO.register_name(k)[1] for k in range(len(SLOT_REGS))] == list(SLOT_REGS)
