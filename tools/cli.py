@@ -355,7 +355,7 @@ def main(argv=None) -> int:
     p.set_defaults(fn=lambda a: __import__("tools.trace", fromlist=["main"]).main(a.rest))
     from tools.servotiming import __doc__ as st_doc
     p = sub.add_parser("servo-timing", help="both boards' interrupt timing figures, checked against a baseline",
-                       description=st_doc.split("\n\n", 1)[1], formatter_class=argparse.RawDescriptionHelpFormatter)
+                       description=st_doc.split("\n\n", 2)[2], formatter_class=argparse.RawDescriptionHelpFormatter)
     _machine_args(p)
     p.set_defaults(nvram="none")
     p.add_argument("--script", help="type each line of FILE at the prompts (default: boot and stay idle)")

@@ -6,11 +6,10 @@
 One JSON object per line, in emulated time order (`emulator/probe.py` says
 what each kind of record is):
 
-    {"t_ns": 17385091, "cpu": "i8085", "cycle": 53407, "pc": "004C", "kind": "mem",
-     "space": "mem", "addr": 32800, "value": 0, "width": 1, "dir": "w",
-     "dev": "dual-port RAM", "reg": "DP_TICKS"}
-    {"t_ns": 57948000, "cpu": "i8086", "cycle": 289740, "pc": "F000:00BD",
-     "kind": "ack", "line": "IRQ0", "vector": 32}
+    {"t_ns":17385091,"cpu":"i8085","cycle":53407,"pc":"004C","kind":"mem","space":"mem",
+     "addr":32800,"value":0,"width":1,"dir":"w","dev":"dual-port RAM","reg":"DP_TICKS"}
+    {"t_ns":57948000,"cpu":"i8086","cycle":289740,"pc":"F000:00BD","kind":"ack",
+     "line":"IRQ0","vector":32}
 
 A filter expression is a set of terms separated by spaces; a record is kept
 when it passes every term (and every `--trace-filter` given):
@@ -20,8 +19,8 @@ when it passes every term (and every `--trace-filter` given):
     dev=console,pic      the device and register ("8251A console / status"),
                          or the interrupt line, contains one of these (any case)
     line=IRQ0,RST7.5     interrupt records of these lines
-    addr=80-85,0xE0094   addresses or inclusive ranges (hex with 0x or h,
-                         else decimal)
+    addr=0x80-0x85,E0094h   addresses or inclusive ranges (hex with 0x
+                         or h, else decimal)
     dir=w                reads (r) or writes (w)
 
 Values within a term are alternatives (comma-separated).  Kinds and CPUs
@@ -172,7 +171,7 @@ def as_json(rec: dict) -> str:
                 out[k] = ns(rec["start_tick"])
         elif k in rec:
             out[k] = rec[k]
-    return json.dumps(out, separators=(", ", ": "))
+    return json.dumps(out, separators=(",", ":"))
 
 
 class TraceWriter:
