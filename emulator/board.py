@@ -60,17 +60,29 @@ MAIN_PORTS = (
     PortRange(0xC0, 1, "doorbell", ("DOORBELL",), "write: RST 6.5 on the servo board"),
 )
 
-# 8259A inputs: which pin of which chip drives each IRQ.
-MAIN_IRQS = {
-    0: "pit.out0",        # 10 ms system tick
-    1: "console.rxrdy",   # console character received
-    2: "pendant.rxrdy",   # pendant character received
-    3: "servo",           # servo board: motion done / fault
-    4: "estop",           # E-stop chain opened
-}
+@dataclass(frozen=True)
+class Irq:
+    n: int                # the 8259A input IR n
+    name: str             # IRQ_<name> (the input) and VEC_<name> (its vector's offset) in board.h / board.inc
+    pin: str              # "device.line": the output that drives it
+    doc: str = ""
+
+
+# The 8259A's inputs: which output line of which device drives each.  The
+# machine wires exactly these (machine.py); the firmware's crt0 installs
+# each handler at VEC_<name>.  Adding a line: one row here, its handler in
+# the firmware.
+MAIN_IRQS = (
+    Irq(0, "TICK", "pit.out0", "10 ms system tick"),
+    Irq(1, "CONSOLE", "console.rxrdy", "console character received"),
+    Irq(2, "PENDANT", "pendant.rxrdy", "pendant character received"),
+    Irq(3, "SERVO", "servo_io.irq_main", "servo board: answer, motion done, fault"),
+    Irq(4, "ESTOP", "estop.open", "E-stop chain opened"),
+)
 
 # Firmware conventions fixed by the board (the ROM's crt0 follows them).
 PIC_VECTOR_BASE = 0x20    # ICW2: IRQ0 -> INT 20h, keeps clear of 8086 exceptions 0-4
+PIC_EOI = 0x20            # OCW2: non-specific EOI (8259A data sheet, OCW2 R SL EOI = 001)
 # DS = SS = ES at 0800h (linear 08000h): the data segment spans the upper
 # 32 KB of static RAM and the 32 KB CMOS RAM right above it, so small-model
 # C reaches the battery-backed store with near pointers (DS:8000h).
@@ -83,6 +95,7 @@ PENDANT_BAUD_DIVISOR = 130
 # Values the firmware needs, exported to board.h / board.inc by tools/genheader.py.
 FIRMWARE_CONSTANTS = {
     "PIC_VECTOR_BASE": PIC_VECTOR_BASE,
+    "PIC_EOI": PIC_EOI,
     "DATA_SEG": DATA_SEGMENT,
     "STACK_TOP": STACK_TOP,
     "NV_OFFSET": 0x10000 - DATA_SEGMENT * 16,   # DS offset of the CMOS RAM
@@ -96,7 +109,8 @@ FIRMWARE_CONSTANTS = {
 # (PC0, which board.md also names for the gripper valve, is left unconnected:
 # the valve is driven by the servo board, its I/O slot 4; docs/board.md.)
 PPI_C_BRAKE = 0x02        # out: Z-axis brake, 1 = released
-PPI_C_ESTOP = 0x10        # in: 1 = E-stop chain closed (machine may run)
+PPI_ESTOP_BIT = 4         # in, PC4: 1 = E-stop chain closed (machine may run)
+PPI_C_ESTOP = 1 << PPI_ESTOP_BIT
 FIRMWARE_CONSTANTS.update(PPI_C_BRAKE=PPI_C_BRAKE, PPI_C_ESTOP=PPI_C_ESTOP)
 
 
@@ -116,13 +130,27 @@ SERVO_PORTS = (
               "8155 command/status, ports A-C, timer"),
 )
 
-# 8085 interrupt inputs and what drives them.
+# The 8085's interrupt inputs and the output line that drives each.
 SERVO_INTERRUPTS = {
-    "trap": "estop",                  # the E-stop chain
+    "trap": "estop.open",             # the E-stop chain (TRAP: edge and level)
     "rst75": "i8155.timer_out",       # the 2 ms servo tick
     "rst65": "servo_io.doorbell",     # the main board rang (port C0h)
     "rst55": None,                    # spare
 }
+
+# The rest of the netlist: (output line, input line).  A line between the
+# boards is delivered as an event at the sender's time (docs/dpram.md).
+WIRES = (
+    ("pic.int", "i8086.intr"),        # the 8259A's INT to the 8086's INTR
+    ("estop.closed", f"ppi.PC{PPI_ESTOP_BIT}"),  # the 8255 reads the chain (1 = closed)
+    ("doorbell.ring", "servo_io.ring"),  # port C0h's write strobe sets the servo board's latch
+)
+# The devices of each board by the names the netlist uses (the CPUs too).
+# (The E-stop chain is outside both boards; the main board's object holds it,
+# and its lines reach either board directly, not as events.)
+MAIN_DEVICES = ("pic", "pit", "ppi", "console", "pendant", "doorbell", "estop", "i8086")
+SERVO_DEVICES = ("i8155", "servo_io", "i8085")
+EXTERNAL_DEVICES = ("estop",)
 
 SERVO_TICK_COUNT = 6144               # 3.072 MHz / 6144 = 500 Hz (2 ms)
 

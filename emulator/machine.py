@@ -3,13 +3,16 @@
 The machine owns the master clock and hands out time in quanta: every CPU
 runs up to the horizon (the next event or the quantum's end, whichever is
 first), then the events due by then fire in time order.  Devices are wired
-to each other only here, by the pin names of `board.MAIN_IRQS`.
+to each other only here (`wire`), by the netlist of the board description:
+`board.MAIN_IRQS`, `SERVO_INTERRUPTS` and `WIRES`.
 """
 from __future__ import annotations
 
 from . import board as B
 from .bus import BusFault, PortBus
 from .chips.doorbell import Doorbell
+from .chips.estop import EStop
+from .chips.lines import PinError
 from .chips.i8251 import I8251
 from .chips.i8253 import I8253
 from .chips.i8255 import I8255
@@ -48,28 +51,21 @@ class MainBoard:
         self.console = I8251(clock, self.pit.counters[1].period_ticks, "console")
         self.pendant = I8251(clock, self.pit.counters[2].period_ticks, "pendant")
         self.ppi = I8255("ppi")
-        self.ppi.set_input("C", B.PPI_C_ESTOP | 0xE0)   # E-stop chain closed
+        self.ppi.set_input("C", 0xE0)                   # PC5-7 unconnected (PC4: the E-stop chain)
         self.ppi.set_input("A", 0x00)                   # the external inputs: nothing on
         self.doorbell = Doorbell("doorbell")
+        self.estop = EStop("estop")
         devices = {"pic": self.pic, "pit": self.pit, "ppi": self.ppi, "console": self.console,
                    "pendant": self.pendant, "doorbell": self.doorbell}
         self.bus = PortBus(B.MAIN_PORTS, devices)
         self.bus.on_fault = self._fault
 
-        # IRQ wiring, by the pin names of the board description.
-        pins = {
-            "pit.out0": lambda cb: setattr(self.pit.counters[0], "on_out", cb),
-            "console.rxrdy": lambda cb: setattr(self.console, "on_rxrdy", cb),
-            "pendant.rxrdy": lambda cb: setattr(self.pendant, "on_rxrdy", cb),
-        }
-        for irq, pin in B.MAIN_IRQS.items():
-            if pin in pins:
-                pins[pin](lambda level, n=irq: self.pic.set_irq(n, level))
-
         buffers = {"ram": self.ram, "nvram": self.nvram.data, "dpram": self.dpram, "rom": self.rom}
         self.cpu = I8086(clock, B.CPU8086, B.MAIN_MEMORY, buffers, self.bus)
-        self.cpu.intr_source = self.pic
+        self.cpu.intr_source = self.pic                 # the INTA cycles' answer
         self.cpu.on_fault = self._fault
+        self.devices = {**devices, "estop": self.estop, "i8086": self.cpu}
+        assert set(self.devices) == set(B.MAIN_DEVICES), set(self.devices) ^ set(B.MAIN_DEVICES)
 
     def _fault(self, kind: str, where: int, detail: str = "") -> None:
         cs, ip = self.cpu.cs_ip if hasattr(self, "cpu") else (0, 0)
@@ -89,6 +85,35 @@ class MainBoard:
 
     def power_off(self) -> None:
         self.nvram.save()
+
+
+def wire(clock, main: dict, servo: dict | None) -> list:
+    """Connect every line of the netlist between the boards' devices (name ->
+    device); a line that crosses between the boards becomes an event at the
+    sender's time.  With the servo board left out, its lines are left out
+    too; any other name the devices do not have is an error.  Returns the
+    (output, input) pairs wired."""
+    board_of = {n: "main" for n in B.MAIN_DEVICES} | {n: "servo" for n in B.SERVO_DEVICES}
+    devices = {**main, **(servo or {})}
+    done = []
+    for src, dst in Machine.netlist():
+        ends = []
+        for end in (src, dst):
+            dev, dot, line = end.partition(".")
+            if not dot or dev not in board_of:
+                raise PinError(f"board netlist: {end!r} names no device of either board "
+                               f"(devices: {', '.join(sorted(board_of))})")
+            ends.append((dev, line))
+        (sdev, sline), (ddev, dline) = ends
+        if sdev not in devices or ddev not in devices:
+            continue                             # the servo board is left out
+        sink = devices[ddev].input(dline)
+        if board_of[sdev] != board_of[ddev] and not {sdev, ddev} & set(B.EXTERNAL_DEVICES):
+            def sink(level, _fn=sink):           # across the boards: at the sender's time
+                clock.schedule(clock.now, _fn, level)
+        devices[sdev].connect(sline, sink)
+        done.append((src, dst))
+    return done
 
 
 class Machine:
@@ -112,10 +137,8 @@ class Machine:
         self.cpus = [self.main.cpu]
         if self.servo is not None:
             self.cpus.append(self.servo.cpu)
-            clock, pic = self.clock, self.main.pic
-            # Board to board: each signal is an event at the sender's time.
-            self.main.doorbell.on_ring = lambda: clock.schedule(clock.now, self.servo.io.ring)
-            self.servo.io.on_irq_main = lambda: clock.schedule(clock.now, pic.pulse_irq, 3)
+        self.wiring = wire(self.clock, self.main.devices, self.servo.devices if self.servo else None)
+        self.main.estop.publish()                  # the chain's level onto its lines at power-on
         if arm is not None:
             if self.servo is None:
                 raise ValueError("the arm needs the servo board (give a servo ROM)")
@@ -133,6 +156,13 @@ class Machine:
     @property
     def faults(self):
         return self.main.faults
+
+    @staticmethod
+    def netlist() -> list:
+        """Every (output line, input line) of the board description."""
+        nets = [(irq.pin, f"pic.IR{irq.n}") for irq in B.MAIN_IRQS]
+        nets += [(src, f"i8085.{pin}") for pin, src in B.SERVO_INTERRUPTS.items() if src]
+        return nets + list(B.WIRES)
 
     def cycles(self) -> dict:
         out = {"i8086": self.main.cpu.cycles}
@@ -152,7 +182,7 @@ class Machine:
             clock.horizon = horizon
             start = clock.now
             cpus = self.cpus
-            if self.servo is not None and self.main.cpu.halted and not self.main.pic.int_pending:
+            if self.servo is not None and self.main.cpu.halted and not self.main.cpu.intr:
                 cpus = self._servo_first
             for cpu in cpus:
                 clock.now = start

@@ -100,9 +100,9 @@ class ServoBoard:
             self.core.rk[page] = 0 if kind in ("rom", "ram", "dpram") else 1
             self.core.wk[page] = 0 if kind in ("ram", "dpram") else 1
 
-        # Interrupt wiring, by the names in board.SERVO_INTERRUPTS.
-        self.i8155.on_timer_out = lambda level: self.core.set_pin("rst75", level)
-        self.io.on_doorbell = lambda level: self.core.set_pin("rst65", level)
+        # The devices by the netlist's names (the machine wires them: board.SERVO_INTERRUPTS, WIRES).
+        self.devices = {"i8155": self.i8155, "servo_io": self.io, "i8085": self.core}
+        assert set(self.devices) == set(B.SERVO_DEVICES), set(self.devices) ^ set(B.SERVO_DEVICES)
 
     def _fault(self, kind, where, detail=""):
         self.faults.append(BusFault(kind, where, 0, self.core.pc, self.core.t, detail, cpu="i8085"))

@@ -96,3 +96,11 @@ PALLET_PITCH = 0.050
 # firmware writes them at power-on (tools/genheader.py puts them in
 # board.h); GAIN changes them.
 DEFAULT_GAINS = ((34, 93, 6, 0), (12, 32, 6, 0), (8, 16, 6, -41), (3, 8, 6, 0))
+
+# The planner's feed-forward gains per axis (KV, KA, KC: docs/dpram.md),
+# as `sim.arm.feedforward_gains()` computes them from the drives above and
+# MuJoCo's inertia at the ready posture.  Kept here as data so that building
+# the firmware (genheader puts them in board.h) needs no MuJoCo and the
+# EPROM's bytes do not depend on its version; tests/sim/test_arm.py
+# recomputes them through MuJoCo and fails when they drift.
+FF_GAINS = ((132, 9569, 16), (143, 5142, 14), (695, 1799, 27), (206, 1050, 10))

@@ -21,8 +21,9 @@ def items():
     for r in B.MAIN_MEMORY:
         out.append((f"{r.name.upper()}_SEG", r.base >> 4, r.doc))
         out.append((f"{r.name.upper()}_SIZE", r.size, ""))
-    for irq, pin in sorted(B.MAIN_IRQS.items()):
-        out.append((f"IRQ_{pin.split('.')[0].upper()}", irq, f"8259A input {irq}: {pin}"))
+    for irq in B.MAIN_IRQS:
+        out.append((f"IRQ_{irq.name}", irq.n, f"8259A input {irq.n}: {irq.pin}, {irq.doc}"))
+        out.append((f"VEC_{irq.name}", (B.PIC_VECTOR_BASE + irq.n) * 4, "its vector's offset in the table at 0000:0000"))
     for k, v in B.FIRMWARE_CONSTANTS.items():
         out.append((k, v, ""))
     return out
@@ -50,16 +51,15 @@ def servo_inc() -> str:
 
 
 def board_h() -> str:
-    from sim.params import DEFAULT_GAINS
+    from sim.params import DEFAULT_GAINS, FF_GAINS
     lines = [f"/* board.h: {HEADER} */", "#ifndef BOARD_H", "#define BOARD_H"]
     for name, value, doc in items():
         c = f"  /* {doc} */" if doc else ""
         lines.append(f"#define {name:<18} 0x{value:X}{c}")
     rows = ", ".join("{" + ", ".join(str(v & 0xFF) for v in g) + "}" for g in DEFAULT_GAINS)
     lines.append(f"#define DEFAULT_GAINS      {{{rows}}}  /* sim/params.py: Kp, Kd, Ki, bias per axis */")
-    from sim.arm import feedforward_gains
-    rows = ", ".join("{" + ", ".join(f"{v}L" for v in g) + "}" for g in feedforward_gains())
-    lines.append(f"#define FF_GAINS           {{{rows}}}  /* sim/arm.py: KV, KA, KC per axis */")
+    rows = ", ".join("{" + ", ".join(f"{v}L" for v in g) + "}" for g in FF_GAINS)
+    lines.append(f"#define FF_GAINS           {{{rows}}}  /* sim/params.py: KV, KA, KC per axis */")
     lines += ["#endif", ""]
     return "\n".join(lines)
 

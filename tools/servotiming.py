@@ -212,16 +212,19 @@ def _worse(name: str) -> str:
 def make_baseline(figs: dict, run: dict, old: dict | None = None) -> dict:
     """A baseline of these figures.  Tolerances and directions come from the
     `old` baseline where it has the figure (an engineer's edits survive an
-    update), else the defaults: 1 % (at least one clock) for timings, none
-    for counts."""
+    update), else the defaults: 1 % (at least one clock) for timings, one
+    for the number of samples (the run's end may cut a handler), none for
+    the ring's counts."""
     kept = (old or {}).get("figures", {})
     out = {}
     for name, v in flat(figs).items():
         if name in kept:
             out[name] = {"value": v, "tol": kept[name]["tol"], "worse": kept[name].get("worse", "higher")}
             continue
-        if name.endswith(".count") or name in COUNTS:
+        if name in COUNTS:
             tol = 0
+        elif name.endswith(".count"):
+            tol = 1
         else:
             tol = max(1, math.ceil(abs(v) * 0.01))
         out[name] = {"value": v, "tol": tol, "worse": _worse(name)}

@@ -16,7 +16,8 @@ from the probe's records (`emulator/probe.py`):
     main.IRQ0 .. IRQ4      the 8259A's inputs (a pulse, such as IRQ3, is
                            drawn 1 us wide)
     main.tick_handler      1 while the 8086's IRQ0 handler runs (to its IRET);
-                           console_handler IRQ1, pendant_handler IRQ2, servo_handler IRQ3
+                           console_handler IRQ1, pendant_handler IRQ2, servo_handler
+                           IRQ3, estop_handler IRQ4 (board.MAIN_IRQS' names)
     console.tx / rx, pendant.tx / rx   the byte the firmware wrote to (read
                            from) the 8251A's data register, for one character
                            time; z between characters (and for 1 ns before a
@@ -35,7 +36,8 @@ from emulator.chips import servo_io as SIO
 PULSE_NS = 1000
 _PINS = {"TRAP": "TRAP", "RST7.5": "RST7_5", "RST6.5": "RST6_5", "RST5.5": "RST5_5"}
 _SERVO_SPANS = {"RST7.5": "tick_handler", "RST6.5": "doorbell_handler"}
-_MAIN_SPANS = {"IRQ0": "tick_handler", "IRQ1": "console_handler", "IRQ2": "pendant_handler", "IRQ3": "servo_handler"}
+# The 8086's handler spans, named for the board description's lines (IRQ_TICK: tick_handler ...).
+_MAIN_SPANS = {f"IRQ{irq.n}": f"{irq.name.lower()}_handler" for irq in B.MAIN_IRQS}
 _UART_PORTS = {("8251A console", "transmit data"): ("console", "tx"), ("8251A console", "receive data"): ("console", "rx"),
                ("8251A pendant", "transmit data"): ("pendant", "tx"), ("8251A pendant", "receive data"): ("pendant", "rx")}
 
@@ -61,9 +63,8 @@ class VCDSink:
             self.vars[("span", "i8085", line)] = reg("servo", name, "wire", size=1, init=0)
         self.vars["gripper"] = reg("servo", "gripper", "wire", size=1, init=0)
         self.vars["brake"] = reg("servo", "brake", "wire", size=1, init=1)
-        for n in range(8):
-            if n in B.MAIN_IRQS:
-                self.vars[f"IRQ{n}"] = reg("main", f"IRQ{n}", "wire", size=1, init=0)
+        for irq in B.MAIN_IRQS:
+            self.vars[f"IRQ{irq.n}"] = reg("main", f"IRQ{irq.n}", "wire", size=1, init=0)
         for line, name in _MAIN_SPANS.items():
             self.vars[("span", "i8086", line)] = reg("main", name, "wire", size=1, init=0)
         for dev, d in (("console", "tx"), ("console", "rx"), ("pendant", "tx"), ("pendant", "rx")):

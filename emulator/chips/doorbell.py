@@ -6,14 +6,17 @@ see the open bus (FFh).
 """
 from __future__ import annotations
 
+from .lines import Lines
 
-class Doorbell:
+
+class Doorbell(Lines):
     PART = "doorbell"
+    OUTPUTS = {"ring": "on_ring"}      # a pulse: called with True, then False
 
     def __init__(self, name: str = "doorbell"):
         self.name = name
         self.rings = 0
-        self.on_ring = None       # callback(): the pulse
+        self.on_ring = None       # callback(level): the pulse
 
     @staticmethod
     def register_name(offset: int, direction: str, value: int) -> str:
@@ -25,4 +28,5 @@ class Doorbell:
     def write(self, offset: int, value: int) -> None:
         self.rings += 1
         if self.on_ring:
-            self.on_ring()
+            self.on_ring(True)
+            self.on_ring(False)

@@ -20,13 +20,16 @@ Strobed (ALT 3/4) port C modes are not wired on this board.
 """
 from __future__ import annotations
 
+from .lines import Lines
+
 
 class I8155ModeError(ValueError):
     pass
 
 
-class I8155:
+class I8155(Lines):
     PART = "8155"
+    OUTPUTS = {"timer_out": "on_timer_out"}
     REGISTERS = ("command", "port A", "port B", "port C", "timer low", "timer high")
 
     def __init__(self, clock, tpc: int, name: str = "i8155"):

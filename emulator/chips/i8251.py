@@ -12,11 +12,14 @@ stop bits at the baud rate set by the 8253 counter that feeds TxC/RxC
 """
 from __future__ import annotations
 
+from .lines import Lines
+
 TXRDY, RXRDY, TXEMPTY, PE, OE, FE, SYNDET, DSR = (1 << i for i in range(8))
 
 
-class I8251:
+class I8251(Lines):
     PART = "8251A"
+    OUTPUTS = {"rxrdy": "on_rxrdy"}
 
     def __init__(self, clock, baud_source, name: str = "usart"):
         """`baud_source()` returns master ticks per TxC/RxC period, or None."""

@@ -10,6 +10,8 @@ GATE is tied high on this board: modes 1 and 5 start on `trigger_gate`.
 """
 from __future__ import annotations
 
+from .lines import Lines
+
 
 def _from_bcd(v: int) -> int:
     return ((v >> 12) & 15) * 1000 + ((v >> 8) & 15) * 100 + ((v >> 4) & 15) * 10 + (v & 15)
@@ -219,8 +221,9 @@ class Counter:
         self._reschedule()
 
 
-class I8253:
+class I8253(Lines):
     PART = "8253"
+    OUTPUTS = {f"out{n}": f"counters.{n}.on_out" for n in range(3)}
 
     def __init__(self, clock, tpc: int, name: str = "pit"):
         self.name = name

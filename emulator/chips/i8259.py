@@ -6,9 +6,13 @@ OCW3 read-register select, poll and special mask mode.
 """
 from __future__ import annotations
 
+from .lines import Lines
 
-class I8259:
+
+class I8259(Lines):
     PART = "8259A"
+    OUTPUTS = {"int": "on_int"}
+    INPUTS = {f"IR{n}": (lambda self, level, n=n: self.set_irq(n, level)) for n in range(8)}
 
     def __init__(self, name: str = "pic"):
         self.name = name

@@ -23,6 +23,7 @@ Anything else in the page reads FFh and is reported.
 from __future__ import annotations
 
 from ..board import AXIS_NAMES
+from .lines import Lines
 
 AXES = AXIS_NAMES + ("GRIP",)
 SLOT = 16
@@ -37,7 +38,11 @@ DAC_ZERO = 0x800
 VOLTS_PER_LSB = 10.0 / 2048
 
 
-class ServoIO:
+class ServoIO(Lines):
+    PART = "servo I/O"
+    OUTPUTS = {"doorbell": "on_doorbell", "irq_main": "on_irq_main"}
+    INPUTS = {"ring": "ring_in"}
+
     def __init__(self, name: str = "servo_io"):
         self.name = name
         self.count = [0] * len(AXES)           # the quadrature counters (16 bits, wrapping)
@@ -48,7 +53,7 @@ class ServoIO:
         self.amp = [0] * len(AXES)
         self.doorbell = False
         self.on_doorbell = None                # callback(level): RST 6.5
-        self.on_irq_main = None                # callback(): a pulse on the main board's IRQ3
+        self.on_irq_main = None                # callback(level): a pulse (True, then False) on the main board's IRQ3
         self.on_dac = None                     # callback(axis, code)
         self.on_fault = None                   # callback(offset, detail)
 
@@ -70,6 +75,11 @@ class ServoIO:
         self.doorbell = True
         if self.on_doorbell:
             self.on_doorbell(True)
+
+    def ring_in(self, level: bool) -> None:
+        """The doorbell's strobe line: its rising edge sets the latch."""
+        if level:
+            self.ring()
 
     # --- the 8085 side ------------------------------------------------------
     @staticmethod
@@ -107,7 +117,8 @@ class ServoIO:
             return
         if offset == IRQ_TO_MAIN:
             if self.on_irq_main:
-                self.on_irq_main()
+                self.on_irq_main(True)
+                self.on_irq_main(False)
             return
         axis, reg = divmod(offset, SLOT)
         if axis < len(AXES):

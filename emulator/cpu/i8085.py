@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import re
 
+from ..chips.lines import Lines
 from .i8085_ops import OPS
 
 S_, Z_, K_, AC_, P_, V_, CY_ = 0x80, 0x40, 0x20, 0x10, 0x04, 0x02, 0x01
@@ -346,12 +347,17 @@ class Block:
     __slots__ = ("fn", "tmax", "pages", "count", "source", "offsets")
 
 
-class I8085:
+class I8085(Lines):
     """The core.  `mem` is the 64 KB address space as one bytearray; pages
     marked in `rk` / `wk` (one byte per 256-byte page, nonzero = slow) go
     through `on_read(addr, t)` / `on_write(addr, value, t)` instead."""
 
+    PART = "8085A"
+    INPUTS = {pin: (lambda self, level, pin=pin: self.set_pin(pin, level))
+              for pin in ("trap", "rst75", "rst65", "rst55", "intr")}
+
     def __init__(self, mem=None, on_read=None, on_write=None, on_in=None, on_out=None):
+        self.name = "i8085"
         self.mem = mem if mem is not None else bytearray(0x10000)
         self.rk = bytearray(256)
         self.wk = bytearray(256)

@@ -27,6 +27,7 @@ from unicorn import (UC_ARCH_X86, UC_HOOK_BLOCK, UC_HOOK_INSN, UC_HOOK_INTR,
                      UC_PROT_ALL, UC_PROT_EXEC, UC_PROT_READ, Uc, UcError)
 from unicorn import x86_const as U
 
+from ..chips.lines import Lines
 from . import timing8086
 
 try:    # the C entry point itself: the Python wrapper costs ~4 us per read
@@ -72,7 +73,10 @@ class _Block:
         self.io_offset = None  # the offset of the block's only IN/OUT, if it has one
 
 
-class I8086:
+class I8086(Lines):
+    PART = "8086"
+    INPUTS = {"intr": "set_intr"}
+
     def __init__(self, clock, domain, regions, buffers, bus, name="i8086"):
         """`regions`: the board's memory map; `buffers`: region name ->
         bytearray that backs it (the EPROM included)."""
@@ -83,7 +87,8 @@ class I8086:
         self.regions = regions
         self.buffers = buffers
         self.on_fault = None           # callback(kind, where, detail)
-        self.intr_source = None        # object with int_pending and acknowledge()
+        self.intr_source = None        # what answers the INTA cycles: acknowledge() -> vector
+        self.intr = False              # the INTR pin's level
         # Instruments (emulator/probe.py); None costs nothing on the hot path.
         self.on_ack = None             # callback(vector): INTR acknowledged, before the pushes
         self.on_mmio = None            # callback(direction, linear, size, value): a dual-port RAM access
@@ -289,9 +294,12 @@ class I8086:
             return False
 
     # --- interrupts -------------------------------------------------------
+    def set_intr(self, level: bool) -> None:
+        self.intr = bool(level)
+
     def _take_interrupt(self) -> bool:
         src = self.intr_source
-        if src is None or not src.int_pending:
+        if src is None or not self.intr:
             return False
         uc = self.uc
         flags = uc.reg_read(U.UC_X86_REG_FLAGS)

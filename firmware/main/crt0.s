@@ -76,22 +76,27 @@ fill:
 	call	setvec
 	mov	ax,#_trap_overflow
 	call	setvec
-! ... and the 8259A's eight inputs at PIC_VECTOR_BASE.
+! ... then the 8259A's eight inputs at PIC_VECTOR_BASE: each to
+! int_irq_other (it sends the EOI), and the lines of board.MAIN_IRQS that
+! the firmware serves to their handlers, by their generated vector offsets
+! (board.inc: VEC_<name>).  The pendant (IRQ_PENDANT) and the E-stop
+! (IRQ_ESTOP) are not served yet.
 	mov	di,#PIC_VECTOR_BASE*4
-	mov	ax,#_int_tick
-	call	setvec
-	mov	ax,#_int_console
-	call	setvec
-	mov	ax,#_int_irq_other	! IRQ2: the pendant (not served yet)
-	call	setvec
-	mov	ax,#_int_servo		! IRQ3: the servo board
-	call	setvec
-	mov	bx,#4
+	mov	bx,#8
 irqs:
 	mov	ax,#_int_irq_other
 	call	setvec
 	dec	bx
 	jnz	irqs
+	mov	di,#VEC_TICK
+	mov	ax,#_int_tick
+	call	setvec
+	mov	di,#VEC_CONSOLE
+	mov	ax,#_int_console
+	call	setvec
+	mov	di,#VEC_SERVO
+	mov	ax,#_int_servo
+	call	setvec
 	mov	ax,#DATA_SEG
 	mov	es,ax
 	call	_main

@@ -153,7 +153,7 @@ _int_tick:
 	pop	dx
 	pop	cx
 	pop	bx
-	mov	al,#0x20		! OCW2: non-specific EOI
+	mov	al,#PIC_EOI		! OCW2: non-specific EOI
 	out	PIC_CMD,al
 	pop	ds
 	pop	ax
@@ -190,7 +190,7 @@ con_noerr:
 con_full:
 	inc	word ptr [_con_errors]
 con_eoi:
-	mov	al,#0x20
+	mov	al,#PIC_EOI
 	out	PIC_CMD,al
 	pop	ds
 	pop	bx
@@ -446,7 +446,7 @@ _int_servo:
 	mov	ax,#DATA_SEG
 	mov	ds,ax
 	inc	word ptr [_servo_irqs]
-	mov	al,#0x20
+	mov	al,#PIC_EOI
 	out	PIC_CMD,al
 	pop	ds
 	pop	ax
@@ -459,7 +459,7 @@ _int_irq_other:
 	mov	ax,#DATA_SEG
 	mov	ds,ax
 	inc	word ptr [_irq_stray]
-	mov	al,#0x20
+	mov	al,#PIC_EOI
 	out	PIC_CMD,al
 	pop	ds
 	pop	ax

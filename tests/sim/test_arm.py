@@ -132,3 +132,24 @@ def test_gripper_holds_a_block_by_contact():
     arm.set_gripper(False)
     move_z(0.0, 1500)
     assert arm.blocks_mm()[0][2] < 20          # let go: it fell
+
+
+def test_the_committed_feedforward_gains_are_what_mujoco_gives():
+    """sim/params.py keeps the planner's feed-forward gains as data (the
+    firmware build reads them without MuJoCo); they must be what the drives
+    and MuJoCo's inertia give today."""
+    from sim.arm import feedforward_gains
+    from sim.params import FF_GAINS
+    assert tuple(tuple(g) for g in feedforward_gains()) == FF_GAINS, \
+        "the arm changed: put sim.arm.feedforward_gains() into sim/params.py FF_GAINS and rebuild the firmware"
+
+
+def test_building_the_firmware_headers_imports_no_mujoco(tmp_path):
+    import subprocess
+    import sys
+    from tests.conftest import ROOT
+    code = ("import sys, tools.genheader as g; g.main([sys.argv[1]]); "
+            "assert 'mujoco' not in sys.modules, 'genheader imported MuJoCo'")
+    r = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
+    assert r.returncode == 0, r.stderr
+    assert "FF_GAINS" in (tmp_path / "board.h").read_text()

@@ -31,8 +31,8 @@ def test_no_file_means_blank_and_nothing_written(tmp_path):
 def test_doorbell_rings_on_write_and_reads_open_bus():
     d = Doorbell()
     rung = []
-    d.on_ring = lambda: rung.append(1)
+    d.on_ring = rung.append
     d.write(0, 0x00)
     d.write(0, 0xFF)
-    assert rung == [1, 1] and d.rings == 2
+    assert rung == [True, False, True, False] and d.rings == 2          # a pulse per write
     assert d.read(0) == 0xFF

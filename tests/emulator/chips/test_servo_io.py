@@ -52,13 +52,14 @@ def test_doorbell_latch_and_irq_to_main():
     io = ServoIO()
     levels, pulses = [], []
     io.on_doorbell = levels.append
-    io.on_irq_main = lambda: pulses.append(1)
-    io.ring()
+    io.on_irq_main = pulses.append
+    io.ring_in(True)
+    io.ring_in(False)
     assert io.read(0xF0) == 1
     io.write(0xF0, 0)
     assert io.read(0xF0) == 0 and levels == [True, False]
     io.write(0xF1, 0)
-    assert pulses == [1]
+    assert pulses == [True, False]
 
 
 def test_holes_are_reported():

@@ -1,0 +1,55 @@
+"""Named pins: how a chip's output line is connected to another's input.
+
+A chip declares its pins as data: `OUTPUTS` maps an output line's name to
+the attribute that holds its callback (the chip calls it with the new
+level; a pulse is True then False), `INPUTS` maps an input line's name to
+the method that takes a level.  The machine wires the board's netlist
+(`board.MAIN_IRQS`, `SERVO_INTERRUPTS`, `WIRES`) with `connect` and
+`input`; a name a chip does not have is an error when the machine is built,
+never a line silently left open.
+"""
+from __future__ import annotations
+
+
+class PinError(KeyError):
+    def __str__(self) -> str:
+        return self.args[0]
+
+
+class Lines:
+    OUTPUTS: dict = {}
+    INPUTS: dict = {}
+
+    def _pin_owner(self) -> str:
+        part = getattr(self, "PART", type(self).__name__)
+        name = getattr(self, "name", "")
+        return part if not name or name.lower() in (part.lower(), "i" + part.lower()) else f"{part} {name}"
+
+    def connect(self, line: str, fn) -> None:
+        """Have output `line` call fn(level); a second connection fans out."""
+        attr = self.OUTPUTS.get(line)
+        if attr is None:
+            raise PinError(f"{self._pin_owner()} has no output line {line!r} "
+                           f"(it has {', '.join(sorted(self.OUTPUTS)) or 'none'})")
+        holder, _, field = attr.rpartition(".")
+        obj = self
+        for step in holder.split(".") if holder else ():
+            obj = obj[int(step)] if step.isdigit() else getattr(obj, step)
+        old = getattr(obj, field)
+        if old is None:
+            setattr(obj, field, fn)
+        else:
+            def both(*level, _a=old, _b=fn):
+                _a(*level)
+                _b(*level)
+            setattr(obj, field, both)
+
+    def input(self, line: str):
+        """The function that drives input `line` with a level."""
+        target = self.INPUTS.get(line)
+        if target is None:
+            raise PinError(f"{self._pin_owner()} has no input line {line!r} "
+                           f"(it has {', '.join(sorted(self.INPUTS)) or 'none'})")
+        if callable(target):
+            return lambda level, _t=target: _t(self, level)
+        return getattr(self, target)
