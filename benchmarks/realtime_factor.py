@@ -24,7 +24,7 @@ from emulator.romimage import load, load_servo  # noqa: E402
 from emulator.symbols import SymbolMap  # noqa: E402
 from sim.arm import POWER_ON_POSE, Arm  # noqa: E402
 from tests.conftest import MAIN_ROM  # noqa: E402
-from tools.cli import DEMO_PROGRAM  # noqa: E402
+from tools.demo import DEMO_PROGRAM  # noqa: E402
 
 
 def main() -> int:

@@ -3,7 +3,8 @@
 This is the one place where addresses and port numbers live.  The machine
 builder (`machine.py`) wires chips from it, and `tools/genheader.py` turns
 it into `board.h` for the firmware, so the C code and the host can never
-disagree about where a device sits.  Source: `shared/design/board.md`.
+disagree about where a device sits.  The facts come from the brief's board
+description; the decisions it left open are in docs/board.md.
 """
 from __future__ import annotations
 
@@ -153,6 +154,33 @@ SERVO_DEVICES = ("i8155", "servo_io", "i8085")
 EXTERNAL_DEVICES = ("estop",)
 
 SERVO_TICK_COUNT = 6144               # 3.072 MHz / 6144 = 500 Hz (2 ms)
+NAXES = len(AXIS_NAMES)
+FLIMIT_DEFAULT = 4000                 # the following-error limit after reset, counts (DP_FLIMIT)
+
+# The servo I/O block at C000h (chips/servo_io.py, docs/board.md): a 16-byte
+# slot per axis in AXIS_NAMES' order, then the gripper's, then the board's
+# control bytes.  A slot's registers, at +0, +1, ...: (the name the
+# firmware and the host use, what the I/O trace calls it).
+SERVO_IO_BASE = next(r.base for r in SERVO_MEMORY if r.name == "servo_io")
+SIO_SLOT = 16
+SERVO_IO_REGS = (
+    ("SIO_ENC_LO", "encoder low"),    # R: reading it latches all 16 bits (HCTL-2016)
+    ("SIO_ENC_HI", "encoder high"),   # R: from the latch
+    ("SIO_DAC_LO", "DAC low"),        # W: low 8 bits, held
+    ("SIO_DAC_HI", "DAC high"),       # W: high 4 bits; the 12-bit code converts now
+    ("SIO_SWITCH", "switches"),       # R: SW_HOME | SW_LOWER | SW_UPPER
+    ("SIO_AMP", "amplifier"),         # RW: AMP_ON | AMP_BRAKE_OFF (the gripper's: AMP_ON closes it)
+    ("SIO_CLEAR", "clear count"),     # W: the counter to 0
+)
+GRIP_SLOT = NAXES                     # the gripper valve's slot, after the axes
+SW_HOME, SW_LOWER, SW_UPPER = 0x01, 0x02, 0x04
+AMP_ON, AMP_BRAKE_OFF = 0x01, 0x02
+SIO_DOORBELL_OFF = 0xF0               # R: the doorbell latch (bit 0); W: clears it (RST 6.5 drops)
+SIO_IRQ_MAIN_OFF = 0xF1               # W: pulse the main board's IRQ3
+# The DACs: 12 bits, offset binary over +-10 V (000h = -10 V, 800h = 0 V, FFFh = +10 V - 1 LSB).
+DAC_ZERO = 0x800
+DAC_MAX = 0x7FF                       # the servo output's range: +-2047 steps about DAC_ZERO
+DAC_VOLTS_PER_STEP = 10.0 / DAC_ZERO
 
 # The dual-port RAM's layout (offsets; docs/dpram.md).
 DPRAM_LAYOUT = {
@@ -161,8 +189,8 @@ DPRAM_LAYOUT = {
     "DP_REPLY": 0x010,                # 8085 -> 8086: command | 80h when answered, then data
     "DP_REPLY_DATA": 0x011,
     "DP_TICKS": 0x020,                # 2 ms ticks counted by the 8085 (16 bits)
-    # The servo loop: one 16-byte block per axis (0-3: J1, J2, Z, J4) at
-    # DP_AXIS + 16 x axis, 16-bit values little-endian (DPRAM_AXIS below).
+    # The servo loop: one block per axis (0-3: J1, J2, Z, J4) at DP_AXIS +
+    # AX_SIZE x axis, 16-bit values little-endian (DPRAM_AXIS below).
     "DP_AXIS": 0x040,
     "DP_SERVO": 0x090,                # bit n: axis n under closed-loop control (amplifier on)
     "DP_FAULT": 0x091,                # 0, or 10h x fault + axis + 1 (fault 1: following error, 2: limit switch)
@@ -208,17 +236,26 @@ REPLY_DONE = 0x80
 
 SERVO_CONSTANTS = {
     "SERVO_TICK_COUNT": SERVO_TICK_COUNT,
-    "SERVO_IO": 0xC000,
-    "SIO_SLOT": 16,
-    "SIO_DOORBELL": 0xC0F0,
-    "SIO_IRQ_MAIN": 0xC0F1,
+    "NAXES": NAXES,
+    "FLIMIT0": FLIMIT_DEFAULT,
+    "SERVO_IO": SERVO_IO_BASE,
+    "SIO_SLOT": SIO_SLOT,
+    **{name: k for k, (name, _) in enumerate(SERVO_IO_REGS)},
+    "GRIP_SLOT": GRIP_SLOT,
+    "SW_HOME": SW_HOME, "SW_LOWER": SW_LOWER, "SW_UPPER": SW_UPPER,
+    "AMP_ON": AMP_ON, "AMP_BRAKE_OFF": AMP_BRAKE_OFF,
+    "SIO_DOORBELL": SERVO_IO_BASE + SIO_DOORBELL_OFF,
+    "SIO_IRQ_MAIN": SERVO_IO_BASE + SIO_IRQ_MAIN_OFF,
+    "DAC_ZERO_HI": DAC_ZERO >> 8,
+    "DAC_MAX": DAC_MAX,
+    "DAC_MIN": -DAC_MAX & 0xFFFF,
     "DPRAM": 0x8000,
     "CMD_PING": CMD_PING,
     "REPLY_DONE": REPLY_DONE,
 }
 FIRMWARE_CONSTANTS.update({k: v for k, v in DPRAM_LAYOUT.items()}, CMD_PING=CMD_PING, REPLY_DONE=REPLY_DONE)
 FIRMWARE_CONSTANTS.update(DPRAM_AXIS)
-FIRMWARE_CONSTANTS.update(RING_LAYOUT, RING_N=RING_N)
+FIRMWARE_CONSTANTS.update(RING_LAYOUT, RING_N=RING_N, NAXES=NAXES, FLIMIT_DEFAULT=FLIMIT_DEFAULT)
 
 
 def _field(layout: dict, offset: int):

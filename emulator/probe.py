@@ -293,8 +293,24 @@ class Probe:
             n = vector - (pic.vector_base & 0xF8)
             return f"IRQ{n}" if 0 <= n < 8 else f"INT {vector:02X}h"
 
+        frames = self._frames86
+
+        def returned86(lin, at):
+            """Pop (and record) every open handler whose return lands here."""
+            rd = cpu._rd
+            sp, ss = rd(U.UC_X86_REG_SP), rd(U.UC_X86_REG_SS)
+            while frames and frames[-1][0] == lin and frames[-1][2] == sp and frames[-1][1] == ss:
+                _, _, _, line, start, pc = frames.pop()
+                self.emit(at * tpc86, {"cpu": "i8086", "cycle": at, "pc": pc, "kind": "ret", "line": line,
+                                       "start_tick": start})
+
         def ack86(vector):
             cs, ip = cpu.cs_ip
+            if rets and frames:
+                # A handler's IRET can end the run just before the block it
+                # returns to (the clock hook stops there, and the hooks after
+                # it are not called): the return is seen here instead.
+                returned86((cs << 4) + ip, cpu.cycles)
             tick = cpu.cycles * tpc86
             line = line86(vector)
             if acks:
@@ -306,18 +322,10 @@ class Probe:
                                        f"{cs:04X}:{ip:04X}"))
         cpu.on_ack = ack86
         if rets:
-            frames = self._frames86
-
             def block86(uc, addr, size, _):
                 if frames and addr == frames[-1][0]:
-                    lin, ss, sp, line, start, pc = frames[-1]
-                    rd = cpu._rd
-                    if rd(U.UC_X86_REG_SP) == sp and rd(U.UC_X86_REG_SS) == ss:
-                        frames.pop()
-                        # The clock hook ran first: the block's start is where the return ended.
-                        end = cpu._blk_start
-                        self.emit(end * tpc86, {"cpu": "i8086", "cycle": end, "pc": pc,
-                                                "kind": "ret", "line": line, "start_tick": start})
+                    # The clock hook ran first: the block's start is where the return ended.
+                    returned86(addr, cpu._blk_start)
             cpu.uc.hook_add(UC_HOOK_BLOCK, block86)
             cpu.uc.ctl_remove_cache(0, 0x110000)
         if self.servo is None:
@@ -326,6 +334,12 @@ class Probe:
         tpc85 = self._tpc85
         frames85 = self._frames85
 
+        def block85():
+            while frames85 and core.pc == frames85[-1][0] and core.sp == frames85[-1][1]:
+                pc, sp, line, start = frames85.pop()
+                self.emit(core.t * tpc85, {"cpu": "i8085", "cycle": core.t, "pc": f"{pc:04X}",
+                                           "kind": "ret", "line": line, "start_tick": start})
+
         def ack85(which):
             tick = core.t * tpc85
             line = PIN_LINES[which]
@@ -333,16 +347,10 @@ class Probe:
                 self.emit(tick, {"cpu": "i8085", "cycle": core.t, "pc": f"{core.pc:04X}", "kind": "ack",
                                  "line": line, "vector": PIN_VECTORS.get(which)})
             if rets:
+                block85()                    # a return just before this acknowledge
                 frames85.append((core.pc, core.sp, line, tick))
         core.on_ack = ack85
         if rets:
-            def block85():
-                if frames85:
-                    pc, sp, line, start = frames85[-1]
-                    if core.pc == pc and core.sp == sp:
-                        frames85.pop()
-                        self.emit(core.t * tpc85, {"cpu": "i8085", "cycle": core.t, "pc": f"{pc:04X}",
-                                                   "kind": "ret", "line": line, "start_tick": start})
             core.on_block = block85
 
     def _eoi(self, level: int) -> None:

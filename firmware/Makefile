@@ -22,7 +22,8 @@ OBJS := $(ASM_MODS:%=$(BUILD)/%.o) $(C_MODS:%=$(BUILD)/%.o) $(BUILD)/mlibtab.o
 
 all: images/main.rom images/servo.rom
 
-$(BUILD)/board.h $(BUILD)/board.inc $(BUILD)/servo.inc: $(TOP)/emulator/board.py $(TOP)/tools/genheader.py $(TOP)/sim/params.py
+# (sim/params.py only: the build reads the arm's numbers as data, never MuJoCo.)
+$(BUILD)/board.h $(BUILD)/board.inc $(BUILD)/servo.inc $(BUILD)/arm.h $(BUILD)/arm.inc: $(TOP)/emulator/board.py $(TOP)/tools/genheader.py $(TOP)/sim/params.py
 	mkdir -p $(BUILD)
 	cd $(TOP) && $(PY) -m tools.genheader firmware/$(BUILD)
 
@@ -34,7 +35,7 @@ $(BUILD)/mlibtab.c: $(TOP)/tools/gentables.py
 $(BUILD)/mlibtab.o: $(BUILD)/mlibtab.c
 	$(BCC) -c $< -o $@
 
-$(BUILD)/%.o: main/%.c main/*.h $(BUILD)/board.h
+$(BUILD)/%.o: main/%.c main/*.h $(BUILD)/board.h $(BUILD)/arm.h
 	$(BCC) -I$(BUILD) -Imain -c $< -o $@
 
 # as86 resolves `include board.inc` from the current directory, and

@@ -7,6 +7,8 @@ import math
 import mujoco
 import numpy as np
 
+from emulator import board as B
+
 from . import params as P
 from .model import mjcf
 
@@ -92,7 +94,7 @@ class Arm:
 # the feed-forward gains below.
 SERVO_TICK = 0.002
 SEGMENT = 0.010
-DAC_VOLTS_PER_STEP = 10.0 / 2048
+DAC_VOLTS_PER_STEP = B.DAC_VOLTS_PER_STEP
 
 
 def feedforward_gains(posture=(0.0, math.pi / 2, 0.0, 0.0)):

@@ -9,13 +9,13 @@ as incremental encoders do) and as home and limit switches.
 """
 from __future__ import annotations
 
+from emulator import board as B
+from emulator.clock import MASTER_HZ
+
 from . import params as P
 
 BRAKE_DAMPING = 1.0e5     # N s/m, integrated implicitly by MuJoCo
 BRAKE_STIFFNESS = 1.0e6   # N/m about where the brake caught: 0.03 mm under the quill's weight
-
-
-GRIPPER_SLOT = 4          # the servo I/O block's slot for the gripper: bit 0 of its +5 byte opens the valve (closes the jaws)
 
 
 class ServoBridge:
@@ -29,7 +29,7 @@ class ServoBridge:
         self._caught = [None] * len(drives)
         self.observers = []                      # called with the bridge after every physics step
         self._brake()
-        self.tick = round(arm.dt * 3_840_000_000)
+        self.tick = round(arm.dt * MASTER_HZ)
         self._publish()
         clock.schedule(clock.now + self.tick, self._step)
 
@@ -38,7 +38,7 @@ class ServoBridge:
         q = self.arm.q()
         for i, d in enumerate(self.drives):
             amp = self.io.amp[i]
-            e = d.joint_effort(self.io.dac_volts(i)) if amp & 1 else 0.0
+            e = d.joint_effort(self.io.dac_volts(i)) if amp & B.AMP_ON else 0.0
             if d.kind == "slide" and self._caught[i] is not None:
                 e -= BRAKE_STIFFNESS * (q[i] - self._caught[i])      # the brake's grip
             out.append(e)
@@ -50,7 +50,7 @@ class ServoBridge:
         q = self.arm.q()
         for i, d in enumerate(self.drives):
             if d.kind == "slide":
-                braked = not self.io.amp[i] & 2
+                braked = not self.io.amp[i] & B.AMP_BRAKE_OFF
                 if braked and self._caught[i] is None:
                     self._caught[i] = q[i]
                 elif not braked:
@@ -59,7 +59,7 @@ class ServoBridge:
 
     def _step(self) -> None:
         self._brake()
-        closed = bool(self.io.amp[GRIPPER_SLOT] & 1)         # the valve, from the servo board
+        closed = bool(self.io.amp[B.GRIP_SLOT] & B.AMP_ON)   # the valve, from the servo board
         if closed != self.arm.gripper_closed:
             self.arm.set_gripper(closed)
         self.arm.set_efforts(self.efforts())

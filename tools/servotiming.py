@@ -50,6 +50,19 @@ BASELINE_FORMAT = "scara86-servo-timing-baseline/1"
 ACK_RESTART_T = 12                     # 8085A: the RST x.5 / TRAP restart (i8085.ACK_RESTART)
 HIST_BINS = 16
 
+# Figures whose physics allows a spread: their default tolerance is that
+# bound, not 1 %.  The doorbell is seen within one 8085 instruction (a CALL,
+# 18 T-states); an IRQ3 that finds the 8086 running waits for the end of the
+# lock-step quantum (docs/dpram.md), so a firmware change that moves the
+# 8086's work around moves these by up to that much.
+def _quantum_clocks() -> int:
+    from emulator.machine import LOCKSTEP_QUANTUM
+    return LOCKSTEP_QUANTUM // B.CPU8086.ticks
+
+
+BOUNDS = {"doorbell.seen": lambda: 18, "irq3.seen": _quantum_clocks, "irq3.latency": _quantum_clocks,
+          "doorbell.round_trip": _quantum_clocks}
+
 # figure -> (CPU whose clocks it counts, which way is worse)
 METRICS = {
     "servo.latency": ("i8085", "higher"),
@@ -212,19 +225,22 @@ def _worse(name: str) -> str:
 def make_baseline(figs: dict, run: dict, old: dict | None = None) -> dict:
     """A baseline of these figures.  Tolerances and directions come from the
     `old` baseline where it has the figure (an engineer's edits survive an
-    update), else the defaults: 1 % (at least one clock) for timings, one
-    for the number of samples (the run's end may cut a handler), none for
-    the ring's counts."""
+    update), else the defaults: 1 % (at least one clock) for timings, the
+    physical bound for the figures of BOUNDS, one for the number of samples
+    (the run's end may cut a handler), none for the ring's counts."""
     kept = (old or {}).get("figures", {})
     out = {}
     for name, v in flat(figs).items():
         if name in kept:
             out[name] = {"value": v, "tol": kept[name]["tol"], "worse": kept[name].get("worse", "higher")}
             continue
+        base = name.rsplit(".", 1)[0]
         if name in COUNTS:
             tol = 0
         elif name.endswith(".count"):
             tol = 1
+        elif base in BOUNDS:
+            tol = BOUNDS[base]()
         else:
             tol = max(1, math.ceil(abs(v) * 0.01))
         out[name] = {"value": v, "tol": tol, "worse": _worse(name)}

@@ -31,6 +31,7 @@ from __future__ import annotations
 import heapq
 
 from emulator import board as B
+from emulator.clock import MASTER_HZ
 from emulator.chips import servo_io as SIO
 
 PULSE_NS = 1000
@@ -133,7 +134,7 @@ class VCDSink:
                     self._set(t, var, rec["value"])
                 usart = getattr(self.machine.main, var[0])
                 try:
-                    width = usart.char_ticks() * 1_000_000_000 // 3_840_000_000
+                    width = usart.char_ticks() * 1_000_000_000 // MASTER_HZ
                 except RuntimeError:
                     width = PULSE_NS
                 self._defer(t + max(width, 1), var, "z")

@@ -17,25 +17,25 @@ Five axis slots of 16 bytes (axis n at C000h + 16n: 0 J1, 1 J2, 2 Z,
     C0F1h  W  pulse the main board's IRQ3 (motion done / fault)
 
 The plain Python side -- `set_encoder`, `dac_volts`, `set_switches`,
-`amplifier` -- is what the physics bridge of a later issue drives.
+`amplifier` -- is what the physics bridge (sim/bridge.py) drives.
 Anything else in the page reads FFh and is reported.
 """
 from __future__ import annotations
 
-from ..board import AXIS_NAMES
+from .. import board as B
 from .lines import Lines
 
-AXES = AXIS_NAMES + ("GRIP",)
-SLOT = 16
-# A slot's registers, by offset (the table above); the names are what the
-# I/O trace shows.
-SLOT_REGS = ("encoder low", "encoder high", "DAC low", "DAC high", "switches", "amplifier", "clear count")
+# The block's layout is the board description's (board.SERVO_IO_REGS ...).
+AXES = B.AXIS_NAMES + ("GRIP",)
+assert AXES.index("GRIP") == B.GRIP_SLOT
+SLOT = B.SIO_SLOT
+SLOT_REGS = tuple(what for _, what in B.SERVO_IO_REGS)      # the names the I/O trace shows
 ENC_LO, ENC_HI, DAC_LO, DAC_HI, SWITCHES, AMP, CLEAR = range(len(SLOT_REGS))
-DOORBELL_LATCH = 0xF0
-IRQ_TO_MAIN = 0xF1
+DOORBELL_LATCH = B.SIO_DOORBELL_OFF
+IRQ_TO_MAIN = B.SIO_IRQ_MAIN_OFF
 CONTROL_REGS = {DOORBELL_LATCH: "doorbell latch", IRQ_TO_MAIN: "IRQ3 to the main board"}
-DAC_ZERO = 0x800
-VOLTS_PER_LSB = 10.0 / 2048
+DAC_ZERO = B.DAC_ZERO
+VOLTS_PER_LSB = B.DAC_VOLTS_PER_STEP
 
 
 class ServoIO(Lines):
@@ -65,10 +65,10 @@ class ServoIO(Lines):
         return (self.dac[axis] - DAC_ZERO) * VOLTS_PER_LSB
 
     def set_switches(self, axis: int, home=False, lower=False, upper=False) -> None:
-        self.switches[axis] = (1 if home else 0) | (2 if lower else 0) | (4 if upper else 0)
+        self.switches[axis] = (B.SW_HOME if home else 0) | (B.SW_LOWER if lower else 0) | (B.SW_UPPER if upper else 0)
 
     def amplifier(self, axis: int) -> dict:
-        return {"enabled": bool(self.amp[axis] & 1), "brake_released": bool(self.amp[axis] & 2)}
+        return {"enabled": bool(self.amp[axis] & B.AMP_ON), "brake_released": bool(self.amp[axis] & B.AMP_BRAKE_OFF)}
 
     def ring(self) -> None:
         """The main board's doorbell (port C0h) sets the latch."""
@@ -131,7 +131,7 @@ class ServoIO(Lines):
                     self.on_dac(axis, self.dac[axis])
                 return
             if reg == AMP:
-                self.amp[axis] = value & 3
+                self.amp[axis] = value & (B.AMP_ON | B.AMP_BRAKE_OFF)
                 return
             if reg == CLEAR:
                 self.count[axis] = 0

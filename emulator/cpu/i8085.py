@@ -147,174 +147,350 @@ def _alu(k, v):
     return [f"f = SUBF[a << 8 | {v}]"]
 
 
+def ret_end(lines):
+    """An instruction that ends its block (it sets npc and dt itself)."""
+    return lines, True
+
+
+# One generator per family of i8085_ops.OPS (the family names of its
+# declarations): Python lines for one instruction, given its operands
+# (args), operand bytes (b1, b2, imm16 = b2:b1), its start `off` T-states into
+# the block, the next address and the T-states at its end (not taken / taken).
+# Each returns (lines, ends_block).
+GENERATORS = {}
+
+
+def family(*names):
+    def register(fn):
+        for n in names:
+            assert n not in GENERATORS, n
+            GENERATORS[n] = fn
+        return fn
+    return register
+
+
+@family("nop")
+def _gen_nop(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return [], False
+
+
+@family("lxi")
+def _gen_lxi(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return _set_rp(args[0], str(imm16)), False
+
+
+@family("inx")
+def _gen_inx(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    i = args[0]
+    return ([f"w = {_get_rp(i)} + 1", "f = (f & 0xDF) | (0x20 if w > 0xFFFF else 0)"]
+            + _set_rp(i, "w & 0xFFFF")), False
+
+
+@family("dcx")
+def _gen_dcx(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    i = args[0]
+    return ([f"w = {_get_rp(i)} - 1", "f = (f & 0xDF) | (0x20 if w < 0 else 0)"]
+            + _set_rp(i, "w & 0xFFFF")), False
+
+
+@family("dad")
+def _gen_dad(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ([f"w = (h << 8 | l) + {_get_rp(args[0])}", "f = (f & 0xFE) | (w >> 16)"]
+            + _set_rp(2, "w & 0xFFFF")), False
+
+
+@family("stax")
+def _gen_stax(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return _wr(_get_rp(args[0]), "a", off), False
+
+
+@family("ldax")
+def _gen_ldax(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return _rd("a", _get_rp(args[0]), off), False
+
+
+@family("inr", "dcr")
+def _gen_inr(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    table, delta = ("INRF", "+ 1") if fam == "inr" else ("DCRF", "- 1")
+    i = args[0]
+    if i == 6:
+        return (_rd("v", "h << 8 | l", off) + [f"f = (f & 1) | {table}[v]", f"v = (v {delta}) & 0xFF"]
+                + ["if WK[x >> 8]: wr(x, v, t + %d)" % off, "else: mem[x] = v"]), False
+    r = _RNAME[i]
+    return [f"f = (f & 1) | {table}[{r}]", f"{r} = ({r} {delta}) & 0xFF"], False
+
+
+@family("mvi")
+def _gen_mvi(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    i = args[0]
+    if i == 6:
+        return _wr("h << 8 | l", str(b1), off), False
+    return [f"{_RNAME[i]} = {b1}"], False
+
+
+@family("rlc")
+def _gen_rlc(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ["f = (f & 0xFE) | (a >> 7)", "a = ((a << 1) | (a >> 7)) & 0xFF"], False
+
+
+@family("rrc")
+def _gen_rrc(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ["f = (f & 0xFE) | (a & 1)", "a = ((a >> 1) | (a << 7)) & 0xFF"], False
+
+
+@family("ral")
+def _gen_ral(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ["w = (a << 1) | (f & 1)", "f = (f & 0xFE) | (w >> 8)", "a = w & 0xFF"], False
+
+
+@family("rar")
+def _gen_rar(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ["w = (a >> 1) | ((f & 1) << 7)", "f = (f & 0xFE) | (a & 1)", "a = w"], False
+
+
+@family("shld")
+def _gen_shld(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return _wr(str(imm16), "l", off) + _wr(str((imm16 + 1) & 0xFFFF), "h", off), False
+
+
+@family("lhld")
+def _gen_lhld(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return _rd("l", str(imm16), off) + _rd("h", str((imm16 + 1) & 0xFFFF), off), False
+
+
+@family("sta")
+def _gen_sta(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return _wr(str(imm16), "a", off), False
+
+
+@family("lda")
+def _gen_lda(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return _rd("a", str(imm16), off), False
+
+
+@family("daa")
+def _gen_daa(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ["a, f = DAA[(f & 0x11) << 8 | a]"], False
+
+
+@family("cma")
+def _gen_cma(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ["a ^= 0xFF"], False
+
+
+@family("stc")
+def _gen_stc(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ["f |= 1"], False
+
+
+@family("cmc")
+def _gen_cmc(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ["f ^= 1"], False
+
+
+@family("rim")
+def _gen_rim(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ["a = cpu.read_rim()"], False
+
+
+@family("sim")
+def _gen_sim(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ret_end([f"cpu.write_sim(a)", f"npc = {nxt}", f"dt = {end_t}"])
+
+
+@family("hlt")
+def _gen_hlt(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ret_end(["cpu.halted = True", f"npc = {nxt}", f"dt = {end_t}"])
+
+
+@family("mov")
+def _gen_mov(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    d, s = args
+    if s == 6:
+        return _rd(_RNAME[d], "h << 8 | l", off), False
+    if d == 6:
+        return _wr("h << 8 | l", _RNAME[s], off), False
+    if d == s:
+        return [], False
+    return [f"{_RNAME[d]} = {_RNAME[s]}"], False
+
+
+@family("alu")
+def _gen_alu(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    k, s = args
+    if s == 6:
+        return _rd("m", "h << 8 | l", off) + _alu(k, "m"), False
+    return _alu(k, _RNAME[s]), False
+
+
+@family("alui")
+def _gen_alui(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return _alu(args[0], str(b1)), False
+
+
+@family("jmp")
+def _gen_jmp(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ret_end([f"npc = {imm16}", f"dt = {end_t}"])
+
+
+@family("jcc")
+def _gen_jcc(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ret_end([f"if {_COND[args[0]]}: npc = {imm16}; dt = {jmp_t}",
+                    f"else: npc = {nxt}; dt = {end_t}"])
+
+
+@family("jk")
+def _gen_jk(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    cond = "f & 0x20" if args[0] else "not f & 0x20"
+    return ret_end([f"if {cond}: npc = {imm16}; dt = {jmp_t}", f"else: npc = {nxt}; dt = {end_t}"])
+
+
+@family("call")
+def _gen_call(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ret_end(_push(str(nxt >> 8), str(nxt & 0xFF), off) + [f"npc = {imm16}", f"dt = {end_t}"])
+
+
+@family("ccc")
+def _gen_ccc(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    body = _push(str(nxt >> 8), str(nxt & 0xFF), off) + [f"npc = {imm16}", f"dt = {jmp_t}"]
+    return ret_end([f"if {_COND[args[0]]}:"] + ["    " + x for x in body]
+                   + ["else:", f"    npc = {nxt}", f"    dt = {end_t}"])
+
+
+@family("ret")
+def _gen_ret(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ret_end(_pop("hi", "lo", off) + ["npc = hi << 8 | lo", f"dt = {end_t}"])
+
+
+@family("rcc")
+def _gen_rcc(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    body = _pop("hi", "lo", off) + ["npc = hi << 8 | lo", f"dt = {jmp_t}"]
+    return ret_end([f"if {_COND[args[0]]}:"] + ["    " + x for x in body]
+                   + ["else:", f"    npc = {nxt}", f"    dt = {end_t}"])
+
+
+@family("rst")
+def _gen_rst(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ret_end(_push(str(nxt >> 8), str(nxt & 0xFF), off) + [f"npc = {args[0] * 8}", f"dt = {end_t}"])
+
+
+@family("rstv")
+def _gen_rstv(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    body = _push(str(nxt >> 8), str(nxt & 0xFF), off) + ["npc = 0x40", f"dt = {jmp_t}"]
+    return ret_end(["if f & 0x02:"] + ["    " + x for x in body]
+                   + ["else:", f"    npc = {nxt}", f"    dt = {end_t}"])
+
+
+@family("pop")
+def _gen_pop(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    i = args[0]
+    if i == 3:
+        return _pop("a", "f", off) + ["f &= 0xF7"], False
+    hi, lo = _PAIRS[i]
+    return _pop(hi, lo, off), False
+
+
+@family("push")
+def _gen_push(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    i = args[0]
+    hi, lo = ("a", "f") if i == 3 else _PAIRS[i]
+    return _push(hi, lo, off), False
+
+
+@family("out")
+def _gen_out(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ret_end([f"cpu.on_out({b1}, a, t + {off})", f"npc = {nxt}", f"dt = {end_t}"])
+
+
+@family("in")
+def _gen_in(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return [f"a = cpu.on_in({b1}, t + {off})"], False
+
+
+@family("xthl")
+def _gen_xthl(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return (_rd("lo", "sp", off) + _rd("hi", "(sp + 1) & 0xFFFF", off) + _wr("sp", "l", off)
+            + _wr("(sp + 1) & 0xFFFF", "h", off) + ["h = hi", "l = lo"]), False
+
+
+@family("pchl")
+def _gen_pchl(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ret_end(["npc = h << 8 | l", f"dt = {end_t}"])
+
+
+@family("xchg")
+def _gen_xchg(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ["d, h = h, d", "e, l = l, e"], False
+
+
+@family("di")
+def _gen_di(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ["cpu.ie = False"], False
+
+
+@family("ei")
+def _gen_ei(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ret_end(["cpu.ei_pending = True", f"npc = {nxt}", f"dt = {end_t}"])
+
+
+@family("sphl")
+def _gen_sphl(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ["sp = h << 8 | l"], False
+
+
+@family("dsub")
+def _gen_dsub(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return (["hl = h << 8 | l", "bc = b << 8 | c", "w = hl - bc", "r = w & 0xFFFF",
+             "fl = (r >> 8) & 0x80 | (0x40 if r == 0 else 0) | (SZP[r & 0xFF] & 0x04) | (1 if w < 0 else 0)",
+             "fl |= 0x10 if (hl & 0xFFF) < (bc & 0xFFF) else 0",
+             "fl |= 0x02 if (hl ^ bc) & (hl ^ r) & 0x8000 else 0",
+             "fl |= 0x20 if bool(fl & 0x80) != bool(fl & 0x02) else 0",
+             "f = fl", "h = r >> 8", "l = r & 0xFF"]), False
+
+
+@family("arhl")
+def _gen_arhl(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ["f = (f & 0xFE) | (l & 1)", "w = (h << 8 | l)", "w = (w >> 1) | (w & 0x8000)",
+            "h = w >> 8", "l = w & 0xFF"], False
+
+
+@family("rdel")
+def _gen_rdel(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return ["w = (d << 8 | e)", "r = ((w << 1) | (f & 1)) & 0xFFFF",
+            "f = (f & 0xFC) | (w >> 15) | (0x02 if (w ^ r) & 0x8000 else 0)",
+            "d = r >> 8", "e = r & 0xFF"], False
+
+
+@family("ldhi")
+def _gen_ldhi(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return _set_rp(1, f"((h << 8 | l) + {b1}) & 0xFFFF"), False
+
+
+@family("ldsi")
+def _gen_ldsi(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return _set_rp(1, f"(sp + {b1}) & 0xFFFF"), False
+
+
+@family("shlx")
+def _gen_shlx(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return _wr("d << 8 | e", "l", off) + _wr("((d << 8 | e) + 1) & 0xFFFF", "h", off), False
+
+
+@family("lhlx")
+def _gen_lhlx(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
+    return _rd("lo", "d << 8 | e", off) + _rd("h", "((d << 8 | e) + 1) & 0xFFFF", off) + ["l = lo"], False
+
+
 def gen(op, pc, b1, b2, off):
     """Python lines for one instruction at `pc` (operand bytes b1, b2), its
     start `off` T-states into the block.  Returns (lines, ends_block); an
     ending instruction sets `npc` and `dt` (T-states of the block so far
     plus its own) itself."""
-    fam, args = op.family, op.args
-    nxt = (pc + op.size) & 0xFFFF
-    imm16 = b1 | b2 << 8
-    end_t = off + op.t
-    jmp_t = off + op.t_taken
+    return GENERATORS[op.family](op.family, op.args, b1, b2, off, (pc + op.size) & 0xFFFF, b1 | b2 << 8,
+                                 off + op.t, off + op.t_taken)
 
-    def ret_end(lines):
-        return lines, True
 
-    if fam == "nop":
-        return [], False
-    if fam == "lxi":
-        return _set_rp(args[0], str(imm16)), False
-    if fam == "inx":
-        i = args[0]
-        return ([f"w = {_get_rp(i)} + 1", "f = (f & 0xDF) | (0x20 if w > 0xFFFF else 0)"]
-                + _set_rp(i, "w & 0xFFFF")), False
-    if fam == "dcx":
-        i = args[0]
-        return ([f"w = {_get_rp(i)} - 1", "f = (f & 0xDF) | (0x20 if w < 0 else 0)"]
-                + _set_rp(i, "w & 0xFFFF")), False
-    if fam == "dad":
-        return ([f"w = (h << 8 | l) + {_get_rp(args[0])}", "f = (f & 0xFE) | (w >> 16)"]
-                + _set_rp(2, "w & 0xFFFF")), False
-    if fam == "stax":
-        return _wr(_get_rp(args[0]), "a", off), False
-    if fam == "ldax":
-        return _rd("a", _get_rp(args[0]), off), False
-    if fam in ("inr", "dcr"):
-        table, delta = ("INRF", "+ 1") if fam == "inr" else ("DCRF", "- 1")
-        i = args[0]
-        if i == 6:
-            return (_rd("v", "h << 8 | l", off) + [f"f = (f & 1) | {table}[v]", f"v = (v {delta}) & 0xFF"]
-                    + ["if WK[x >> 8]: wr(x, v, t + %d)" % off, "else: mem[x] = v"]), False
-        r = _RNAME[i]
-        return [f"f = (f & 1) | {table}[{r}]", f"{r} = ({r} {delta}) & 0xFF"], False
-    if fam == "mvi":
-        i = args[0]
-        if i == 6:
-            return _wr("h << 8 | l", str(b1), off), False
-        return [f"{_RNAME[i]} = {b1}"], False
-    if fam == "rlc":
-        return ["f = (f & 0xFE) | (a >> 7)", "a = ((a << 1) | (a >> 7)) & 0xFF"], False
-    if fam == "rrc":
-        return ["f = (f & 0xFE) | (a & 1)", "a = ((a >> 1) | (a << 7)) & 0xFF"], False
-    if fam == "ral":
-        return ["w = (a << 1) | (f & 1)", "f = (f & 0xFE) | (w >> 8)", "a = w & 0xFF"], False
-    if fam == "rar":
-        return ["w = (a >> 1) | ((f & 1) << 7)", "f = (f & 0xFE) | (a & 1)", "a = w"], False
-    if fam == "shld":
-        return _wr(str(imm16), "l", off) + _wr(str((imm16 + 1) & 0xFFFF), "h", off), False
-    if fam == "lhld":
-        return _rd("l", str(imm16), off) + _rd("h", str((imm16 + 1) & 0xFFFF), off), False
-    if fam == "sta":
-        return _wr(str(imm16), "a", off), False
-    if fam == "lda":
-        return _rd("a", str(imm16), off), False
-    if fam == "daa":
-        return ["a, f = DAA[(f & 0x11) << 8 | a]"], False
-    if fam == "cma":
-        return ["a ^= 0xFF"], False
-    if fam == "stc":
-        return ["f |= 1"], False
-    if fam == "cmc":
-        return ["f ^= 1"], False
-    if fam == "rim":
-        return ["a = cpu.read_rim()"], False
-    if fam == "sim":
-        return ret_end([f"cpu.write_sim(a)", f"npc = {nxt}", f"dt = {end_t}"])
-    if fam == "hlt":
-        return ret_end(["cpu.halted = True", f"npc = {nxt}", f"dt = {end_t}"])
-    if fam == "mov":
-        d, s = args
-        if s == 6:
-            return _rd(_RNAME[d], "h << 8 | l", off), False
-        if d == 6:
-            return _wr("h << 8 | l", _RNAME[s], off), False
-        if d == s:
-            return [], False
-        return [f"{_RNAME[d]} = {_RNAME[s]}"], False
-    if fam == "alu":
-        k, s = args
-        if s == 6:
-            return _rd("m", "h << 8 | l", off) + _alu(k, "m"), False
-        return _alu(k, _RNAME[s]), False
-    if fam == "alui":
-        return _alu(args[0], str(b1)), False
-    if fam == "jmp":
-        return ret_end([f"npc = {imm16}", f"dt = {end_t}"])
-    if fam == "jcc":
-        return ret_end([f"if {_COND[args[0]]}: npc = {imm16}; dt = {jmp_t}",
-                        f"else: npc = {nxt}; dt = {end_t}"])
-    if fam == "jk":
-        cond = "f & 0x20" if args[0] else "not f & 0x20"
-        return ret_end([f"if {cond}: npc = {imm16}; dt = {jmp_t}", f"else: npc = {nxt}; dt = {end_t}"])
-    if fam == "call":
-        return ret_end(_push(str(nxt >> 8), str(nxt & 0xFF), off) + [f"npc = {imm16}", f"dt = {end_t}"])
-    if fam == "ccc":
-        body = _push(str(nxt >> 8), str(nxt & 0xFF), off) + [f"npc = {imm16}", f"dt = {jmp_t}"]
-        return ret_end([f"if {_COND[args[0]]}:"] + ["    " + x for x in body]
-                       + ["else:", f"    npc = {nxt}", f"    dt = {end_t}"])
-    if fam == "ret":
-        return ret_end(_pop("hi", "lo", off) + ["npc = hi << 8 | lo", f"dt = {end_t}"])
-    if fam == "rcc":
-        body = _pop("hi", "lo", off) + ["npc = hi << 8 | lo", f"dt = {jmp_t}"]
-        return ret_end([f"if {_COND[args[0]]}:"] + ["    " + x for x in body]
-                       + ["else:", f"    npc = {nxt}", f"    dt = {end_t}"])
-    if fam == "rst":
-        return ret_end(_push(str(nxt >> 8), str(nxt & 0xFF), off) + [f"npc = {args[0] * 8}", f"dt = {end_t}"])
-    if fam == "rstv":
-        body = _push(str(nxt >> 8), str(nxt & 0xFF), off) + ["npc = 0x40", f"dt = {jmp_t}"]
-        return ret_end(["if f & 0x02:"] + ["    " + x for x in body]
-                       + ["else:", f"    npc = {nxt}", f"    dt = {end_t}"])
-    if fam == "pop":
-        i = args[0]
-        if i == 3:
-            return _pop("a", "f", off) + ["f &= 0xF7"], False
-        hi, lo = _PAIRS[i]
-        return _pop(hi, lo, off), False
-    if fam == "push":
-        i = args[0]
-        hi, lo = ("a", "f") if i == 3 else _PAIRS[i]
-        return _push(hi, lo, off), False
-    if fam == "out":
-        return ret_end([f"cpu.on_out({b1}, a, t + {off})", f"npc = {nxt}", f"dt = {end_t}"])
-    if fam == "in":
-        return [f"a = cpu.on_in({b1}, t + {off})"], False
-    if fam == "xthl":
-        return (_rd("lo", "sp", off) + _rd("hi", "(sp + 1) & 0xFFFF", off) + _wr("sp", "l", off)
-                + _wr("(sp + 1) & 0xFFFF", "h", off) + ["h = hi", "l = lo"]), False
-    if fam == "pchl":
-        return ret_end(["npc = h << 8 | l", f"dt = {end_t}"])
-    if fam == "xchg":
-        return ["d, h = h, d", "e, l = l, e"], False
-    if fam == "di":
-        return ["cpu.ie = False"], False
-    if fam == "ei":
-        return ret_end(["cpu.ei_pending = True", f"npc = {nxt}", f"dt = {end_t}"])
-    if fam == "sphl":
-        return ["sp = h << 8 | l"], False
-    if fam == "dsub":
-        return (["hl = h << 8 | l", "bc = b << 8 | c", "w = hl - bc", "r = w & 0xFFFF",
-                 "fl = (r >> 8) & 0x80 | (0x40 if r == 0 else 0) | (SZP[r & 0xFF] & 0x04) | (1 if w < 0 else 0)",
-                 "fl |= 0x10 if (hl & 0xFFF) < (bc & 0xFFF) else 0",
-                 "fl |= 0x02 if (hl ^ bc) & (hl ^ r) & 0x8000 else 0",
-                 "fl |= 0x20 if bool(fl & 0x80) != bool(fl & 0x02) else 0",
-                 "f = fl", "h = r >> 8", "l = r & 0xFF"]), False
-    if fam == "arhl":
-        return ["f = (f & 0xFE) | (l & 1)", "w = (h << 8 | l)", "w = (w >> 1) | (w & 0x8000)",
-                "h = w >> 8", "l = w & 0xFF"], False
-    if fam == "rdel":
-        return ["w = (d << 8 | e)", "r = ((w << 1) | (f & 1)) & 0xFFFF",
-                "f = (f & 0xFC) | (w >> 15) | (0x02 if (w ^ r) & 0x8000 else 0)",
-                "d = r >> 8", "e = r & 0xFF"], False
-    if fam == "ldhi":
-        return _set_rp(1, f"((h << 8 | l) + {b1}) & 0xFFFF"), False
-    if fam == "ldsi":
-        return _set_rp(1, f"(sp + {b1}) & 0xFFFF"), False
-    if fam == "shlx":
-        return _wr("d << 8 | e", "l", off) + _wr("((d << 8 | e) + 1) & 0xFFFF", "h", off), False
-    if fam == "lhlx":
-        return _rd("lo", "d << 8 | e", off) + _rd("h", "((d << 8 | e) + 1) & 0xFFFF", off) + ["l = lo"], False
-    raise AssertionError(fam)
+assert {o.family for o in OPS} == set(GENERATORS), {o.family for o in OPS} ^ set(GENERATORS)
 
 
 def _daa_table():

@@ -23,7 +23,8 @@ import ctypes
 import capstone
 from capstone import x86_const as X
 from unicorn import (UC_ARCH_X86, UC_HOOK_BLOCK, UC_HOOK_INSN, UC_HOOK_INTR,
-                     UC_HOOK_MEM_UNMAPPED, UC_HOOK_MEM_WRITE_PROT, UC_MODE_16,
+                     UC_HOOK_MEM_UNMAPPED, UC_HOOK_MEM_WRITE_PROT, UC_MEM_FETCH_UNMAPPED,
+                     UC_MEM_READ_UNMAPPED, UC_MEM_WRITE_UNMAPPED, UC_MODE_16,
                      UC_PROT_ALL, UC_PROT_EXEC, UC_PROT_READ, Uc, UcError)
 from unicorn import x86_const as U
 
@@ -101,6 +102,8 @@ class I8086(Lines):
         self._pending = None           # branch or REP awaiting the next block's address
         self._rep_active = None
         self._void_pages = []
+        # Code in the EPROM cannot change: its blocks are never re-checked.
+        self._rom_base = min((r.base for r in regions if r.kind == "rom"), default=1 << 20)
         self._cs = capstone.Cs(capstone.CS_ARCH_X86, capstone.CS_MODE_16)
         self._cs.detail = True
         self._build()
@@ -362,7 +365,7 @@ class I8086(Lines):
             uc.emu_stop()
             return
         blk = self._blocks.get(addr)
-        if blk is None or blk.size != size or (addr < 0xF0000 and blk.code != uc.mem_read(addr, size)):
+        if blk is None or blk.size != size or (addr < self._rom_base and blk.code != uc.mem_read(addr, size)):
             blk = self._decode_block(addr, size)
         self._blk_start = self.cycles
         self._blk = blk
@@ -562,8 +565,9 @@ class I8086(Lines):
 
     def _on_unmapped(self, uc, access, address, size, value, _):
         address &= 0xFFFFFFFF
-        kind = {19: "read", 20: "write", 21: "fetch"}.get(access, "access")
-        if access == 21 or address >= 0x110000:
+        kind = {UC_MEM_READ_UNMAPPED: "read", UC_MEM_WRITE_UNMAPPED: "write",
+                UC_MEM_FETCH_UNMAPPED: "fetch"}.get(access, "access")
+        if access == UC_MEM_FETCH_UNMAPPED or address >= 0x110000:
             self._halt_cpu(f"instruction fetch from unmapped address {address:05X}h")
             return False
         if self.on_fault:

@@ -2,14 +2,26 @@
  * SPEED, the location commands LDIR, LSET, LDELETE, the soft limits
  * LLIMIT / ULIMIT, and the program directory FDIR / FDEL. */
 #include "board.h"
+#include "arm.h"
 #include "io.h"
 #include "conio.h"
 #include "lang.h"
 
-#define REACH_MIN 50L        /* mm: |450 - 400| */
-#define REACH_MAX 850L       /* mm: 450 + 400 */
+#define REACH_MIN ARM_REACH_MIN_MM     /* arm.h: |L1 - L2| */
+#define REACH_MAX ARM_REACH_MAX_MM     /* L1 + L2 */
 
-static char *axis_name[4] = {"J1", "J2", "Z", "J4"};
+static char *axis_name[NAXES] = AXIS_NAMES;
+static long mech[2 * NAXES] = ARM_LIMITS;   /* lower, upper per axis, 0.01 units (arm.h) */
+
+/* "lo..hi" of whole units from 0.01 units. */
+static void put_range(lo, hi)
+long lo;
+long hi;
+{
+    put_fixed(lo / 100, 0);
+    con_puts("..");
+    put_fixed(hi / 100, 0);
+}
 static char *axis_unit[4] = {"deg", "deg", "mm", "deg"};
 
 /* A name for a monitor command: letters only, at most 5. */
@@ -197,15 +209,21 @@ char *args;
     ym = v[1] / 100;
     r2 = xm * xm + ym * ym;
     if (r2 > REACH_MAX * REACH_MAX || r2 < REACH_MIN * REACH_MIN) {
-        con_puts("? LSET: x, y out of reach: the arm covers 50..850 mm from its axis\n");
+        con_puts("? LSET: x, y out of reach: the arm covers ");
+        put_range(REACH_MIN * 100, REACH_MAX * 100);
+        con_puts(" mm from its axis\n");
         return;
     }
-    if (v[2] < 0 || v[2] > 20000L) {
-        con_puts("? LSET: z is the quill's travel, 0..200 mm\n");
+    if (v[2] < mech[2 * AXIS_Z] || v[2] > mech[2 * AXIS_Z + 1]) {
+        con_puts("? LSET: z is the quill's travel, ");
+        put_range(mech[2 * AXIS_Z], mech[2 * AXIS_Z + 1]);
+        con_puts(" mm\n");
         return;
     }
-    if (v[3] < -18000L || v[3] > 18000L) {
-        con_puts("? LSET: the roll is -180..180 deg\n");
+    if (v[3] < mech[2 * AXIS_J4] || v[3] > mech[2 * AXIS_J4 + 1]) {
+        con_puts("? LSET: the roll is ");
+        put_range(mech[2 * AXIS_J4], mech[2 * AXIS_J4 + 1]);
+        con_puts(" deg\n");
         return;
     }
     if (loc_store(name, v, "LSET"))
@@ -280,7 +298,6 @@ int upper;
     lo = get32(ST(ST_LIMITS + 8 * (int)(axis - 1)));
     hi = get32(ST(ST_LIMITS + 8 * (int)(axis - 1) + 4));
     {
-        static long mech[8] = {-12000L, 12000L, -14500L, 14500L, 0L, 20000L, -18000L, 18000L};
         long mlo = mech[2 * (int)(axis - 1)], mhi = mech[2 * (int)(axis - 1) + 1];
         if (v < mlo || v > mhi) {
             con_puts("? ");

@@ -2,19 +2,16 @@
  * paper's Table 1): the CMOS store's format, its program directory, and
  * INITIAL. */
 #include "board.h"
+#include "arm.h"
 #include "io.h"
 #include "conio.h"
 #include "lang.h"
 
 char *store = (char *)NV_BASE;
 
-/* Default soft limits: the arm's mechanical ranges (board.md), 0.01 units. */
-static long default_limits[8] = {
-    -12000L, 12000L,        /* J1: +-120 deg */
-    -14500L, 14500L,        /* J2: +-145 deg */
-    0L, 20000L,             /* Z: 0..200 mm */
-    -18000L, 18000L         /* J4: +-180 deg */
-};
+/* Default soft limits: the arm's mechanical ranges (arm.h, from
+ * sim/params.py), lower and upper per axis, 0.01 units. */
+static long default_limits[8] = ARM_LIMITS;
 
 static int magic_ok()
 {

@@ -4,13 +4,13 @@
  * HERE (the arm's pose into a location), and the planner behind every
  * motion command (MOVE, MOVES, MOVEP, XMOVE, UP, DOWN, READY). */
 #include "board.h"
+#include "arm.h"
 #include "io.h"
 #include "conio.h"
 #include "lang.h"
 #include "servo.h"
 #include "exec.h"
 
-#define NAXES 4
 #define HOME_TIMEOUT 6000      /* ticks: 60 s per axis */
 
 int homed;                     /* ZERO-RETURN done: joint zeros known */
@@ -21,7 +21,7 @@ long home_count[NAXES];        /* each axis' encoder position at its home edge *
 static unsigned char default_gains[NAXES][4] = DEFAULT_GAINS;
 /* Homing speeds, counts per 2 ms servo tick: 5 deg/s, 5 deg/s, 20 mm/s, 5 deg/s. */
 static int home_step[NAXES] = {11, 9, 8, 6};
-static char *axis_names[NAXES] = {"J1", "J2", "Z", "J4"};
+static char *axis_names[NAXES] = AXIS_NAMES;
 
 static int block(axis)
 int axis;
@@ -81,8 +81,8 @@ void servo_init()
     for (a = 0; a < NAXES; a++)
         for (k = 0; k < 4; k++)
             dp_poke(block(a) + AX_KP + k, default_gains[a][k]);
-    dp_poke(DP_FLIMIT, 4000 & 0xFF);
-    dp_poke(DP_FLIMIT + 1, 4000 >> 8);
+    dp_poke(DP_FLIMIT, FLIMIT_DEFAULT & 0xFF);
+    dp_poke(DP_FLIMIT + 1, FLIMIT_DEFAULT >> 8);
 }
 
 /* Drive one axis by `step` counts a servo tick, through the setpoint ring,
@@ -173,35 +173,30 @@ char *args;
 
 /* ---- joints and counts ------------------------------------------------
  * Joint units: J1, J2, J4 in 0.0001 deg, Z in 0.01 mm (kin_joint's).
- * Encoder counts per unit: J1 1111.1 per degree (4000 x 100 / 360), J2
- * 888.9, Z 200 per mm, J4 555.6 (sim/params.py's drives).  Each axis'
- * zero is its home edge, except Z's: the quill's home switch is made
- * within 1 mm of the top (board.md), so that edge is Z = 1.00 mm. */
-#define Z_HOME 100L
+ * Encoder counts per unit: ARM_CPU_NUM / ARM_CPU_DEN (arm.h, exact, from
+ * sim/params.py's drives).  Each axis' zero is its home edge, except Z's:
+ * the quill's home switch is made within 1 mm of the top (board.md), so
+ * that edge is Z = ARM_Z_HOME. */
+static long cpu_num[NAXES] = ARM_CPU_NUM;
+static long cpu_den[NAXES] = ARM_CPU_DEN;
 
 static long to_counts(axis, j)
 int axis;
 long j;
 {
-    switch (axis) {
-    case 0: return home_count[0] + (j + (j < 0 ? -4 : 4)) / 9;
-    case 1: return home_count[1] + (j * 4 + (j < 0 ? -22 : 22)) / 45;
-    case 2: return home_count[2] + (j - Z_HOME) * 2;
-    }
-    return home_count[3] + (j + (j < 0 ? -9 : 9)) / 18;
+    long d = cpu_den[axis];
+    if (axis == AXIS_Z)
+        j -= ARM_Z_HOME;
+    j *= cpu_num[axis];
+    return home_count[axis] + (j + (j < 0 ? -(d / 2) : d / 2)) / d;    /* to the nearest count */
 }
 
 static long to_joint(axis, c)
 int axis;
 long c;
 {
-    c -= home_count[axis];
-    switch (axis) {
-    case 0: return c * 9;
-    case 1: return c * 45 / 4;
-    case 2: return c / 2 + Z_HOME;
-    }
-    return c * 18;
+    c = (c - home_count[axis]) * cpu_den[axis] / cpu_num[axis];
+    return axis == AXIS_Z ? c + ARM_Z_HOME : c;
 }
 
 /* The arm's joints from the encoders, in joint units. */

@@ -2,6 +2,7 @@
  * number formats of the monitor (signed fixed-point decimals), byte order
  * helpers and memory moves; kinematics and path planning join it with
  * execution mode. */
+#include "arm.h"
 #include "io.h"
 #include "conio.h"
 #include "lang.h"
@@ -165,14 +166,14 @@ int decimals;
 }
 
 /* ---- kinematics ---------------------------------------------------------
- * The SCARA's arm plane: J1 at the origin, links L1 = 450 mm and L2 = 400
- * mm.  Fixed point throughout (the 8086 has no floating point): lengths in
+ * The SCARA's arm plane: J1 at the origin, links L1 = ARM_LINK1_MM and L2
+ * = ARM_LINK2_MM (arm.h, from sim/params.py).  Fixed point throughout (the 8086 has no floating point): lengths in
  * 1/50 mm inside the inverse kinematics (the finest unit whose squares of
  * the reach still fit 32 bits), 0.01 mm at the interface; angles in 0.0001
  * degree.
  *
  * Inverse kinematics by half-angle formulas that stay well conditioned
- * over the whole workspace (50..850 mm):
+ * over the whole workspace (ARM_REACH_MIN_MM..ARM_REACH_MAX_MM):
  *   A = (L1+L2)^2 - r^2,  B = r^2 - (L1-L2)^2,  u = sqrt A,  w = sqrt B
  *   J2 = +-2 atan(u / w)
  *   phi = atan(2uw / (4 L1^2 + B - A))   (the angle at J1 between r and L1)
@@ -180,11 +181,11 @@ int decimals;
  * Forward kinematics from tables of sine (0.5 degree steps, interpolated).
  * tests/firmware/test_mlib.py holds both to a double-precision reference. */
 
-#define KL1 22500L            /* 450 mm in 1/50 mm */
-#define KL2 20000L
-#define KREACH 42500L
-#define PL1_8 5625L           /* 450 mm in 0.01 mm, / 8 (the forward kinematics' products fit) */
-#define PL2_8 5000L
+#define KL1 (ARM_LINK1_MM * 50L)          /* L1 in 1/50 mm */
+#define KL2 (ARM_LINK2_MM * 50L)
+#define KREACH (KL1 + KL2)
+#define PL1_8 (ARM_LINK1_MM * 100L / 8)   /* L1 in 0.01 mm, / 8 (the forward kinematics' products fit) */
+#define PL2_8 (ARM_LINK2_MM * 100L / 8)
 #define DEG90 900000L
 #define DEG180 1800000L
 #define DEG360 3600000L

@@ -3,6 +3,7 @@
  * (exec_rec) and tells EXEC what next (exec.h).  The motion executors
  * hand their target to MCOM-30, which plans the move. */
 #include "board.h"
+#include "arm.h"
 #include "io.h"
 #include "conio.h"
 #include "lang.h"
@@ -287,7 +288,8 @@ int sht_ser()
     xm = p[0] / 100;
     ym = p[1] / 100;
     r2 = xm * xm + ym * ym;
-    if (r2 > 850L * 850L || r2 < 50L * 50L || p[2] < 0 || p[2] > 20000L)
+    if (r2 > ARM_REACH_MAX_MM * ARM_REACH_MAX_MM || r2 < ARM_REACH_MIN_MM * ARM_REACH_MIN_MM ||
+        p[2] < ARM_Z_MIN || p[2] > ARM_Z_MAX)
         return x_fail_name("SHIFT would take it out of the workspace: ", l);
     for (k = 0; k < 3; k++)
         put32(l + LOC_POSE + 4 * k, p[k]);

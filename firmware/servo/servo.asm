@@ -32,7 +32,8 @@
 
         INCLUDE 'servo.inc'
 
-RAMAX   EQU     2800H           ; per axis, 16 bytes, below
+RAMAX   EQU     2800H           ; per axis, RSIZE bytes, below
+RSIZE   EQU     16
 R_COUNT EQU     0               ;  the count at the last tick (TICK)
 R_INTEG EQU     2               ;  the integral (foreground)
 R_LASTE EQU     4               ;  e at the last tick (TICK)
@@ -52,35 +53,33 @@ SEG1    EQU     2880H           ;  (RING_LAYOUT): the foreground fills one while
 STACK   EQU     2C00H           ; grows down from here
 QL      EQU     2C00H           ; Q(n) low bytes, n = 0..511 (two pages)
 QH      EQU     2E00H           ; Q(n) high bytes
-NAXES   EQU     4
-FLIMIT0 EQU     4000            ; the default following-error limit, counts
 ARHL    EQU     10H             ; the undocumented 8085 ARHL: HL >>= 1, arithmetic
 
 ; An axis' switches, for the main board to see; when its home switch has
 ; changed, the count at this tick goes to AX_EDGE and AX_EDGES counts it:
 ; ZERO-RETURN's zero, caught to within a tick of the edge.
 SWITCH  MACRO   N
-        LDA     SERVO_IO + 16 * N + 4
+        LDA     SERVO_IO + SIO_SLOT * N + SIO_SWITCH
         MOV     C,A
-        LDA     DP_AXIS + 16 * N + AX_SWITCH
+        LDA     DP_AXIS + AX_SIZE * N + AX_SWITCH
         XRA     C
-        ANI     01H
+        ANI     SW_HOME
         JZ      SW@@
-        LHLD    RAMAX + 16 * N + R_COUNT
-        SHLD    DP_AXIS + 16 * N + AX_EDGE
-        LDA     DP_AXIS + 16 * N + AX_EDGES
+        LHLD    RAMAX + RSIZE * N + R_COUNT
+        SHLD    DP_AXIS + AX_SIZE * N + AX_EDGE
+        LDA     DP_AXIS + AX_SIZE * N + AX_EDGES
         INR     A
-        STA     DP_AXIS + 16 * N + AX_EDGES
+        STA     DP_AXIS + AX_SIZE * N + AX_EDGES
 SW@@:   MOV     A,C
-        STA     DP_AXIS + 16 * N + AX_SWITCH
+        STA     DP_AXIS + AX_SIZE * N + AX_SWITCH
         ENDM
 
 ; A limit switch made on an axis under closed-loop control: the arm is
 ; beyond its range (a soft limit was passed, or it was pushed there): a
 ; fault of kind 2.  N: the axis, M: its bit in DP_SERVO.
 LIMIT   MACRO   N, M
-        LDA     DP_AXIS + 16 * N + AX_SWITCH
-        ANI     06H                     ; lower, upper
+        LDA     DP_AXIS + AX_SIZE * N + AX_SWITCH
+        ANI     SW_LOWER + SW_UPPER     ; (asm85 has no OR yet: the bits are disjoint)
         JZ      LN@@
         LDA     DP_SERVO
         ANI     M
@@ -100,10 +99,10 @@ BACK    MACRO   N, M
         JNZ     BX@@
         ; the position, 32 bits: += the counts moved since the last time (8 ms:
         ; far less than the 32768 counts the 16-bit difference can tell)
-        LHLD    RAMAX + 16 * N + R_POSC
+        LHLD    RAMAX + RSIZE * N + R_POSC
         XCHG
-        LHLD    RAMAX + 16 * N + R_COUNT
-        SHLD    RAMAX + 16 * N + R_POSC
+        LHLD    RAMAX + RSIZE * N + R_COUNT
+        SHLD    RAMAX + RSIZE * N + R_POSC
         MOV     A,L
         SUB     E
         MOV     E,A
@@ -113,26 +112,26 @@ BACK    MACRO   N, M
         RAL
         SBB     A
         MOV     C,A                     ; v's sign byte, for the carry chain
-        LHLD    DP_AXIS + 16 * N + AX_ACTUAL
+        LHLD    DP_AXIS + AX_SIZE * N + AX_ACTUAL
         DAD     D
-        SHLD    DP_AXIS + 16 * N + AX_ACTUAL
-        LHLD    DP_AXIS + 16 * N + AX_ACTUAL + 2
+        SHLD    DP_AXIS + AX_SIZE * N + AX_ACTUAL
+        LHLD    DP_AXIS + AX_SIZE * N + AX_ACTUAL + 2
         MOV     A,C
         ADC     L
         MOV     L,A
         MOV     A,C
         ADC     H
         MOV     H,A
-        SHLD    DP_AXIS + 16 * N + AX_ACTUAL + 2
+        SHLD    DP_AXIS + AX_SIZE * N + AX_ACTUAL + 2
         ; the integral and O
         LXI     H,0                     ; off the loop, or no integral action:
         LDA     DP_SERVO                ; the integral starts afresh
         ANI     M
         JZ      BI@@
-        LDA     DP_AXIS + 16 * N + AX_KI
+        LDA     DP_AXIS + AX_SIZE * N + AX_KI
         ORA     A
         JZ      BI@@
-        LHLD    DP_AXIS + 16 * N + AX_FERR
+        LHLD    DP_AXIS + AX_SIZE * N + AX_FERR
         MOV     C,A                     ; C = Ki
         MOV     A,L                     ; only while |e| < 128: H is the sign of L
         RAL
@@ -146,7 +145,7 @@ BL@@:   CPI     8                       ; e x 2^(8 - Ki)
         INR     A
         JMP     BL@@
 BD@@:   XCHG
-        LHLD    RAMAX + 16 * N + R_INTEG
+        LHLD    RAMAX + RSIZE * N + R_INTEG
         DAD     D
         MOV     A,H                     ; within +-7F00h: I = +-127 DAC steps
         ORA     A
@@ -159,14 +158,14 @@ BC@@:   CPI     81H
         JNC     BI@@
         LXI     H,8100H
         JMP     BI@@
-BS@@:   LHLD    RAMAX + 16 * N + R_INTEG
-BI@@:   SHLD    RAMAX + 16 * N + R_INTEG
+BS@@:   LHLD    RAMAX + RSIZE * N + R_INTEG
+BI@@:   SHLD    RAMAX + RSIZE * N + R_INTEG
         MOV     E,H                     ; I: the integral's high byte
         MOV     A,H
         RAL
         SBB     A
         MOV     D,A                     ; DE = I
-        LDA     DP_AXIS + 16 * N + AX_BIAS
+        LDA     DP_AXIS + AX_SIZE * N + AX_BIAS
         MOV     L,A
         RAL
         SBB     A
@@ -174,7 +173,7 @@ BI@@:   SHLD    RAMAX + 16 * N + R_INTEG
         DAD     H
         DAD     H                       ; 4 x bias
         DAD     D
-        SHLD    RAMAX + 16 * N + R_OFFS
+        SHLD    RAMAX + RSIZE * N + R_OFFS
 BX@@:
         ENDM
 
@@ -205,7 +204,7 @@ START:  LXI     SP,STACK
         STA     DP_SERVO
         STA     DP_FAULT
         STA     DP_GRIP                 ; the gripper open
-        STA     SERVO_IO + 45H
+        STA     SERVO_IO + SIO_SLOT * GRIP_SLOT + SIO_AMP
         LXI     H,FLIMIT0
         SHLD    DP_FLIMIT
         STA     DP_RTAIL                ; the ring is empty
@@ -220,7 +219,7 @@ CLR:    MOV     M,A
         INX     H
         DCR     C
         JNZ     CLR
-        LXI     H,SERVO_IO
+        LXI     H,SERVO_IO + SIO_ENC_LO
         LXI     D,RAMAX + R_POSC
         MVI     C,NAXES
 SEED:   MOV     A,M                     ; low byte: latches
@@ -230,21 +229,21 @@ SEED:   MOV     A,M                     ; low byte: latches
         MOV     A,M
         STAX    D
         MOV     A,L
-        ADI     15
+        ADI     SIO_SLOT - 1
         MOV     L,A
         MOV     A,E
-        ADI     15
+        ADI     RSIZE - 1
         MOV     E,A
         DCR     C
         JNZ     SEED
         LHLD    RAMAX + R_POSC          ; and the position registers too
         SHLD    DP_AXIS + AX_ACTUAL
-        LHLD    RAMAX + 16 + R_POSC
-        SHLD    DP_AXIS + 16 + AX_ACTUAL
-        LHLD    RAMAX + 32 + R_POSC
-        SHLD    DP_AXIS + 32 + AX_ACTUAL
-        LHLD    RAMAX + 48 + R_POSC
-        SHLD    DP_AXIS + 48 + AX_ACTUAL
+        LHLD    RAMAX + RSIZE * 1 + R_POSC
+        SHLD    DP_AXIS + AX_SIZE * 1 + AX_ACTUAL
+        LHLD    RAMAX + RSIZE * 2 + R_POSC
+        SHLD    DP_AXIS + AX_SIZE * 2 + AX_ACTUAL
+        LHLD    RAMAX + RSIZE * 3 + R_POSC
+        SHLD    DP_AXIS + AX_SIZE * 3 + AX_ACTUAL
         ; 8155 timer: 6144 counts, continuous pulses (M2 M1 = 11), then start it.
         MVI     A,LOW SERVO_TICK_COUNT
         OUT     S55_TLO
@@ -267,8 +266,8 @@ IDLE:   HLT
         SWITCH  2
         SWITCH  3
         LDA     DP_GRIP                 ; the gripper valve, as the main board wants it
-        ANI     01H
-        STA     SERVO_IO + 45H
+        ANI     AMP_ON
+        STA     SERVO_IO + SIO_SLOT * GRIP_SLOT + SIO_AMP
         LIMIT   0, 01H
         LIMIT   1, 02H
         LIMIT   2, 04H
@@ -389,8 +388,8 @@ ZAP     MACRO   S
 ; the segment buffer in use (the macro is expanded once for each, so that
 ; every address stays a constant).
 AXIS    MACRO   N, M, S
-        LHLD    SERVO_IO + 16 * N       ; the count: LHLD reads the low byte (which
-        SHLD    RAMAX + 16 * N + R_COUNT ; latches the counter) before the high
+        LHLD    SERVO_IO + SIO_SLOT * N + SIO_ENC_LO       ; the count: LHLD reads the low byte (which
+        SHLD    RAMAX + RSIZE * N + R_COUNT ; latches the counter) before the high
         XCHG                            ; DE = the count
         ; under closed-loop control?
         LDA     DP_SERVO
@@ -398,24 +397,24 @@ AXIS    MACRO   N, M, S
         JZ      OFF@@
         LDA     S + RE_FRAC + N         ; the setpoint moves on by this segment's
         MOV     C,A                     ; step: 24 bits, the fraction first
-        LDA     RAMAX + 16 * N + R_FRAC
+        LDA     RAMAX + RSIZE * N + R_FRAC
         ADD     C
-        STA     RAMAX + 16 * N + R_FRAC
+        STA     RAMAX + RSIZE * N + R_FRAC
         LHLD    S + RE_STEP + 2 * N
         MOV     B,H
         MOV     C,L
-        LHLD    DP_AXIS + 16 * N + AX_SETPT
+        LHLD    DP_AXIS + AX_SIZE * N + AX_SETPT
         JNC     SF@@
         INX     H                       ; the fraction's carry
 SF@@:   DAD     B
-        SHLD    DP_AXIS + 16 * N + AX_SETPT
+        SHLD    DP_AXIS + AX_SIZE * N + AX_SETPT
         MOV     A,L
         SUB     E
         MOV     L,A
         MOV     A,H
         SBB     D
         MOV     H,A                     ; HL = e = setpoint - count (wraps with the counter)
-        SHLD    DP_AXIS + 16 * N + AX_FERR
+        SHLD    DP_AXIS + AX_SIZE * N + AX_FERR
         XCHG                            ; DE = e
         ; |e| clamped to 255 (A), its sign (C); beyond DP_FLIMIT: a fault
         MOV     A,D
@@ -439,7 +438,7 @@ EK@@:   MOV     B,A
         MOV     A,C
         STA     ESGN
         ; P = Kp x |e| / 8
-        LDA     DP_AXIS + 16 * N + AX_KP
+        LDA     DP_AXIS + AX_SIZE * N + AX_KP
         MUL8I
         XCHG
         DB      ARHL, ARHL, ARHL
@@ -450,10 +449,10 @@ EK@@:   MOV     B,A
 PP@@:   SHLD    PTERM
         ; D = Kd x |de| / 2: de = e - e at the last tick (so a setpoint moving
         ; at a steady speed is followed without lag), clamped to +-255
-        LHLD    RAMAX + 16 * N + R_LASTE
+        LHLD    RAMAX + RSIZE * N + R_LASTE
         XCHG
-        LHLD    DP_AXIS + 16 * N + AX_FERR
-        SHLD    RAMAX + 16 * N + R_LASTE ; this tick's e, for the next
+        LHLD    DP_AXIS + AX_SIZE * N + AX_FERR
+        SHLD    RAMAX + RSIZE * N + R_LASTE ; this tick's e, for the next
         MOV     A,E
         SUB     L
         MOV     C,A
@@ -478,7 +477,7 @@ VM@@:   MVI     C,80H
 VK@@:   MOV     B,A
         MOV     A,C
         STA     VSGN
-        LDA     DP_AXIS + 16 * N + AX_KD
+        LDA     DP_AXIS + AX_SIZE * N + AX_KD
         MUL8I
         XCHG
         DB      ARHL
@@ -490,44 +489,44 @@ DN@@:   XCHG
         LHLD    PTERM
         DAD     D                       ; P - D
         XCHG
-        LHLD    RAMAX + 16 * N + R_OFFS
+        LHLD    RAMAX + RSIZE * N + R_OFFS
         DAD     D
         XCHG
         LHLD    S + RE_FF + 2 * N
         DAD     D                       ; out = P - D + O + the segment's feed-forward
-        MOV     A,H                     ; within +-2047
+        MOV     A,H                     ; within +-DAC_MAX (2047)
         ORA     A
         JM      ON@@
-        CPI     08H
+        CPI     HIGH (DAC_MAX + 1)
         JC      OK@@
-        LXI     H,07FFH
+        LXI     H,DAC_MAX
         JMP     OK@@
-ON@@:   CPI     0F8H
+ON@@:   CPI     HIGH (DAC_MIN - 1)
         JNC     OK@@
-        LXI     H,0F801H
+        LXI     H,DAC_MIN
 OK@@:   MOV     A,L
-        STA     SERVO_IO + 16 * N + 2   ; DAC low
+        STA     SERVO_IO + SIO_SLOT * N + SIO_DAC_LO   ; DAC low
         MOV     A,H
-        ADI     08H                     ; offset binary
+        ADI     DAC_ZERO_HI             ; offset binary
         ANI     0FH
-        STA     SERVO_IO + 16 * N + 3   ; DAC high: converts
-        MVI     A,03H
-        STA     SERVO_IO + 16 * N + 5   ; amplifier on, brake released
+        STA     SERVO_IO + SIO_SLOT * N + SIO_DAC_HI   ; DAC high: converts
+        MVI     A,AMP_ON + AMP_BRAKE_OFF
+        STA     SERVO_IO + SIO_SLOT * N + SIO_AMP   ; amplifier on, brake released
         JMP     NX@@
 FL@@:   MVI     A,N
         CALL    FAULT
         JMP     NX@@
 OFF@@:  XCHG
-        SHLD    DP_AXIS + 16 * N + AX_SETPT ; the setpoint follows the count
+        SHLD    DP_AXIS + AX_SIZE * N + AX_SETPT ; the setpoint follows the count
         XRA     A                       ; 0 V, amplifier off
-        STA     RAMAX + 16 * N + R_FRAC
-        STA     SERVO_IO + 16 * N + 2
-        STA     SERVO_IO + 16 * N + 5
-        MVI     A,08H
-        STA     SERVO_IO + 16 * N + 3
+        STA     RAMAX + RSIZE * N + R_FRAC
+        STA     SERVO_IO + SIO_SLOT * N + SIO_DAC_LO
+        STA     SERVO_IO + SIO_SLOT * N + SIO_AMP
+        MVI     A,DAC_ZERO_HI
+        STA     SERVO_IO + SIO_SLOT * N + SIO_DAC_HI
         LXI     H,0
-        SHLD    RAMAX + 16 * N + R_LASTE ; e starts afresh
-        SHLD    DP_AXIS + 16 * N + AX_FERR
+        SHLD    RAMAX + RSIZE * N + R_LASTE ; e starts afresh
+        SHLD    DP_AXIS + AX_SIZE * N + AX_FERR
 NX@@:
         ENDM
 
@@ -698,10 +697,10 @@ ESTOPL: HLT
 ; Every axis: amplifier disabled, brake applied.  (Not the gripper: a
 ; fault does not drop what it holds.)
 AMPOFF: XRA     A
-        STA     SERVO_IO+05H
-        STA     SERVO_IO+15H
-        STA     SERVO_IO+25H
-        STA     SERVO_IO+35H
+        STA     SERVO_IO + SIO_SLOT * 0 + SIO_AMP
+        STA     SERVO_IO + SIO_SLOT * 1 + SIO_AMP
+        STA     SERVO_IO + SIO_SLOT * 2 + SIO_AMP
+        STA     SERVO_IO + SIO_SLOT * 3 + SIO_AMP
         RET
 
         END

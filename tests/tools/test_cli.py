@@ -174,7 +174,7 @@ def test_demo_palletizes_nine_blocks_within_2_mm(demo):
     cells computed, not taught) moves the 9 blocks from the feeder to the
     pallet; where they ended up is measured in MuJoCo."""
     import math
-    from tools.cli import pallet_targets
+    from tools.demo import pallet_targets
     c = demo["console"]
     assert "ZERO-RETURN: all axes homed" in c and "RUN PALT: done, 1 time" in c
     robot = demo["robot"]
@@ -187,6 +187,6 @@ def test_demo_palletizes_nine_blocks_within_2_mm(demo):
 
 
 def test_demo_reports_where_each_block_ended_up(demo):
-    from tools.cli import block_report
+    from tools.demo import block_report
     rows = [l for l in block_report(demo["robot"]).splitlines() if l.strip()[:1].isdigit()]
     assert len(rows) == 9 and all(l.endswith(" mm") and float(l.split()[-2]) < 2.0 for l in rows)
