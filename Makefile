@@ -25,6 +25,11 @@ toolchain:
 		SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
 		$$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq bcc bin86; \
 	fi
+	@if ! command -v gcc >/dev/null; then \
+		echo "installing gcc (the firmware's prototypes are checked with it)"; \
+		SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+		$$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq gcc; \
+	fi
 
 demo: $(STAMP)
 	$(VENV)/bin/scara86 demo --nvram none

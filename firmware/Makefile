@@ -15,15 +15,15 @@ AS86    := as86 -0
 LD86    := ld86 -0 -i -d -M
 LIBC    := /usr/lib/bcc/libc.a
 
-C_MODS   := main editor intercom exec runcom mcom10 mcom20 mcom30 mlib conio servo
-ASM_MODS := crt0 io
+C_MODS   := main editor intercom intercom_names intercom_gen exec runcom mcom10 mcom20 mcom30_home mcom30_plan mcom30_move mlib conio servo
+ASM_MODS := crt0 io mlibmath
 # crt0 must come first: its `entry _start` roots the link.
 OBJS := $(ASM_MODS:%=$(BUILD)/%.o) $(C_MODS:%=$(BUILD)/%.o) $(BUILD)/mlibtab.o
 
 all: images/main.rom images/servo.rom
 
 # (sim/params.py only: the build reads the arm's numbers as data, never MuJoCo.)
-$(BUILD)/board.h $(BUILD)/board.inc $(BUILD)/servo.inc $(BUILD)/arm.h $(BUILD)/arm.inc: $(TOP)/emulator/board.py $(TOP)/tools/genheader.py $(TOP)/sim/params.py
+$(BUILD)/board.h $(BUILD)/board.inc $(BUILD)/servo.inc $(BUILD)/arm.h $(BUILD)/arm.inc $(BUILD)/commands.h: $(TOP)/emulator/board.py $(TOP)/tools/genheader.py $(TOP)/sim/params.py main/tokens.h
 	mkdir -p $(BUILD)
 	cd $(TOP) && $(PY) -m tools.genheader firmware/$(BUILD)
 
@@ -35,7 +35,7 @@ $(BUILD)/mlibtab.c: $(TOP)/tools/gentables.py
 $(BUILD)/mlibtab.o: $(BUILD)/mlibtab.c
 	$(BCC) -c $< -o $@
 
-$(BUILD)/%.o: main/%.c main/*.h $(BUILD)/board.h $(BUILD)/arm.h
+$(BUILD)/%.o: main/%.c main/*.h $(BUILD)/board.h $(BUILD)/arm.h $(BUILD)/commands.h
 	$(BCC) -I$(BUILD) -Imain -c $< -o $@
 
 # as86 resolves `include board.inc` from the current directory, and

@@ -201,7 +201,6 @@ static void teach(args, cmd)
 char *args;
 char *cmd;
 {
-    extern long kin_pose[];
     char text[LINE_MAX + 1];
     char *p = skip_spaces(args);
     int n = str_cat(text, str_cat(text, 0, cmd, LINE_MAX), " ", LINE_MAX);

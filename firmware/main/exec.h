@@ -33,12 +33,7 @@ int x_fail_name(char *msg, char *name);
 int x_wait_ticks(unsigned ticks);                /* DELAY: X_NEXT, or X_ABORT */
 int x_wait_return(void);                         /* PAUSE / step: X_NEXT, or X_ABORT */
 int x_abort_key(void);                           /* Ctrl-C or ESC typed */
-int servo_fault_new(void);                       /* MCOM-30: a servo fault not told yet (in exec_error) */
 
-/* RUN-COM */
-int run_record(unsigned char *rec);
-void runcom_start(void);
-extern int for_sp;
-extern int gosub_sp;
+#include "runcom.h"
 
 #endif

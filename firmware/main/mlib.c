@@ -198,8 +198,6 @@ long kin_joint[4];            /* J1, J2 (0.0001 deg), Z (0.01 mm), J4 (0.0001 de
 
 /* The two inner loops are 8086 assembly (io.s): bcc's long arithmetic
  * goes through helper calls, ten times slower in a 20-step loop. */
-unsigned long isqrt32(/* unsigned long n */);        /* rounded to the nearest */
-unsigned long frac20(/* unsigned long num, unsigned long den */);  /* num/den x 2^20, num <= den < 2^30 */
 #define isqrt isqrt32
 
 /* atan(num / den) for 0 <= num <= den, den > 0: 0.0001 deg. */
@@ -343,7 +341,6 @@ void mlib_fk()
 int plan_T;                    /* the move's length, ticks */
 int plan_Ta;                   /* its acceleration (and deceleration) time */
 
-long mulfrac(/* long d, unsigned f */);   /* d x f / 65536, io.s */
 
 static long ceil_div(a, b)
 long a;

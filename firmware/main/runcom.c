@@ -25,8 +25,7 @@ static int grip_pending = -1;         /* OPEN / CLOSE: at the next motion */
 
 void runcom_start()
 {
-    extern int via_n;
-    for_sp = 0;
+        for_sp = 0;
     gosub_sp = 0;
     prog_speed = 100;
     via_n = 0;
@@ -354,13 +353,6 @@ void runcom_grip()
 }
 
 /* ---- motion (MCOM-30 plans it, the servo board moves it) ---- */
-int motion_move(long *pose, char *name);
-int motion_line(long *pose, char *name, int input);
-int motion_via(long *pose, char *name);
-int motion_path(long *pose, char *name);
-int motion_z(long dz, char *name);
-int motion_ready(void);
-extern int via_n;
 
 /* The pose of the record's location operand (REC[3]), or -1 (with the
  * error) if it has none. */
@@ -414,7 +406,6 @@ int dwn_ser() { return z_move(1, "DOWN"); }
 /* GETP loc: where the arm is, from its encoders. */
 int get_ser()
 {
-    extern long kin_pose[];
     int k;
     if (!homed)
         return x_fail("GETP: the arm is not homed (ZERO-RETURN first)");
@@ -431,16 +422,9 @@ struct executor {
     int (*run)();
 };
 
+/* Table 2, from tokens.h (commands.h is generated from it). */
 static struct executor executors[] = {
-    {TK_CLOSE, cls_ser},  {TK_CLOSEI, cli_ser}, {TK_DELAY, dly_ser},  {TK_DOWN, dwn_ser},
-    {TK_FOR, for_ser},    {TK_GAIN, gan_ser},   {TK_GETP, get_ser},   {TK_GOSUB, gos_ser},
-    {TK_GOTO, got_ser},   {TK_GOTOA, goa_ser},  {TK_GOTOI, goi_ser},  {TK_IF, if_ser},
-    {TK_IFSIG, ifs_ser},  {TK_MOVE, mov_ser},   {TK_XMOVE, mvt_ser},  {TK_MOVEP, mvp_ser},
-    {TK_MOVES, mvs_ser},  {TK_NEXT, nxt_ser},   {TK_OPEN, opa_ser},   {TK_OPENI, opi_ser},
-    {TK_PAUSE, pau_ser},  {TK_READY, rdy_ser},  {TK_REMARK, rem_ser}, {TK_RETURN, rtn_ser},
-    {TK_SET, set_ser},    {TK_SETI, sei_ser},   {TK_SHIFT, sht_ser},  {TK_SIGNAL, sig_ser},
-    {TK_SPEED, spd_ser},  {TK_STOP, stp_ser},   {TK_UP, up_ser},      {TK_VPNT, vpt_ser},
-    {0, 0}
+    EXECUTOR_TABLE
 };
 
 int run_record(rec)

@@ -10,6 +10,7 @@ void seg_flush(void);
 int seg_idle(void);
 int seg_wait(void);
 extern int seg_stalled;
+extern int servo_ok;              /* the servo board answered at power-on */
 
 
 #endif

@@ -49,3 +49,31 @@ def test_symbol_map_names_the_console_driver_and_entry():
     table, _ = tokens()
     for cmd in table.values():
         assert "_" + cmd.generator in syms, cmd.generator
+
+
+def test_every_function_has_a_checked_prototype(tmp_path):
+    """bcc (with -ansi, through unproto) checks no prototypes, so the host's
+    C compiler does: every global function of the firmware is declared in
+    its module's header before use and defined to match it."""
+    assert shutil.which("gcc"), "gcc is missing: `make test` installs it"
+    fw = ROOT / "firmware"
+    gen = subprocess.run([sys.executable, "-m", "tools.genheader", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
+    assert gen.returncode == 0, gen.stderr
+    sources = sorted((fw / "main").glob("*.c"))
+    assert len(sources) >= 14
+    for src in sources:
+        r = subprocess.run(["gcc", "-fsyntax-only", "-std=gnu89", "-Werror", "-Wmissing-prototypes",
+                            "-Wimplicit-function-declaration", "-Wreturn-type", f"-I{tmp_path}", f"-I{fw / 'main'}",
+                            str(src)], capture_output=True, text=True)
+        assert r.returncode == 0, f"{src.name}:\n{r.stderr}"
+
+
+def test_the_firmware_files_are_small_and_keep_the_papers_module_names():
+    main = ROOT / "firmware" / "main"
+    sizes = {p.name: len(p.read_text().splitlines()) for p in list(main.glob("*.c")) + list(main.glob("*.s"))
+             + list((ROOT / "firmware" / "servo").glob("*.asm"))}
+    big = {n: k for n, k in sizes.items() if k >= 450}
+    assert not big, big
+    for module in ("main", "editor", "intercom", "exec", "runcom", "mcom10", "mcom20", "mcom30", "mlib"):
+        assert any(n.startswith(module) for n in sizes), module       # the paper's name stays visible
+        assert (main / f"{module}.h").exists(), f"{module}: no header of its own"

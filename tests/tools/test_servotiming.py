@@ -10,7 +10,7 @@ from tests.conftest import ROOT
 from tools import servotiming as ST
 
 BASELINES = ROOT / "tests" / "baselines"
-SERVO_ASM = ROOT / "firmware" / "servo" / "servo.asm"
+SERVO_DIR = ROOT / "firmware" / "servo"
 
 
 def timing(*args):
@@ -71,14 +71,16 @@ def slow_servo_rom(tmp_path_factory):
     """The servo ROM with 200 T-states more in its tick handler: 50 NOPs
     where TICK returns (every path through it comes by TICKX)."""
     d = tmp_path_factory.mktemp("slow")
-    src = SERVO_ASM.read_text()
+    for f in SERVO_DIR.glob("*.asm"):
+        (d / f.name).write_text(f.read_text())
+    tick = d / "servo_tick.asm"
+    src = tick.read_text()
     assert src.count("TICKX:  POP     H") == 1
-    src = src.replace("TICKX:  POP     H", "TICKX:  NOP\n" + "        NOP\n" * 49 + "        POP     H")
-    (d / "slow.asm").write_text(src)
+    tick.write_text(src.replace("TICKX:  POP     H", "TICKX:  NOP\n" + "        NOP\n" * 49 + "        POP     H"))
     gen = subprocess.run([sys.executable, "-m", "tools.genheader", str(d)], capture_output=True, text=True, cwd=ROOT)
     assert gen.returncode == 0, gen.stderr
     rom = d / "slow.rom"
-    r = subprocess.run([sys.executable, "-m", "tools.asm85", str(d / "slow.asm"), "-I", str(d), "-I", str(SERVO_ASM.parent),
+    r = subprocess.run([sys.executable, "-m", "tools.asm85", str(d / "servo.asm"), "-I", str(d),
                         "-o", str(rom), "--size", "0x2000", "--checksum"], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stdout + r.stderr
     return rom

@@ -1,0 +1,15 @@
+/* mcom20.h -- MCOM-20 (Table 1): the CMOS store and its program directory
+ * (mcom20.c; FDIR, FDEL, INITIAL). */
+#ifndef MCOM20_H
+#define MCOM20_H
+
+void mcom_fdir(char *args);
+void mcom_fdel(char *args);
+void mcom_initial(char *args);
+void store_open(void);
+void store_format(void);
+int prog_find(char *name);
+int prog_save(char *name, char *img, int bytes);
+void prog_delete(int i);
+
+#endif
