@@ -1,6 +1,7 @@
 /* conio.c -- console text: strings, numbers, and line input with echo. */
 #include "io.h"
 #include "conio.h"
+#include "mlib.h"
 
 #define BS   0x08
 #define DEL  0x7F
@@ -19,17 +20,11 @@ char *s;
     }
 }
 
+/* An unsigned number in decimal: MLIB-C's one decimal printer does it. */
 void con_putdec(v)
 unsigned v;
 {
-    char buf[6];
-    int i = 0;
-    do {
-        buf[i++] = '0' + v % 10;
-        v /= 10;
-    } while (v);
-    while (i)
-        con_putc(buf[--i]);
+    put_long((long)v);
 }
 
 void con_puthex(v, digits)

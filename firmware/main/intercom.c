@@ -89,19 +89,6 @@ int c;
     return c >= '0' && c <= '9';
 }
 
-int name_eq(a, b)
-char *a;
-char *b;
-{
-    int i;
-    for (i = 0; i <= NAME_MAX; i++) {
-        if (a[i] != b[i])
-            return 0;
-        if (!a[i])
-            return 1;
-    }
-    return 1;
-}
 
 void sp()
 {
@@ -112,7 +99,7 @@ void sp()
 static int keyword(w)
 char *w;
 {
-    return name_eq(w, "TO") || name_eq(w, "STEP") || name_eq(w, "THEN") || name_eq(w, "BY");
+    return str_eq(w, "TO") || str_eq(w, "STEP") || str_eq(w, "THEN") || str_eq(w, "BY");
 }
 
 /* A name: 1 to 5 letters.  A digit in it is an error (the paper's rule). */
@@ -182,7 +169,7 @@ char *what;
     while (is_letter(ic_src[ic_pos]) && n < 7)
         got[n++] = ic_src[ic_pos++];
     got[n] = 0;
-    if (!name_eq(got, w) || is_letter(ic_src[ic_pos]) || is_digit(ic_src[ic_pos])) {
+    if (!str_eq(got, w) || is_letter(ic_src[ic_pos]) || is_digit(ic_src[ic_pos])) {
         ic_pos = start;
         return fail(start + 1, what);
     }
@@ -208,14 +195,6 @@ static struct command commands[] = {
     COMMAND_TABLE
 };
 
-static int str_eq(a, b)
-char *a;
-char *b;
-{
-    while (*a && *a == *b)
-        a++, b++;
-    return *a == *b;
-}
 
 /* Parse one program line (upper case, trimmed).  0: rec[] holds its record. */
 int inter_line(text)

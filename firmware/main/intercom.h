@@ -19,7 +19,6 @@ void inter_report(char *text);
 /* names and tables */
 int is_letter(int c);
 int is_digit(int c);
-int name_eq(char *a, char *b);
 int var_find(char *name);
 int loc_find(char *name);
 int loc_defined(int i);

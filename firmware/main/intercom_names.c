@@ -20,7 +20,7 @@ char *name;
 {
     int i;
     for (i = 0; i < t->count; i++)
-        if (ENTRY(t, i)[0] && name_eq(ENTRY(t, i), name))
+        if (ENTRY(t, i)[0] && str_eq(ENTRY(t, i), name))
             return i;
     return -1;
 }
@@ -76,7 +76,7 @@ int col;
     if (i >= 0)
         return i;
     for (k = 0; k < t->n; k++)
-        if (name_eq(t->pend[k], name))
+        if (str_eq(t->pend[k], name))
             return t->idx[k];
     for (i = 0; i < t->count; i++)
         if (!ENTRY(t, i)[0] && !slot_pending(i, t->idx, t->n))

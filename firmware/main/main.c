@@ -174,14 +174,6 @@ static struct moncmd moncmds[] = {
     {0, 0}
 };
 
-static int same(a, b)
-char *a;
-char *b;
-{
-    while (*a && *a == *b)
-        a++, b++;
-    return *a == *b;
-}
 
 static void monitor_command(s)
 char *s;
@@ -195,7 +187,7 @@ char *s;
     args = command_word(s);
     upcase(args);
     for (i = 0; moncmds[i].name; i++)
-        if (same(moncmds[i].name, word)) {
+        if (str_eq(moncmds[i].name, word)) {
             (*moncmds[i].run)(args);
             return;
         }

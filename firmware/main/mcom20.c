@@ -57,7 +57,7 @@ char *name;
 {
     int i;
     for (i = 0; i < NPROGS; i++)
-        if (DIRENT(i)[0] && name_eq(DIRENT(i), name))
+        if (DIRENT(i)[0] && str_eq(DIRENT(i), name))
             return i;
     return -1;
 }

@@ -75,6 +75,16 @@ int max;
     return n;
 }
 
+/* The one string compare: 1 if a and b are the same string. */
+int str_eq(a, b)
+char *a;
+char *b;
+{
+    while (*a && *a == *b)
+        a++, b++;
+    return *a == *b;
+}
+
 int str_len(s)
 char *s;
 {

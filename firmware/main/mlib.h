@@ -15,6 +15,7 @@ void put32(char *p, long v);
 void mem_move(char *dst, char *src, int n);
 void mem_set(char *dst, int c, int n);
 int str_len(char *s);
+int str_eq(char *a, char *b);     /* the one string compare */
 int str_cat(char *buf, int n, char *s, int max);
 
 /* kinematics: joints J1, J2, J4 in 0.0001 deg, Z in 0.01 mm; poses x, y,
