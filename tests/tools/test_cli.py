@@ -13,6 +13,17 @@ def scara86(*args, stdin=None):
                           text=True, cwd=ROOT, input=stdin)
 
 
+def homing(folder, instrument, name):
+    """1.5 emulated seconds of boot and ZERO-RETURN with an instrument
+    (--trace or --vcd) writing folder/name; its path."""
+    script = folder / "home.txt"
+    script.write_text("ZERO-RETURN\n")
+    path = folder / name
+    r = scara86("boot", "--script", str(script), "--seconds", "1.5", "--nvram", "none", "--json", instrument, str(path))
+    assert r.returncode == 1, r.stderr                  # stopped by --seconds, mid-homing
+    return path
+
+
 @pytest.fixture
 def hello(tmp_path):
     p = tmp_path / "hello.txt"

@@ -3,20 +3,14 @@ import json
 
 import pytest
 
-from tests.tools.test_cli import scara86
+from tests.tools.test_cli import homing, scara86
 from tools.trace import FilterError, TraceFilter
 
 
 @pytest.fixture(scope="module")
 def homing_trace(tmp_path_factory):
     """1.5 emulated seconds of boot and ZERO-RETURN, every record."""
-    d = tmp_path_factory.mktemp("trace")
-    script = d / "home.txt"
-    script.write_text("ZERO-RETURN\n")
-    path = d / "t.jsonl"
-    r = scara86("boot", "--script", str(script), "--seconds", "1.5", "--nvram", "none", "--json", "--trace", str(path))
-    assert r.returncode == 1, r.stderr                  # stopped by --seconds, mid-homing
-    return path
+    return homing(tmp_path_factory.mktemp("trace"), "--trace", "t.jsonl")
 
 
 def test_the_trace_is_json_lines_in_time_order(homing_trace):

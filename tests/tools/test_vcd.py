@@ -4,7 +4,7 @@ import bisect
 import pytest
 
 from emulator import board as B
-from tests.tools.test_cli import scara86
+from tests.tools.test_cli import homing
 from tools.vcd import read_vcd
 
 TICK_NS = 2_000_000                      # 6144 T-states of 3.072 MHz
@@ -13,12 +13,7 @@ T_NS = 1e9 / B.CPU8085.hz
 
 @pytest.fixture(scope="module")
 def waves(tmp_path_factory):
-    d = tmp_path_factory.mktemp("vcd")
-    script = d / "home.txt"
-    script.write_text("ZERO-RETURN\n")
-    path = d / "w.vcd"
-    r = scara86("boot", "--script", str(script), "--seconds", "1.5", "--nvram", "none", "--json", "--vcd", str(path))
-    assert r.returncode == 1, r.stderr
+    path = homing(tmp_path_factory.mktemp("vcd"), "--vcd", "w.vcd")
     assert path.read_text().startswith("$date")
     return read_vcd(str(path))
 
