@@ -25,6 +25,7 @@ class ConsoleSession:
         self.board.console.on_tx = self._tx
         syms = self.board.symbols
         self._flags = all(n in syms for n in ("_con_wait", "_con_head", "_con_tail"))
+        self.unmet = None                 # the @expect a scripted run ended waiting for
 
     def _tx(self, byte: int) -> None:
         self.out.append(byte)
@@ -54,23 +55,25 @@ class ConsoleSession:
     def transcript(self) -> str:
         return self.out.decode("latin-1").replace("\r\n", "\n")
 
-    def run_script(self, lines, limit_ticks: int) -> bool:
-        """Type each line at the next wait for input; return True when the
+    def run_script(self, lines, limit_ticks: int, name: str = "script") -> bool:
+        """Type each line at the next wait for input, and carry out the
+        script's directives (emulator/script.py); return True when the
         script is done and the machine idles, False if the limit came first
-        or the CPU stopped."""
+        (`self.unmet` then names an @expect not seen) or the CPU stopped.
+        A malformed directive raises ScriptError before anything runs."""
+        from .script import ScriptRunner, parse
         machine = self.machine
-        pending = list(lines)
+        runner = ScriptRunner(self, parse(lines, name))
         state = {"done": False}
 
         def stop():
             if machine.main.cpu.stopped:
                 return True
-            if self.waiting_for_input():
-                if not pending:
-                    state["done"] = True
-                    return True
-                self.type(pending.pop(0).encode("latin-1") + b"\r")
+            if runner.poll():
+                state["done"] = True
+                return True
             return False
 
         machine.run(limit_ticks, stop)
+        self.unmet = runner.failed
         return state["done"]

@@ -92,7 +92,42 @@ def _robot(machine) -> dict:
     return state
 
 
-def _report(machine, session, wall: float, done: bool) -> dict:
+class IOLog:
+    """The external outputs (8255 port B) as they change, with emulated times."""
+
+    def __init__(self, machine):
+        self.machine = machine
+        self.history = []
+        self._last = None
+        machine.main.ppi.wired.append(self._changed)
+
+    def _changed(self, port, value):
+        if port == "B" and value != self._last:
+            self._last = value
+            self.history.append({"t": round(self.machine.clock.now / MASTER_HZ, 6), "outputs": _bits(value)})
+
+
+def _bits(value: int) -> list:
+    """The numbers (1..8) of the bits that are set."""
+    return [k + 1 for k in range(8) if value >> k & 1]
+
+
+def _io(machine, log) -> dict:
+    ppi = machine.main.ppi
+    return {"inputs": _bits(ppi.pins["A"]), "outputs": _bits(ppi.output("B")),
+            "history": log.history if log is not None else [],
+            "estop": "closed" if machine.main.estop.closed else "open"}
+
+
+def _store_tables(machine) -> dict:
+    if "_store" not in machine.main.symbols:
+        return {}
+    from tools import icode
+    store = icode.store_bytes(machine.main)
+    return {"variables": icode.variables(store), "locations": icode.locations(store)}
+
+
+def _report(machine, session, wall: float, done: bool, iolog=None) -> dict:
     cpu = machine.main.cpu
     return {
         "console": session.transcript,
@@ -103,6 +138,8 @@ def _report(machine, session, wall: float, done: bool) -> dict:
         "instructions": {c.name: c.instructions for c in machine.cpus},
         "idle": done,
         "faults": [str(f) for f in machine.faults],
+        "io": _io(machine, iolog),
+        **_store_tables(machine),
         **({"robot": _robot(machine)} if machine.bridge is not None else {}),
     }
 
@@ -111,21 +148,29 @@ def run_script(args, lines, summary=None) -> int:
     """Type `lines` at the prompts; print the JSON report, or the transcript
     and then `summary(report)`'s text, if given."""
     from emulator.console import ConsoleSession
+    from emulator.script import ScriptError, parse
+    try:
+        parse(lines, getattr(args, "script", None) or "script")
+    except ScriptError as e:
+        return _fail(str(e))
     machine = _machine(args)
     try:
         probe = _instruments(args, machine)
     except InstrumentError as e:
         return _fail(str(e))
     session = ConsoleSession(machine)
+    iolog = IOLog(machine)
     t0 = time.perf_counter()
     try:
-        done = session.run_script(lines, int(args.seconds * MASTER_HZ))
+        done = session.run_script(lines, int(args.seconds * MASTER_HZ), getattr(args, "script", None) or "script")
     finally:
         if probe is not None:
             probe.close()
     wall = time.perf_counter() - t0
     machine.power_off()
-    rep = _report(machine, session, wall, done)
+    rep = _report(machine, session, wall, done, iolog)
+    if session.unmet is not None:
+        rep["unmet"] = f"@expect {session.unmet.text} (line {session.unmet.line})"
     if getattr(args, "dump_icode", None):
         from tools import icode
         try:
@@ -144,9 +189,13 @@ def run_script(args, lines, summary=None) -> int:
             sys.stdout.write(summary(rep))
         for f in rep["faults"]:
             print(f"scara86: {f}", file=sys.stderr)
-        if not done:
+        if session.unmet is None and not done:
             print(f"scara86: stopped after {rep['emulated_s']} emulated seconds "
                   "before the script finished and the machine idled", file=sys.stderr)
+    if session.unmet is not None:
+        print(f"scara86: {getattr(args, 'script', None) or 'script'}:{session.unmet.line}: @expect "
+              f"{session.unmet.text!r}: not shown by the console within {rep['emulated_s']} emulated seconds",
+              file=sys.stderr)
     return 0 if done else 1
 
 

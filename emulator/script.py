@@ -1,0 +1,151 @@
+"""Scripts that drive the world as well as the console.
+
+A `--script` file is console lines, typed one at a time when the firmware
+next waits for input, and directives, carried out in emulated time:
+
+    @input N on|off [at T]   external input N (1..8, the 8255's port A) on
+                             or off: now, or at T emulated seconds after power-on
+    @estop on|off [at T]     the E-stop chain opened (on: a button pressed)
+                             or closed again
+    @wait S                  go on with the script S emulated seconds later
+    @expect TEXT             go on once the console has shown TEXT (since the
+                             last @expect); if it has not by the end of the
+                             run (--seconds), the run fails
+
+A directive takes effect as soon as the script reaches it, without waiting
+for a prompt: `RUN PICK` then `@input 1 on at 5` turns the input on while
+the program runs.  Blank lines and lines starting `@#` are comments; other
+lines are typed as they are (a program line may start with anything but @).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .clock import MASTER_HZ
+
+
+class ScriptError(ValueError):
+    pass
+
+
+@dataclass
+class Step:
+    line: int                 # 1-based, in the script
+    kind: str                 # "type", "input", "estop", "wait", "expect"
+    text: str = ""            # what to type / expect
+    number: int = 0           # the input
+    on: bool = False
+    at: float | None = None   # emulated seconds, for a timed input / E-stop
+    seconds: float = 0.0      # for @wait
+
+
+def _seconds(word: str, where: str) -> float:
+    try:
+        v = float(word)
+    except ValueError:
+        raise ScriptError(f"{where}: '{word}' is not a number of seconds") from None
+    if not math.isfinite(v) or v < 0:
+        raise ScriptError(f"{where}: '{word}': give a finite number of seconds, 0 or more")
+    return v
+
+
+def parse(lines, name: str = "script") -> list:
+    """The steps of a script; a malformed directive is an error naming its line."""
+    steps = []
+    for n, raw in enumerate(lines, 1):
+        where = f"{name}:{n}"
+        if not raw.startswith("@"):
+            steps.append(Step(n, "type", text=raw))
+            continue
+        words = raw[1:].split()
+        if not words or words[0].startswith("#"):
+            continue
+        d, args = words[0].lower(), words[1:]
+        if d in ("input", "estop"):
+            k = 0
+            number = 0
+            if d == "input":
+                if not args or not args[0].isdigit() or not 1 <= int(args[0]) <= 8:
+                    raise ScriptError(f"{where}: @input N on|off [at T]: N is an external input, 1..8")
+                number, k = int(args[0]), 1
+            if len(args) <= k or args[k].lower() not in ("on", "off"):
+                raise ScriptError(f"{where}: @{d} {'N ' if d == 'input' else ''}on|off [at T]: expected on or off")
+            on = args[k].lower() == "on"
+            rest = args[k + 1:]
+            at = None
+            if rest:
+                if len(rest) != 2 or rest[0].lower() != "at":
+                    raise ScriptError(f"{where}: @{d}: after on|off only 'at T' (emulated seconds) may follow")
+                at = _seconds(rest[1], where)
+            steps.append(Step(n, d, number=number, on=on, at=at))
+        elif d == "wait":
+            if len(args) != 1:
+                raise ScriptError(f"{where}: @wait S: one number of emulated seconds")
+            steps.append(Step(n, "wait", seconds=_seconds(args[0], where)))
+        elif d == "expect":
+            text = raw[1:].split(None, 1)[1] if len(words) > 1 else ""
+            if not text.strip():
+                raise ScriptError(f"{where}: @expect TEXT: the text the console must show")
+            steps.append(Step(n, "expect", text=text.strip()))
+        else:
+            raise ScriptError(f"{where}: unknown directive @{words[0]} (known: @input, @estop, @wait, @expect)")
+    return steps
+
+
+class ScriptRunner:
+    """Carries a script's steps out on a machine through its console session."""
+
+    def __init__(self, session, steps):
+        self.session = session
+        self.machine = session.machine
+        self.steps = list(steps)
+        self.pending_events = 0
+        self.failed = None            # the @expect that was not met, when the run ended
+        self._wait_until = None
+        self._expect_from = 0
+
+    def _world(self, step) -> None:
+        main = self.machine.main
+        if step.kind == "input":
+            main.ppi.set_input_bit("A", step.number - 1, step.on)
+        else:
+            main.estop.set_closed(not step.on)
+
+    def _timed(self, step) -> None:
+        self.pending_events -= 1
+        self._world(step)
+
+    def poll(self) -> bool:
+        """Advance the script as far as it can go now; True when it is done
+        (every step taken, no timed one pending) and the machine idles."""
+        s, clock = self.session, self.machine.clock
+        while self.steps:
+            step = self.steps[0]
+            if step.kind == "type":
+                if not s.waiting_for_input():
+                    return False
+                s.type(step.text.encode("latin-1") + b"\r")
+                self.steps.pop(0)
+                return False                 # the next waits for this one to be taken
+            if step.kind in ("input", "estop"):
+                if step.at is None or step.at * MASTER_HZ <= clock.now:
+                    self._world(step)
+                else:
+                    self.pending_events += 1
+                    clock.schedule(round(step.at * MASTER_HZ), self._timed, step)
+            elif step.kind == "wait":
+                if self._wait_until is None:
+                    self._wait_until = clock.now + round(step.seconds * MASTER_HZ)
+                if clock.now < self._wait_until:
+                    return False
+                self._wait_until = None
+            elif step.kind == "expect":
+                k = s.transcript.find(step.text, self._expect_from)
+                if k < 0:
+                    self.failed = step
+                    return False
+                self._expect_from = k + len(step.text)
+                self.failed = None
+            self.steps.pop(0)
+        return not self.pending_events and s.waiting_for_input()

@@ -1,0 +1,30 @@
+"""Script directives: parsed with errors that name the line."""
+import pytest
+
+from emulator.script import ScriptError, parse
+
+
+def test_lines_and_directives():
+    steps = parse(["ZERO-RETURN", "@input 3 on at 2.5", "@estop off", "@wait 0.5", "@expect RUN X: done",
+                   "@# a comment", "", "RUN X"])
+    kinds = [(s.kind, s.line) for s in steps]
+    assert kinds == [("type", 1), ("input", 2), ("estop", 3), ("wait", 4), ("expect", 5), ("type", 7), ("type", 8)]
+    assert (steps[1].number, steps[1].on, steps[1].at) == (3, True, 2.5)
+    assert (steps[2].on, steps[2].at) == (False, None)
+    assert steps[3].seconds == 0.5 and steps[4].text == "RUN X: done"
+
+
+@pytest.mark.parametrize("line, says", [
+    ("@input 9 on", "N is an external input, 1..8"),
+    ("@input 2 maybe", "expected on or off"),
+    ("@input 2 on at", "only 'at T'"),
+    ("@estop on at -1", "0 or more"),
+    ("@estop on at soon", "'soon' is not a number"),
+    ("@wait", "one number"),
+    ("@wait inf", "finite"),
+    ("@expect", "the text the console must show"),
+    ("@teleport 3", "unknown directive @teleport"),
+])
+def test_a_malformed_directive_names_its_line(line, says):
+    with pytest.raises(ScriptError, match=f"s.txt:2: .*{says}".replace("(", r"\(").replace(")", r"\)")):
+        parse(["ZERO-RETURN", line], "s.txt")

@@ -1,0 +1,85 @@
+"""From the CLI alone: scripts that turn inputs on, open the E-stop chain,
+wait and expect, and the I/O, variables and locations in --json."""
+import json
+import math
+
+import pytest
+
+from tests.tools.test_cli import scara86
+
+
+def run(tmp_path, lines, *extra):
+    s = tmp_path / "s.txt"
+    s.write_text("\n".join(lines) + "\n")
+    return scara86("boot", "--script", str(s), "--nvram", "none", "--json", *extra)
+
+
+HOME = ["ZERO-RETURN", "LSET A = 500, 300, 50, 0", "LSET B = 300, 500, 50, 0"]
+
+
+def test_xmove_stops_when_its_input_comes_on_at_a_scripted_time(tmp_path):
+    prog = ["EDIT XM", "MOVE A", "SIGNAL 1", "XMOVE B, 3", "SIGNAL 2", "E"]
+    free = run(tmp_path, HOME + prog + ["RUN XM"], "--seconds", "80")
+    assert free.returncode == 0, free.stderr
+    out = json.loads(free.stdout)
+    t1 = next(h["t"] for h in out["io"]["history"] if h["outputs"] == [1])        # MOVE A done
+    t2 = next(h["t"] for h in out["io"]["history"] if h["outputs"] == [1, 2])     # XMOVE done
+    x, y = out["robot"]["tool_mm"][:2]
+    assert math.hypot(x - 300, y - 500) < 1.0                                      # it went all the way
+    # Now input 3 comes on a third of the way into the XMOVE.
+    at = t1 + (t2 - t1) / 3
+    stopped = run(tmp_path, HOME + prog + ["RUN XM", f"@input 3 on at {at:.3f}"], "--seconds", "80")
+    assert stopped.returncode == 0, stopped.stderr
+    out = json.loads(stopped.stdout)
+    x, y = out["robot"]["tool_mm"][:2]
+    assert math.hypot(x - 300, y - 500) > 50 and math.hypot(x - 500, y - 300) > 20   # stopped on the way
+    assert out["io"]["inputs"] == [3]
+    t2s = next(h["t"] for h in out["io"]["history"] if h["outputs"] == [1, 2])
+    assert at < t2s < t2                                                           # and went on with the program
+
+
+def test_ifsig_waits_for_a_scripted_input_and_signal_changes_are_timed(tmp_path):
+    prog = ["EDIT W", "10 IFSIG 1 THEN 20", "GOTO 10", "20 SIGNAL 4", "DELAY 25", "SIGNAL -4", "E"]
+    r = run(tmp_path, prog + ["RUN W", "@input 1 on at 3.0"], "--seconds", "20")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    on = next(h for h in out["io"]["history"] if h["outputs"] == [4])
+    off = next(h for h in out["io"]["history"] if h["t"] > on["t"] and h["outputs"] == [])
+    assert 3.0 <= on["t"] < 3.05                                # only after the input came on
+    assert off["t"] - on["t"] == pytest.approx(0.25, abs=0.02)  # DELAY 25
+    assert "RUN W: done" in out["console"]
+
+
+def test_wait_and_expect(tmp_path):
+    r = run(tmp_path, ["@wait 2.5", "HELLO", "@expect unknown command: HELLO"])
+    out = json.loads(r.stdout)
+    assert r.returncode == 0 and out["emulated_s"] >= 2.5
+    r = run(tmp_path, ["HELLO", "@expect RUN X: done"], "--seconds", "3")
+    assert r.returncode == 1
+    assert "s.txt:2: @expect 'RUN X: done': not shown by the console" in r.stderr
+    assert json.loads(r.stdout)["unmet"] == "@expect RUN X: done (line 2)"
+
+
+def test_a_malformed_directive_is_refused_before_the_run(tmp_path):
+    r = run(tmp_path, ["ZERO-RETURN", "@input 12 on"])
+    assert r.returncode == 2 and "s.txt:2: @input N on|off [at T]: N is an external input, 1..8" in r.stderr
+    assert not r.stdout
+
+
+def test_estop_in_mid_move_from_the_script(tmp_path):
+    prog = ["EDIT TOA", "MOVE A", "MOVE B", "E"]
+    r = run(tmp_path, HOME + prog + ["RUN TOA", "@wait 0.5", "@estop on", "@expect line"], "--seconds", "60")
+    out = json.loads(r.stdout)
+    assert out["io"]["estop"] == "open"
+    assert "MOVE: the servo board stopped taking setpoints (E-stop?)" in out["console"], out["console"][-300:]
+    assert "RUN TOA: done" not in out["console"]
+
+
+def test_json_has_the_variables_and_locations(tmp_path):
+    prog = ["EDIT V", "SETI K = 7", "SETI N = K * 3", "SET P = A", "E"]
+    r = run(tmp_path, ["LSET A = 500, 300, 50, 12.5"] + prog + ["RUN V"], "--seconds", "30")
+    out = json.loads(r.stdout)
+    assert {"name": "K", "value": 7} in out["variables"] and {"name": "N", "value": 21} in out["variables"]
+    locs = {e["name"]: e["pose_mm"] for e in out["locations"]}
+    assert locs["A"] == [500.0, 300.0, 50.0, 12.5]
+    assert locs["P"] == locs["A"]
