@@ -109,10 +109,14 @@ FIRMWARE_CONSTANTS = {
 # 8255 port C bits (lower half outputs, upper half inputs).
 # (PC0, which board.md also names for the gripper valve, is left unconnected:
 # the valve is driven by the servo board, its I/O slot 4; docs/board.md.)
-PPI_C_BRAKE = 0x02        # out: Z-axis brake, 1 = released
+PPI_BRAKE_BIT = 1         # out, PC1: Z-axis brake, 1 = released
+PPI_C_BRAKE = 1 << PPI_BRAKE_BIT
+PPI_BSR_BRAKE_ON = PPI_BRAKE_BIT << 1   # the 8255's bit set/reset word (bits 3-1 the bit, bit 0 its value): PC1 = 0
 PPI_ESTOP_BIT = 4         # in, PC4: 1 = E-stop chain closed (machine may run)
 PPI_C_ESTOP = 1 << PPI_ESTOP_BIT
-FIRMWARE_CONSTANTS.update(PPI_C_BRAKE=PPI_C_BRAKE, PPI_C_ESTOP=PPI_C_ESTOP)
+S55_ESTOP_BIT = 0         # the servo board's 8155, PA0: the E-stop chain too (1 = closed)
+S55_PA_ESTOP = 1 << S55_ESTOP_BIT
+FIRMWARE_CONSTANTS.update(PPI_C_BRAKE=PPI_C_BRAKE, PPI_C_ESTOP=PPI_C_ESTOP, PPI_BSR_BRAKE_ON=PPI_BSR_BRAKE_ON)
 
 
 # --- servo board (8085A) ----------------------------------------------------
@@ -145,6 +149,7 @@ WIRES = (
     ("pic.int", "i8086.intr"),        # the 8259A's INT to the 8086's INTR
     ("estop.closed", f"ppi.PC{PPI_ESTOP_BIT}"),  # the 8255 reads the chain (1 = closed)
     ("doorbell.ring", "servo_io.ring"),  # port C0h's write strobe sets the servo board's latch
+    ("estop.closed", f"i8155.PA{S55_ESTOP_BIT}"),  # the servo ROM waits on it to start again
 )
 # The devices of each board by the names the netlist uses (the CPUs too).
 # (The E-stop chain is outside both boards; the main board's object holds it,
@@ -156,6 +161,7 @@ EXTERNAL_DEVICES = ("estop",)
 SERVO_TICK_COUNT = 6144               # 3.072 MHz / 6144 = 500 Hz (2 ms)
 NAXES = len(AXIS_NAMES)
 FLIMIT_DEFAULT = 4000                 # the following-error limit after reset, counts (DP_FLIMIT)
+FAULT_FOLLOWING, FAULT_LIMIT, FAULT_ESTOP = 1, 2, 3   # DP_FAULT's kinds (x 10h; + axis + 1, none for the E-stop)
 
 # The servo I/O block at C000h (chips/servo_io.py, docs/board.md): a 16-byte
 # slot per axis in AXIS_NAMES' order, then the gripper's, then the board's
@@ -238,6 +244,8 @@ SERVO_CONSTANTS = {
     "SERVO_TICK_COUNT": SERVO_TICK_COUNT,
     "NAXES": NAXES,
     "FLIMIT0": FLIMIT_DEFAULT,
+    "FAULT_ESTOP": FAULT_ESTOP << 4,
+    "S55_PA_ESTOP": S55_PA_ESTOP,
     "SERVO_IO": SERVO_IO_BASE,
     "SIO_SLOT": SIO_SLOT,
     **{name: k for k, (name, _) in enumerate(SERVO_IO_REGS)},
@@ -255,7 +263,8 @@ SERVO_CONSTANTS = {
 }
 FIRMWARE_CONSTANTS.update({k: v for k, v in DPRAM_LAYOUT.items()}, CMD_PING=CMD_PING, REPLY_DONE=REPLY_DONE)
 FIRMWARE_CONSTANTS.update(DPRAM_AXIS)
-FIRMWARE_CONSTANTS.update(RING_LAYOUT, RING_N=RING_N, NAXES=NAXES, FLIMIT_DEFAULT=FLIMIT_DEFAULT)
+FIRMWARE_CONSTANTS.update(RING_LAYOUT, RING_N=RING_N, NAXES=NAXES, FLIMIT_DEFAULT=FLIMIT_DEFAULT,
+                          FAULT_FOLLOWING=FAULT_FOLLOWING, FAULT_LIMIT=FAULT_LIMIT, FAULT_ESTOP=FAULT_ESTOP)
 
 
 def _field(layout: dict, offset: int):

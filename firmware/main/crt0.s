@@ -20,6 +20,7 @@ export _start
 .globl _int_console
 .globl _int_irq_other
 .globl _int_servo
+.globl _int_estop
 .globl _int_ignore
 .globl _trap_divide
 .globl _trap_step
@@ -79,8 +80,7 @@ fill:
 ! ... then the 8259A's eight inputs at PIC_VECTOR_BASE: each to
 ! int_irq_other (it sends the EOI), and the lines of board.MAIN_IRQS that
 ! the firmware serves to their handlers, by their generated vector offsets
-! (board.inc: VEC_<name>).  The pendant (IRQ_PENDANT) and the E-stop
-! (IRQ_ESTOP) are not served yet.
+! (board.inc: VEC_<name>).  The pendant (IRQ_PENDANT) is not served yet.
 	mov	di,#PIC_VECTOR_BASE*4
 	mov	bx,#8
 irqs:
@@ -96,6 +96,9 @@ irqs:
 	call	setvec
 	mov	di,#VEC_SERVO
 	mov	ax,#_int_servo
+	call	setvec
+	mov	di,#VEC_ESTOP
+	mov	ax,#_int_estop
 	call	setvec
 	mov	ax,#DATA_SEG
 	mov	es,ax

@@ -21,7 +21,8 @@ void servo_ring(void);
 
 extern unsigned ticks[2];        /* 10 ms ticks since reset, low word first */
 extern unsigned con_errors;      /* console characters lost (overrun, framing, full ring) */
-extern unsigned irq_stray;       /* interrupts on IRQ2, IRQ4-7, not served yet */
+extern unsigned irq_stray;       /* interrupts on IRQ2, IRQ5-7, not served yet */
 extern unsigned servo_irqs;      /* IRQ3s from the servo board */
+extern unsigned estop_irqs;      /* IRQ4s: the E-stop chain opened */
 
 #endif

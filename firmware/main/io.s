@@ -282,6 +282,25 @@ _servo_ring:
 	out	DOORBELL,al
 	ret
 
+! IRQ4: the E-stop chain opened.  The brake at once (8255 PC1 low, a bit
+! reset), and counted; the servo board switches its amplifiers off itself
+! (TRAP), and MCOM-30 tells the operator (servo_fault).
+export _int_estop
+export _estop_irqs
+_int_estop:
+	push	ax
+	push	ds
+	mov	ax,#DATA_SEG
+	mov	ds,ax
+	mov	al,#PPI_BSR_BRAKE_ON
+	out	PPI_CTRL,al
+	inc	word ptr [_estop_irqs]
+	mov	al,#PIC_EOI
+	out	PIC_CMD,al
+	pop	ds
+	pop	ax
+	iret
+
 ! IRQ3: the servo board has answered (or reports a fault).
 _int_servo:
 	push	ax
@@ -368,3 +387,4 @@ _irq_stray:	.blkw 1
 _servo_irqs:	.blkw 1
 _trap_last:	.blkb 1
 _trap_count:	.blkw 1
+_estop_irqs:	.blkw 1

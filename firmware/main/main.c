@@ -58,7 +58,7 @@ static void init_chips()
     outb(PIC_CMD, 0x13);
     outb(PIC_DATA, PIC_VECTOR_BASE);
     outb(PIC_DATA, 0x01);
-    outb(PIC_DATA, ~((1 << IRQ_TICK) | (1 << IRQ_CONSOLE) | (1 << IRQ_SERVO)) & 0xFF);
+    outb(PIC_DATA, ~((1 << IRQ_TICK) | (1 << IRQ_CONSOLE) | (1 << IRQ_SERVO) | (1 << IRQ_ESTOP)) & 0xFF);
 }
 
 static void banner()

@@ -151,6 +151,10 @@ char *args;
         con_puts("? ZERO-RETURN: no servo board (it did not answer at power-on)\n");
         return;
     }
+    if (!(inb(PPI_C) & PPI_C_ESTOP)) {
+        con_puts("? ZERO-RETURN: the E-stop chain is open (release the button first)\n");
+        return;
+    }
     homed = 0;
     dp_poke(DP_FAULT, 0);                        /* a fault is cleared by homing again */
     for (k = 0; k < NAXES; k++) {

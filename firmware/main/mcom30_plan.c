@@ -177,17 +177,30 @@ long *j;
  * console while it waits (main.c). */
 static int fault_told;                /* the fault last reported */
 
-static int servo_fault()
+/* The fault standing now: DP_FAULT, or the E-stop chain open (the 8255's
+ * PC4 reads 0) even before the servo board has said so. */
+static int fault_now()
 {
     int f = dp_peek(DP_FAULT);
+    if (!f && !(inb(PPI_C) & PPI_C_ESTOP))
+        f = FAULT_ESTOP << 4;
+    return f;
+}
+
+static int servo_fault()
+{
+    int f = fault_now();
     if (!f)
         return 0;
     seg_flush();
     homed = 0;
     fault_told = f;
-    str_cat(exec_errbuf, str_cat(exec_errbuf, str_cat(exec_errbuf, 0, "servo fault on ", 79),
-                                 axis_names[(f & 15) - 1 & 3], 79),
-            (f >> 4) == 2 ? ": limit switch; amplifiers off" : ": following error; amplifiers off", 79);
+    if ((f >> 4) == FAULT_ESTOP)
+        str_cat(exec_errbuf, 0, "E-stop: the chain is open; amplifiers off, brake on", 79);
+    else
+        str_cat(exec_errbuf, str_cat(exec_errbuf, str_cat(exec_errbuf, 0, "servo fault on ", 79),
+                                     axis_names[(f & 15) - 1 & 3], 79),
+                (f >> 4) == FAULT_LIMIT ? ": limit switch; amplifiers off" : ": following error; amplifiers off", 79);
     exec_error = exec_errbuf;
     return 1;
 }
@@ -195,7 +208,7 @@ static int servo_fault()
 /* A fault not told yet?  Then it is composed in exec_error. */
 int servo_fault_new()
 {
-    int f = dp_peek(DP_FAULT);
+    int f = fault_now();
     if (!f) {
         fault_told = 0;
         return 0;
@@ -234,6 +247,7 @@ int every;
     long c[NAXES], c0[NAXES], c1[NAXES];
     unsigned g;
     int k, a, r = X_NEXT, settle, k0 = 0, k1 = 0, dry = dp_peek(DP_RDRY), abort, input;
+    runcom_grip();                   /* OPEN / CLOSE: with a motion that starts, not one refused */
     f_acc = F_ONE / ((long)plan_Ta * (plan_T - plan_Ta)) + 1;
     f_stopping = 0;
     f_end = plan_T;
@@ -343,7 +357,6 @@ char *what;
     if (seg_wait())
         return stalled();
     sync_sent();
-    runcom_grip();
     return X_NEXT;
 }
 

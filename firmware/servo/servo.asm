@@ -75,7 +75,13 @@ ARHL    EQU     10H             ; the undocumented 8085 ARHL: HL >>= 1, arithmet
         JMP     TICK
 
         ORG     0040H
-START:  LXI     SP,STACK
+START:  XRA     A                       ; a cold start: no fault, the gripper open
+        STA     DP_FAULT
+        STA     DP_GRIP
+        STA     SERVO_IO + SIO_SLOT * GRIP_SLOT + SIO_AMP
+; TRAP's handler comes back here once the E-stop chain has closed: the fault
+; it reported stays for the main board to clear, the gripper holds on.
+WARM:   LXI     SP,STACK
         CALL    AMPOFF
         CALL    QINIT
         LXI     H,0
@@ -83,9 +89,6 @@ START:  LXI     SP,STACK
         XRA     A
         STA     DP_REPLY
         STA     DP_SERVO
-        STA     DP_FAULT
-        STA     DP_GRIP                 ; the gripper open
-        STA     SERVO_IO + SIO_SLOT * GRIP_SLOT + SIO_AMP
         LXI     H,FLIMIT0
         SHLD    DP_FLIMIT
         STA     DP_RTAIL                ; the ring is empty
@@ -297,10 +300,20 @@ BELLX:  POP     H
         EI
         RET
 
-; TRAP: amplifiers off and stay off until reset.
+; TRAP, the E-stop chain opened: every amplifier off (the brake on), the
+; main board told (DP_FAULT: FAULT_ESTOP, and IRQ3); then wait for the chain
+; to close again (the 8155's PA0) and start afresh (WARM): the main board
+; homes the arm again before it moves, which clears the fault.
 ESTOP:  CALL    AMPOFF
-ESTOPL: HLT
-        JMP     ESTOPL
+        XRA     A
+        STA     DP_SERVO
+        MVI     A,FAULT_ESTOP
+        STA     DP_FAULT
+        STA     SIO_IRQ_MAIN
+ESTOPL: IN      S55_PA
+        ANI     S55_PA_ESTOP
+        JZ      ESTOPL
+        JMP     WARM
 
 ; Every axis: amplifier disabled, brake applied.  (Not the gripper: a
 ; fault does not drop what it holds.)

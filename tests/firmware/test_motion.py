@@ -176,6 +176,21 @@ def test_close_waits_for_the_next_motion(cell):
     assert not seen[-1][1]                                         # OPENI: open again
 
 
+def test_close_belongs_to_a_motion_that_starts_not_one_refused(cell):
+    """CLOSE, then a DOWN the quill's range refuses: the gripper stays open
+    (it used to close as the refused motion was set up)."""
+    cell.script(["RUN TOA"])
+    cell.program("CR", ["OPENI", "CLOSE", "DOWN 2000"])
+    t = cell.script(["RUN CR"])
+    assert "? line 3: DOWN:" in t, t
+    cell.run_for(0.2)
+    assert not cell.arm.gripper_closed and not cell.m.servo.io.amp[B.GRIP_SLOT] & B.AMP_ON
+    cell.program("CR2", ["UP 10"])                  # the CLOSE still waits for a motion that starts
+    cell.script(["RUN CR2"])
+    cell.run_for(0.2)
+    assert not cell.arm.gripper_closed              # a new run starts with nothing pending
+
+
 def test_unreachable_and_beyond_limit_poses_are_refused_before_moving(cell):
     cell.script(["RUN TOA"])
     t = cell.script(["LSET FAR = 900, 0, 50, 0", "LSET EDGE = 850, 0, 50, 0", "LSET PQ = 200, 600, 50, 0"])
@@ -280,20 +295,61 @@ def test_t_and_ts_teach_the_arms_pose_into_the_program(cell):
     assert abs(float(row[2]) - tool["x"]) < 0.1 and abs(float(row[5]) - tool["y"]) < 0.1
 
 
-def test_an_estop_in_mid_move_ends_the_run_with_a_message_not_a_hang():
-    """TRAP on the servo board (the E-stop chain opened): its ROM switches
-    the amplifiers off and halts; the 8086's planner finds the ring no
-    longer emptying and says so."""
+def test_a_servo_board_that_hangs_in_mid_move_ends_the_run_with_a_message():
+    """The 8085 stops dead (halted with interrupts off: a crashed servo
+    board): the 8086's planner finds the ring no longer emptying and says
+    so, instead of hanging."""
     c = Cell()
     c.script(["ZERO-RETURN", "LSET A = 500, 300, 50, 0"])
     c.program("TOA", ["MOVE A", "SIGNAL 7"])
     c.s.type(b"RUN TOA\r")
     c.run_for(0.5)
-    c.m.servo.core.set_pin("trap", True)
+    core = c.m.servo.core
+    core.ie, core.masks, core.halted = False, 0x07, True
     t = c.script([], seconds=5)
     assert "? line 1: MOVE: the servo board stopped taking setpoints (E-stop?)" in t
     assert not c.m.main.ppi.output("B") & 0x40
+
+
+def test_the_e_stop_chain_stops_the_arm_and_a_zero_return_recovers():
+    """The chain opens in mid-move: IRQ4 on the main board (the brake line
+    low at once), TRAP on the servo board (every amplifier off); the run
+    ends naming the line, the console says E-stop, ZERO-RETURN is refused
+    while the chain is open; once it closes, the servo board starts afresh,
+    ZERO-RETURN homes, and the programs and locations are as they were."""
+    c = Cell()
+    c.script(["ZERO-RETURN", "LSET A = 500, 300, 50, 0", "LSET B = 300, 500, 50, 0"])
+    c.program("TOB", ["MOVE A", "SIGNAL 1", "MOVE B"])
+    before = c.script(["FDIR", "LDIR"])
+    c.s.type(b"RUN TOB\r")
+    while not c.m.main.ppi.output("B") & 1 and c.now < 60:
+        c.run_for(0.01)                             # until MOVE A is done
+    c.run_for(0.5)                                  # into MOVE B, the arm at speed
+    tool0 = c.arm.tool()
+    start = len(c.s.transcript)
+    c.m.main.estop.set_closed(False)
+    c.run_for(2.0)
+    tool1 = c.arm.tool()
+    c.run_for(1.0)
+    tool2 = c.arm.tool()
+    t = c.s.transcript[start:]
+    assert "? line 3: E-stop: the chain is open; amplifiers off, brake on" in t, t
     assert all(not c.m.servo.io.amplifier(i)["enabled"] for i in range(4))
+    assert not c.m.main.ppi.output("C") & B.PPI_C_BRAKE
+    # With the amplifiers off the arm coasts to a stop on its friction and
+    # drag: about 130 mm from 0.5 s into MOVE B (no dynamic braking yet).
+    coast = math.hypot(tool1["x"] - tool0["x"], tool1["y"] - tool0["y"])
+    assert coast < 200, coast
+    assert math.hypot(tool2["x"] - tool1["x"], tool2["y"] - tool1["y"]) < 0.5
+    t = c.script(["ZERO-RETURN"])
+    assert "? ZERO-RETURN: the E-stop chain is open" in t
+    c.m.main.estop.set_closed(True)
+    c.run_for(0.1)
+    t = c.script(["ZERO-RETURN", "FDIR", "LDIR"], seconds=120)
+    assert "ZERO-RETURN: all axes homed" in t
+    after = t[t.index("FDIR"):].strip().rstrip(">").strip()
+    assert after == before[before.index("FDIR"):].strip().rstrip(">").strip()
+    assert "TOB" in after and "A " in after and "B " in after
 
 
 def test_a_limit_switch_fault_is_told_as_such():

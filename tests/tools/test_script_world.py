@@ -66,13 +66,18 @@ def test_a_malformed_directive_is_refused_before_the_run(tmp_path):
     assert not r.stdout
 
 
-def test_estop_in_mid_move_from_the_script(tmp_path):
+def test_estop_in_mid_move_from_the_script_and_the_recovery(tmp_path):
     prog = ["EDIT TOA", "MOVE A", "MOVE B", "E"]
-    r = run(tmp_path, HOME + prog + ["RUN TOA", "@wait 0.5", "@estop on", "@expect line"], "--seconds", "60")
+    r = run(tmp_path, HOME + prog + ["RUN TOA", "@wait 0.5", "@estop on", "@expect E-stop", "ZERO-RETURN",
+                                     "@expect ZERO-RETURN: the E-stop", "@estop off", "@wait 0.2", "ZERO-RETURN",
+                                     "@expect all axes homed", "RUN TOA"], "--seconds", "120")
+    assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
-    assert out["io"]["estop"] == "open"
-    assert "MOVE: the servo board stopped taking setpoints (E-stop?)" in out["console"], out["console"][-300:]
-    assert "RUN TOA: done" not in out["console"]
+    c = out["console"]
+    assert "? line 1: E-stop: the chain is open; amplifiers off, brake on" in c, c[-600:]
+    assert "? ZERO-RETURN: the E-stop chain is open" in c
+    assert c.count("ZERO-RETURN: all axes homed") == 2 and c.rstrip().endswith("RUN TOA: done, 1 time\n>")
+    assert out["io"]["estop"] == "closed"
 
 
 def test_json_has_the_variables_and_locations(tmp_path):
