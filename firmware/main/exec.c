@@ -58,6 +58,37 @@ char *exec_image()
     return img;
 }
 
+/* The paper's rule: FOR's operands have a value before the program runs.
+ * Told statically, in the program's text order: a variable FOR reads must
+ * have a value in the store, or be given one by an earlier line (SETI, or
+ * a FOR's own variable).  0, or the line that breaks it (exec_error says
+ * which variable). */
+static int check_fors()
+{
+    static char known[NVARS];
+    unsigned char *r;
+    unsigned v;
+    int n, k, i;
+    for (i = 0; i < NVARS; i++)
+        known[i] = VAR(i)[VAR_SET] != 0;
+    for (n = 1; n <= exec_lines; n++) {
+        r = line_record(n);
+        if (r[1] == TK_FOR) {
+            for (k = 4; k <= (r[0] == 11 ? 8 : 6); k += 2) {
+                v = (unsigned)r[k] << 8 | r[k + 1];
+                if (v >= var_base && v - var_base < NVARS && !known[v - var_base]) {
+                    exec_line = n;
+                    x_fail_name("FOR: no value before the program runs: ", VAR(v - var_base));
+                    return n;
+                }
+            }
+        }
+        if ((r[1] == TK_FOR || r[1] == TK_SETI) && r[3] < NVARS)
+            known[r[3]] = 1;
+    }
+    return 0;
+}
+
 int x_label_line(idx)
 int idx;
 {
@@ -213,7 +244,7 @@ char *args;
     }
     index_program();
     for (n = 1; n <= times; n++) {
-        r = run_once(step);
+        r = n == 1 && check_fors() ? X_ERROR : run_once(step);
         if (r == X_ERROR) {
             con_puts("? line ");
             con_putdec(exec_line);

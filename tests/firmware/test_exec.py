@@ -186,3 +186,20 @@ def test_gain_goes_to_the_servo_board_and_the_gripper_valve_follows():
     assert valve[4] & 1 == 1                   # closed, by the 8085 ...
     s.script(["RUN LET"])
     assert valve[4] & 1 == 0                   # ... and open again
+
+
+def test_run_refuses_a_for_whose_operands_have_no_value_before_the_first_line():
+    """The paper: FOR's operands must have a value before the program runs.
+    RUN checks every FOR first: nothing runs (SIGNAL 1 stays off), and the
+    refusal names the line and the variable; a value from the monitor's
+    store or from an earlier SETI (or FOR) is enough."""
+    s = Session()
+    s.program("F", ["SIGNAL 1", "FOR I = 1 TO K", "NEXT I"])
+    t = s.script(["RUN F"])
+    assert "? line 2: FOR: no value before the program runs: K" in t
+    assert s.pulses == {}
+    s.program("G", ["SETI N = 2", "FOR I = 1 TO N STEP N", "SIGNAL 2", "SIGNAL -2", "NEXT I"])
+    t = s.script(["RUN G"])
+    assert "RUN G: done" in t and s.pulses == {2: 1}
+    s.program("H", ["FOR J = 1 TO 3", "FOR I = 1 TO J", "NEXT I", "NEXT J", "SIGNAL 3"])
+    assert "RUN H: done" in s.script(["RUN H"]) and s.pulses[3] == 1      # a FOR's own variable counts
