@@ -121,6 +121,12 @@ def commands_h() -> str:
     lines.append("/* INTER-COM's command table: name, token, code generator */")
     lines.append("#define COMMAND_TABLE \\\n" + ", \\\n".join(
         f'    {{"{c.name}", {macro[c.token]}, {c.generator}}}' for c in cmds) + ", \\\n    {0, 0, 0}")
+    kinds = {"val": "v", "sval": "s", "var": "V", "loc": "L", "lab": "l", "rel": "r", "op": "o"}
+    lines.append("/* Each token's operands after [length][token][label], in order (v val, s sval, V var,")
+    lines.append(" * L loc, l lab, r rel, o op; the bracketed, optional ones too: a record ends first) */")
+    lines.append("#define OPERAND_TABLE \\\n" + ", \\\n".join(
+        f'    {{{macro[c.token]}, "' + "".join(kinds[o.strip("[]")] for o in c.operands) + '"}' for c in cmds)
+        + ", \\\n    {0, 0}")
     lines.append("/* RUN-COM's executor table: token, executor */")
     lines.append("#define EXECUTOR_TABLE \\\n" + ", \\\n".join(
         f"    {{{macro[c.token]}, {c.executor}}}" for c in cmds) + ", \\\n    {0, 0}")

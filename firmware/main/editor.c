@@ -281,12 +281,14 @@ char *name;
             case 'L': cmd_list(args + 1); break;
             case 'I': cmd_insert(args + 1); break;
             case 'Q':
+                store_sweep();      /* names only the discarded lines used are free again */
                 con_puts("Quit: ");
                 con_puts(name);
                 con_puts(" left as it was\n");
                 return;
             case 'E':
                 if (prog_save(name, edit_buf, edit_used) == 0) {
+                    store_sweep();
                     con_puts(name);
                     con_puts(" saved: ");
                     con_putdec(lines());

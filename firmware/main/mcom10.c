@@ -140,6 +140,25 @@ char *unit;
     con_puts(unit);
 }
 
+/* A location's joints (the right-handed elbow, as MOVE takes when the arm
+ * stands straight), beside its pose in LDIR. */
+static void ldir_joints(pose)
+char *pose;
+{
+    int k;
+    for (k = 0; k < 4; k++)
+        kin_pose[k] = get32(pose + 4 * k);
+    if (mlib_ik(1)) {
+        con_puts("(out of reach)\n");
+        return;
+    }
+    con_puts("J1");
+    put_col(kin_joint[0] / 100, " deg  J2");
+    put_col(kin_joint[1] / 100, " deg  Z");
+    put_col(kin_joint[2], " mm  J4");
+    put_col(kin_joint[3] / 100, " deg\n");
+}
+
 void mcom_ldir(args)
 char *args;
 {
@@ -164,7 +183,8 @@ char *args;
         put_col(get32(l + LOC_POSE), " mm  Y");
         put_col(get32(l + LOC_POSE + 4), " mm  Z");
         put_col(get32(l + LOC_POSE + 8), " mm  R");
-        put_col(get32(l + LOC_POSE + 12), " deg\n");
+        put_col(get32(l + LOC_POSE + 12), " deg   ");
+        ldir_joints(l + LOC_POSE);
     }
     if (!n)
         con_puts("no locations\n");
@@ -246,9 +266,11 @@ char *args;
         con_puts("\n");
         return;
     }
-    /* The name keeps its slot: records in stored programs refer to it by index. */
+    /* Records in stored programs refer to the name by its index: it keeps its
+     * slot while one does (MCOM-20's store_sweep). */
     LOC(i)[LOC_FLAGS] &= ~1;
     mem_set(LOC(i) + LOC_POSE, 0, 16);
+    store_sweep();                  /* its slot is free again unless a stored program names it */
     con_puts(name);
     con_puts(" deleted\n");
 }
@@ -363,6 +385,7 @@ char *args;
         return;
     }
     prog_delete(i);
+    store_sweep();
     con_puts(name);
     con_puts(" deleted\n");
 }

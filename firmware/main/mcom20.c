@@ -50,6 +50,85 @@ void store_open()
         con_putdec(n);
     }
     con_puts(" programs\n");
+    store_sweep();
+}
+
+/* ---- the name tables' housekeeping ---------------------------------------
+ * A name stays in the variable or location table while a stored program
+ * uses it (records refer to names by their index) or, for a location,
+ * while it is set.  store_sweep() frees the rest: run after E, Q, FDEL and
+ * LDELETE, so names of deleted or discarded lines and LDELETEd locations
+ * do not fill the tables up. */
+struct operands {
+    int token;
+    char *kinds;              /* tokens.h's operand layout, one letter each (commands.h) */
+};
+static struct operands operands[] = {
+    OPERAND_TABLE
+};
+static char used_var[NVARS], used_loc[NLOCS];
+static unsigned var_base = VAR_BASE;  /* (bcc mis-folds `v - 65486u` with the constant: exec.c) */
+
+static void mark_val(p)
+unsigned char *p;
+{
+    unsigned v = (unsigned)p[0] << 8 | p[1];
+    if (v >= var_base && v - var_base < NVARS)
+        used_var[v - var_base] = 1;
+}
+
+static void mark_record(r)
+unsigned char *r;
+{
+    unsigned char *p = r + 3, *end = r + r[0] - 1;
+    char *k = "";
+    int i;
+    for (i = 0; operands[i].kinds; i++)
+        if (operands[i].token == r[1])
+            k = operands[i].kinds;
+    for (; *k && p < end; k++) {
+        switch (*k) {
+        case 'v': mark_val(p); p += 2; break;
+        case 's': mark_val(p + 1); p += 3; break;
+        case 'V': if (*p < NVARS) used_var[*p] = 1; p++; break;
+        case 'L': if (*p < NLOCS) used_loc[*p] = 1; p++; break;
+        default: p++;
+        }
+    }
+}
+
+/* 1 if a stored program names location i. */
+int loc_used(i)
+int i;
+{
+    return i >= 0 && i < NLOCS && used_loc[i];
+}
+
+void store_sweep()
+{
+    int i, n, lines;
+    unsigned off;
+    char *img;
+    mem_set(used_var, 0, NVARS);
+    mem_set(used_loc, 0, NLOCS);
+    for (i = 0; i < NPROGS; i++) {
+        if (!DIRENT(i)[0])
+            continue;
+        img = ST(get16(DIRENT(i) + DIR_OFFSET));
+        lines = get16(img);
+        off = IMG_LINES;
+        for (n = 0; n < lines; n++) {
+            unsigned char *r = (unsigned char *)img + off + 1 + (unsigned char)img[off];
+            mark_record(r);
+            off += 1 + (unsigned char)img[off] + r[0];
+        }
+    }
+    for (i = 0; i < NVARS; i++)
+        if (VAR(i)[0] && !used_var[i])
+            mem_set(VAR(i), 0, VAR_SIZE);
+    for (i = 0; i < NLOCS; i++)
+        if (LOC(i)[0] && !used_loc[i] && !loc_defined(i))
+            mem_set(LOC(i), 0, LOC_SIZE);
 }
 
 int prog_find(name)

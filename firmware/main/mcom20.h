@@ -11,5 +11,7 @@ void store_format(void);
 int prog_find(char *name);
 int prog_save(char *name, char *img, int bytes);
 void prog_delete(int i);
+void store_sweep(void);           /* free the names no stored program uses (and no location set) */
+int loc_used(int i);              /* a stored program names location i (as of the last sweep) */
 
 #endif

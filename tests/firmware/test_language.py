@@ -253,3 +253,42 @@ def test_icode_command_prints_a_decoded_table(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "09 08 F0 00 00 01 00 0A 00" in r.stdout and re.search(r"FOR\s+I 1 10", r.stdout)
     assert re.search(r"10 MOVE\s+PICK", r.stdout)
+
+
+def test_ldelete_frees_the_slot_unless_a_stored_program_names_it():
+    """50 LSET + 50 LDELETE used to leave the table full: the slot is free
+    again once no stored program names the location (MCOM-20's sweep)."""
+    names = [f"L{chr(65 + k // 26)}{chr(65 + k % 26)}" for k in range(50)]
+    lines = [f"LSET {n} = 500, 300, 50, 0" for n in names] + [f"LDELETE {n}" for n in names]
+    t, m = run(lines + ["LSET NEW = 400, 0, 50, 0", "LDIR"])
+    assert "table is full" not in t and "NEW set" in t
+    assert [e["name"] for e in icode.locations(icode.store_bytes(m.main))] == ["NEW"]
+    # A location a stored program names keeps its slot, listed as not set;
+    # once the program goes, so does the name.
+    t, m = run(["LSET A = 500, 300, 50, 0", "EDIT P", "MOVE A", "E", "LDELETE A", "LDIR", "FDEL P", "LDIR"])
+    first = t.split("> LDIR")[1]
+    assert "A     (named in a program, not yet set)" in first
+    assert "no locations" in t.split("> LDIR")[2]
+
+
+def test_names_of_discarded_lines_and_deleted_programs_are_freed():
+    t, m = run(["EDIT R", "SETI ZZ = 1", "MOVE QQ", "Q", "EDIT S", "SETI KK = 2", "E", "FDEL S"])
+    store = icode.store_bytes(m.main)
+    assert icode.variables(store) == [] and icode.locations(store) == []
+    t, m = run(["EDIT S", "SETI KK = 2", "MOVE QQ", "E"])
+    store = icode.store_bytes(m.main)
+    assert [v["name"] for v in icode.variables(store)] == ["KK"]
+    assert [v["name"] for v in icode.locations(store)] == ["QQ"]
+
+
+def test_ldir_shows_the_joints_beside_the_pose():
+    t, _ = run(["LSET C = 400, 0, 50, 0", "LDIR"])
+    row = next(r for r in t.splitlines() if r.startswith("C ") and "J1" in r)
+    j = re.search(r"J1\s+(-?[\d.]+) deg\s+J2\s+(-?[\d.]+) deg\s+Z\s+(-?[\d.]+) mm\s+J4\s+(-?[\d.]+) deg", row)
+    assert j, row
+    import math
+    j2 = math.degrees(math.acos((400 ** 2 - 450 ** 2 - 400 ** 2) / (2 * 450 * 400)))
+    assert abs(float(j.group(2)) - j2) < 0.05                         # the right-handed elbow
+    j1 = -math.degrees(math.atan2(400 * math.sin(math.radians(j2)), 450 + 400 * math.cos(math.radians(j2))))
+    assert abs(float(j.group(1)) - j1) < 0.05
+    assert abs(float(j.group(1)) + float(j.group(2)) + float(j.group(4))) < 0.05   # roll 0
