@@ -287,6 +287,7 @@ char *name;
                 con_puts(" left as it was\n");
                 return;
             case 'E':
+                image_sweep_labels(edit_buf);
                 if (prog_save(name, edit_buf, edit_used) == 0) {
                     store_sweep();
                     con_puts(name);

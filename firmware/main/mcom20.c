@@ -66,7 +66,7 @@ struct operands {
 static struct operands operands[] = {
     OPERAND_TABLE
 };
-static char used_var[NVARS], used_loc[NLOCS];
+static char used_var[NVARS], used_loc[NLOCS], used_lab[NLABELS];
 static unsigned var_base = VAR_BASE;  /* (bcc mis-folds `v - 65486u` with the constant: exec.c) */
 
 static void mark_val(p)
@@ -92,6 +92,7 @@ unsigned char *r;
         case 's': mark_val(p + 1); p += 3; break;
         case 'V': if (*p < NVARS) used_var[*p] = 1; p++; break;
         case 'L': if (*p < NLOCS) used_loc[*p] = 1; p++; break;
+        case 'l': if (*p < NLABELS) used_lab[*p] = 1; p++; break;
         default: p++;
         }
     }
@@ -104,25 +105,42 @@ int i;
     return i >= 0 && i < NLOCS && used_loc[i];
 }
 
+/* Mark what every record of a program image names (and its lines' labels). */
+static void mark_image(img)
+char *img;
+{
+    int n, lines = get16(img);
+    unsigned off = IMG_LINES;
+    for (n = 0; n < lines; n++) {
+        unsigned char *r = (unsigned char *)img + off + 1 + (unsigned char)img[off];
+        mark_record(r);
+        if (r[2] < NLABELS)
+            used_lab[r[2]] = 1;
+        off += 1 + (unsigned char)img[off] + r[0];
+    }
+}
+
+/* A program image's labels that no line carries and no record names are
+ * freed (a labelled line deleted in the editor left its label behind). */
+void image_sweep_labels(img)
+char *img;
+{
+    int i;
+    mem_set(used_lab, 0, NLABELS);
+    mark_image(img);
+    for (i = 0; i < NLABELS; i++)
+        if (!used_lab[i])
+            put16(img + IMG_LABELS + 2 * i, LABEL_FREE);
+}
+
 void store_sweep()
 {
-    int i, n, lines;
-    unsigned off;
-    char *img;
+    int i;
     mem_set(used_var, 0, NVARS);
     mem_set(used_loc, 0, NLOCS);
-    for (i = 0; i < NPROGS; i++) {
-        if (!DIRENT(i)[0])
-            continue;
-        img = ST(get16(DIRENT(i) + DIR_OFFSET));
-        lines = get16(img);
-        off = IMG_LINES;
-        for (n = 0; n < lines; n++) {
-            unsigned char *r = (unsigned char *)img + off + 1 + (unsigned char)img[off];
-            mark_record(r);
-            off += 1 + (unsigned char)img[off] + r[0];
-        }
-    }
+    for (i = 0; i < NPROGS; i++)
+        if (DIRENT(i)[0])
+            mark_image(ST(get16(DIRENT(i) + DIR_OFFSET)));
     for (i = 0; i < NVARS; i++)
         if (VAR(i)[0] && !used_var[i])
             mem_set(VAR(i), 0, VAR_SIZE);

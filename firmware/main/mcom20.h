@@ -11,7 +11,8 @@ void store_format(void);
 int prog_find(char *name);
 int prog_save(char *name, char *img, int bytes);
 void prog_delete(int i);
-void store_sweep(void);           /* free the names no stored program uses (and no location set) */
+void store_sweep(void);
+void image_sweep_labels(char *img);   /* free the labels no line carries and no record names */           /* free the names no stored program uses (and no location set) */
 int loc_used(int i);              /* a stored program names location i (as of the last sweep) */
 
 #endif

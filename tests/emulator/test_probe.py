@@ -78,7 +78,7 @@ def test_a_reader_finds_each_thing_by_name(run):
     # the 8259A: initialised, acknowledges and EOIs of the tick and the console
     assert seen("i8086", "io", "8259A pic", "ICW1", "w") == 1
     ticks = seen("i8086", "ack", None, "IRQ0", None)
-    assert ticks >= 140 and seen("i8086", "eoi", None, "IRQ0", None) == ticks
+    assert ticks >= 140 and ticks - 1 <= seen("i8086", "eoi", None, "IRQ0", None) <= ticks   # the end may cut one
     assert seen("i8086", "ack", None, "IRQ1", None) == len("ZERO-RETURN\r")
     # the doorbell (the boot's PING) and its IRQ3 answer
     assert seen("i8086", "io", "doorbell", "ring", "w") >= 1

@@ -40,7 +40,7 @@ def test_zero_return_homes_every_axis_on_its_switch(homed_run):
 
 def test_here_reads_the_arm_where_mujoco_has_it(homed_run):
     line = [l for l in homed_run["console"].splitlines() if l.startswith("P ") and " X " in l][0]
-    nums = [float(v) for v in line.replace("mm", " ").replace("deg", " ").split()[2::2]]
+    nums = [float(v) for v in line.replace("mm", " ").replace("deg", " ").split()[2:10:2]]   # X Y Z R (joints follow)
     x, y = nums[0], nums[1]
     tx, ty = homed_run["robot"]["tool_mm"][:2]
     assert math.hypot(x - tx, y - ty) < 0.5          # homing within a few encoder counts, FK 0.03 mm

@@ -292,3 +292,9 @@ def test_ldir_shows_the_joints_beside_the_pose():
     j1 = -math.degrees(math.atan2(400 * math.sin(math.radians(j2)), 450 + 400 * math.cos(math.radians(j2))))
     assert abs(float(j.group(1)) - j1) < 0.05
     assert abs(float(j.group(1)) + float(j.group(2)) + float(j.group(4))) < 0.05   # roll 0
+
+
+def test_a_deleted_lines_label_is_freed_at_e_unless_a_record_names_it():
+    t, m = run(["EDIT P", "100 SIGNAL 1", "200 SIGNAL 2", "300 SIGNAL 3", "GOTO 300", "D 1", "D 1", "E"])
+    img = icode.programs(icode.store_bytes(m.main))["P"]
+    assert sorted(n for n in icode.label_table(img) if n != 0xFFFF) == [300]   # 100, 200 gone; 300 kept
