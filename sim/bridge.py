@@ -27,6 +27,7 @@ class ServoBridge:
         self.q0 = arm.q()                        # the encoders count from here
         self.steps = 0
         self._caught = [None] * len(drives)
+        self._dyn = [False] * len(drives)            # the dynamic brake on (amplifier disabled)
         self.observers = []                      # called with the bridge after every physics step
         self._brake()
         self.tick = round(arm.dt * MASTER_HZ)
@@ -46,9 +47,16 @@ class ServoBridge:
 
     def _brake(self) -> None:
         """The Z brake, applied whenever the amplifier byte does not release it:
-        it catches the quill where it is and holds it there."""
+        it catches the quill where it is and holds it there.  And on the arm's
+        joints the amplifier's dynamic brake while it is disabled (the shorted
+        windings' drag, `Drive.dynamic_brake`)."""
         q = self.arm.q()
         for i, d in enumerate(self.drives):
+            if d.kind == "hinge":
+                off = not self.io.amp[i] & B.AMP_ON
+                if off != self._dyn[i]:
+                    self._dyn[i] = off
+                    self.arm.set_damping(i, d.viscous + (d.dynamic_brake if off else 0.0))
             if d.kind == "slide":
                 braked = not self.io.amp[i] & B.AMP_BRAKE_OFF
                 if braked and self._caught[i] is None:

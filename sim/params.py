@@ -25,6 +25,7 @@ class Drive:
     lower: float           # mechanical range (rad or m)
     upper: float
     counts_per_rev: int = 4000   # 1000-line encoder, quadrature
+    winding_ohm: float = 1.0     # the motor's armature resistance (with the amplifier's brake resistor)
 
     @property
     def counts_per_unit(self) -> float:
@@ -40,6 +41,17 @@ class Drive:
             return self.rotor_inertia * self.gear ** 2
         return self.rotor_inertia * (2 * math.pi * self.gear) ** 2
 
+    @property
+    def dynamic_brake(self) -> float:
+        """The drag while the amplifier is disabled: it shorts the motor's
+        windings through its brake resistor (as servo amplifiers do), so the
+        motor brakes with kt^2 / R per rad/s of its speed -- at the joint, x
+        gear^2 (N m s / rad; N s / m for the slide)."""
+        per_motor = self.kt ** 2 / self.winding_ohm
+        if self.kind == "hinge":
+            return per_motor * self.gear ** 2
+        return per_motor * (2 * math.pi * self.gear) ** 2
+
     def joint_effort(self, volts: float) -> float:
         """Joint torque (N m) or force (N) for a DAC voltage, amplifier on."""
         motor_torque = self.kt * self.amp_gain * volts
@@ -54,16 +66,16 @@ BALL_SCREW_LEAD = 0.020    # 20 mm per motor turn
 DRIVES = (
     # J1 shoulder: harmonic drive 1:100, 400 W class motor
     Drive("J1", "hinge", 100, kt=0.25, amp_gain=1.0, rotor_inertia=1.2e-4, viscous=8.0,
-          coulomb=2.0, lower=-120 * DEG, upper=120 * DEG),
+          coulomb=2.0, lower=-120 * DEG, upper=120 * DEG, winding_ohm=1.0),
     # J2 elbow: 1:80, 200 W class
     Drive("J2", "hinge", 80, kt=0.18, amp_gain=1.0, rotor_inertia=6e-5, viscous=4.0,
-          coulomb=1.0, lower=-145 * DEG, upper=145 * DEG),
+          coulomb=1.0, lower=-145 * DEG, upper=145 * DEG, winding_ohm=1.5),
     # Z quill: ball screw, 20 mm per turn -> 50 motor turns per metre; 0..200 mm down
     Drive("Z", "slide", 1 / BALL_SCREW_LEAD, kt=0.12, amp_gain=1.0, rotor_inertia=2e-5,
-          viscous=200.0, coulomb=5.0, lower=0.0, upper=0.200),
+          viscous=200.0, coulomb=5.0, lower=0.0, upper=0.200, winding_ohm=2.0),
     # J4 wrist roll: 1:50, 100 W class
     Drive("J4", "hinge", 50, kt=0.08, amp_gain=0.5, rotor_inertia=1e-5, viscous=0.5,
-          coulomb=0.1, lower=-180 * DEG, upper=180 * DEG),
+          coulomb=0.1, lower=-180 * DEG, upper=180 * DEG, winding_ohm=3.0),
 )
 
 LINK1 = 0.450              # m, J1 to J2

@@ -336,10 +336,11 @@ def test_the_e_stop_chain_stops_the_arm_and_a_zero_return_recovers():
     assert "? line 3: E-stop: the chain is open; amplifiers off, brake on" in t, t
     assert all(not c.m.servo.io.amplifier(i)["enabled"] for i in range(4))
     assert not c.m.main.ppi.output("C") & B.PPI_C_BRAKE
-    # With the amplifiers off the arm coasts to a stop on its friction and
-    # drag: about 130 mm from 0.5 s into MOVE B (no dynamic braking yet).
+    # The amplifiers' dynamic brakes stop the arm within a few mm of where
+    # the chain opened, 0.5 s into MOVE B at 100 % (it coasted ~130 mm without).
     coast = math.hypot(tool1["x"] - tool0["x"], tool1["y"] - tool0["y"])
-    assert coast < 200, coast
+    print(f"E-stop: the tool stopped {coast:.2f} mm from where the chain opened")
+    assert coast < 10, coast
     assert math.hypot(tool2["x"] - tool1["x"], tool2["y"] - tool1["y"]) < 0.5
     t = c.script(["ZERO-RETURN"])
     assert "? ZERO-RETURN: the E-stop chain is open" in t
