@@ -340,7 +340,9 @@ def main(argv=None) -> int:
                        epilog="trace " + FILTER_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     _machine_args(p)
     _instrument_args(p)
-    p.add_argument("--script", help="type each line of FILE when the firmware waits for input")
+    p.add_argument("--script", help="type each line of FILE when the firmware waits for input; lines "
+                   "starting with @ are directives in emulated time: @input N on|off [at T], @estop on|off "
+                   "[at T], @wait S, @expect TEXT (see README)")
     p.add_argument("--seconds", type=float, default=None,
                    help="emulated seconds to run at most (script default 60)")
     p.add_argument("--dump-icode", metavar="NAME",
