@@ -395,12 +395,17 @@ def main(args) -> int:
     from emulator.clock import MASTER_HZ
     from emulator.romimage import ROMError
     from tools.cli import _fail, _machine
+    from emulator.script import ScriptError, parse
     lines = []
     if args.script:
         try:
             lines = open(args.script, encoding="latin-1").read().splitlines()
         except OSError as e:
             return _fail(f"servo-timing: cannot read script {args.script}: {e.strerror}")
+        try:
+            parse(lines, args.script)
+        except ScriptError as e:
+            return _fail(f"servo-timing: {e}")
     baseline = old = None
     if args.baseline and not args.update_baseline:
         try:

@@ -113,6 +113,9 @@ def test_bad_input_exits_2_with_what_and_where(tmp_path):
     assert r.returncode == 2 and "cannot read baseline" in r.stderr
     r = timing("--seconds", 0.1, "--script", tmp_path / "nope.txt")
     assert r.returncode == 2 and "cannot read script" in r.stderr
+    (tmp_path / "bad.txt").write_text("ZERO-RETURN\n@wait soon\n")
+    r = timing("--seconds", 0.1, "--script", tmp_path / "bad.txt")
+    assert r.returncode == 2 and "bad.txt:2: 'soon' is not a number of seconds" in r.stderr, r.stderr
     r = timing("--seconds", "nan")
     assert r.returncode == 2 and "positive number" in r.stderr
     r = timing("--seconds", 0.1, "--servo-rom", "none")
