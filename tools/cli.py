@@ -199,8 +199,30 @@ def run_script(args, lines, summary=None) -> int:
     return 0 if done else 1
 
 
+WORLD_KEY = 0x14           # Ctrl-T: the next key acts on the world, not the console
+
+
+def world_key(machine, key: int) -> str | None:
+    """Ctrl-T then a key at the interactive console: 1-8 toggles that
+    external input, e toggles the E-stop chain.  The status line to show,
+    or None for a key that means nothing."""
+    main = machine.main
+    if ord("1") <= key <= ord("8"):
+        n = key - ord("0")
+        main.ppi.set_input_bit("A", n - 1, not main.ppi.pins["A"] >> (n - 1) & 1)
+    elif key in (ord("e"), ord("E")):
+        main.estop.set_closed(not main.estop.closed)
+    else:
+        return None
+    on = _bits(main.ppi.pins["A"])
+    return (f"[inputs on: {' '.join(map(str, on)) or 'none'}; E-stop chain "
+            f"{'closed' if main.estop.closed else 'OPEN'}]")
+
+
 def run_interactive(args) -> int:
-    """The terminal is the operator console; emulation is paced to real time."""
+    """The terminal is the operator console; emulation is paced to real time.
+    Ctrl-] leaves; Ctrl-T then 1-8 toggles an external input, Ctrl-T e the
+    E-stop chain (world_key)."""
     import select
     import termios
     import tty
@@ -218,7 +240,9 @@ def run_interactive(args) -> int:
     session = ConsoleSession(machine, echo=echo)
     fd = sys.stdin.fileno()
     old = termios.tcgetattr(fd)
-    print("scara86: console on this terminal, paced to real time; Ctrl-] leaves.\r", file=sys.stderr)
+    print("scara86: console on this terminal, paced to real time; Ctrl-] leaves; "
+          "Ctrl-T 1..8 toggles an external input, Ctrl-T e the E-stop chain.\r", file=sys.stderr)
+    prefix = False
     step = MASTER_HZ // 100
     limit = int(args.seconds * MASTER_HZ) if args.seconds else None
     try:
@@ -231,7 +255,19 @@ def run_interactive(args) -> int:
                 data = os.read(fd, 64)
                 if b"\x1d" in data:
                     break
-                session.type(data.replace(b"\n", b"\r"))
+                typed = bytearray()
+                for b in data:
+                    if prefix:
+                        prefix = False
+                        status = world_key(machine, b)
+                        if status:
+                            print(f"\r\n{status}\r", file=sys.stderr)
+                    elif b == WORLD_KEY:
+                        prefix = True
+                    else:
+                        typed.append(b)
+                if typed:
+                    session.type(bytes(typed).replace(b"\n", b"\r"))
             machine.run(machine.clock.now + step)
             if machine.main.cpu.stopped:
                 break

@@ -1,0 +1,49 @@
+"""The interactive console in a real pseudo-terminal: typing, Ctrl-T's keys
+for the world (an external input, the E-stop chain), Ctrl-] to leave."""
+import os
+import pty
+import select
+import subprocess
+import sys
+import time
+
+from tests.conftest import ROOT
+
+
+def read_until(fd, text, seconds=30):
+    out = b""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        r, _, _ = select.select([fd], [], [], 0.2)
+        if r:
+            try:
+                out += os.read(fd, 4096)
+            except OSError:
+                break
+            if text.encode() in out:
+                return out.decode("latin-1")
+    raise AssertionError(f"{text!r} not seen; the terminal showed:\n{out.decode('latin-1')[-800:]}")
+
+
+def test_a_program_waiting_on_an_input_goes_on_when_the_operator_toggles_it():
+    master, slave = pty.openpty()
+    p = subprocess.Popen([sys.executable, "-m", "tools.cli", "boot", "--nvram", "none", "--servo-rom", "none"],
+                         stdin=slave, stdout=slave, stderr=slave, cwd=ROOT, close_fds=True)
+    os.close(slave)
+    try:
+        read_until(master, "> ")
+        for line in ("EDIT W", "10 IFSIG 2 THEN 20", "GOTO 10", "20 SIGNAL 1", "E", "RUN W"):
+            os.write(master, line.encode() + b"\r")
+            time.sleep(0.3)
+        time.sleep(1.0)
+        os.write(master, b"\x142")                      # Ctrl-T 2: input 2 on
+        shown = read_until(master, "RUN W: done")
+        assert "[inputs on: 2; E-stop chain closed]" in shown
+        os.write(master, b"\x14e")                      # Ctrl-T e: the chain opens
+        read_until(master, "E-stop chain OPEN")
+        os.write(master, b"\x1d")                       # Ctrl-] leaves
+        assert p.wait(timeout=20) == 0
+    finally:
+        if p.poll() is None:
+            p.kill()
+        os.close(master)
