@@ -104,7 +104,6 @@ def main() -> int:
     print(f"  off (no probe)                 x{m_off:.2f}   rounds {', '.join(f'{v:.2f}' for v in off)}")
     if before:
         m_before = statistics.median(before)
-        noise = max(abs(x - y) / y for x, y in zip(off, before))
         spread = (max(off + before) - min(off + before)) / m_off
         print(f"  build before the instruments   x{m_before:.2f}   rounds {', '.join(f'{v:.2f}' for v in before)}")
         print(f"  off / before: {m_off / m_before:.3f} (the rounds' spread is {100 * spread:.1f} %: "

@@ -149,8 +149,9 @@ def run_script(args, lines, summary=None) -> int:
     and then `summary(report)`'s text, if given."""
     from emulator.console import ConsoleSession
     from emulator.script import ScriptError, parse
+    name = getattr(args, "script", None) or "script"
     try:
-        parse(lines, getattr(args, "script", None) or "script")
+        parse(lines, name)
     except ScriptError as e:
         return _fail(str(e))
     machine = _machine(args)
@@ -162,7 +163,7 @@ def run_script(args, lines, summary=None) -> int:
     iolog = IOLog(machine)
     t0 = time.perf_counter()
     try:
-        done = session.run_script(lines, int(args.seconds * MASTER_HZ), getattr(args, "script", None) or "script")
+        done = session.run_script(lines, int(args.seconds * MASTER_HZ), name)
     finally:
         if probe is not None:
             probe.close()
@@ -193,7 +194,7 @@ def run_script(args, lines, summary=None) -> int:
             print(f"scara86: stopped after {rep['emulated_s']} emulated seconds "
                   "before the script finished and the machine idled", file=sys.stderr)
     if session.unmet is not None:
-        print(f"scara86: {getattr(args, 'script', None) or 'script'}:{session.unmet.line}: @expect "
+        print(f"scara86: {name}:{session.unmet.line}: @expect "
               f"{session.unmet.text!r}: not shown by the console within {rep['emulated_s']} emulated seconds",
               file=sys.stderr)
     return 0 if done else 1

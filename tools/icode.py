@@ -134,41 +134,37 @@ def dump(board, name: str):
 
 
 # --- a readable decoding -----------------------------------------------------
-def names(store: bytes, table: str) -> list:
+def _entries(store: bytes, table: str) -> list:
+    """The raw entries of the variable ("vars") or location ("locs") table."""
     lay = store_layout()
     base, count, size = {"vars": (lay["ST_VARS"], lay["NVARS"], lay["VAR_SIZE"]),
                          "locs": (lay["ST_LOCS"], lay["NLOCS"], lay["LOC_SIZE"])}[table]
-    return [_name(store[base + i * size:base + i * size + 6]) for i in range(count)]
+    return [store[base + i * size:base + (i + 1) * size] for i in range(count)]
+
+
+def names(store: bytes, table: str) -> list:
+    return [_name(e[:6]) for e in _entries(store, table)]
 
 
 def variables(store: bytes) -> list:
     """The variable table as [{"name", "value"}]: a value never set is None
     (the language's NULL); free slots are left out."""
     lay = store_layout()
-    out = []
-    for i in range(lay["NVARS"]):
-        e = store[lay["ST_VARS"] + i * lay["VAR_SIZE"]:][:lay["VAR_SIZE"]]
-        name = _name(e[:6])
-        if name:
-            v = int.from_bytes(e[lay["VAR_VALUE"]:lay["VAR_VALUE"] + 2], "little")
-            out.append({"name": name, "value": v if e[lay["VAR_SET"]] else None})
-    return out
+    v = lay["VAR_VALUE"]
+    return [{"name": _name(e[:6]), "value": int.from_bytes(e[v:v + 2], "little") if e[lay["VAR_SET"]] else None}
+            for e in _entries(store, "vars") if _name(e[:6])]
 
 
 def locations(store: bytes) -> list:
     """The location table as [{"name", "pose_mm"}]: x, y, z in mm and the
-    roll in degrees, or None for a name not set (LDELETEd, or named by a
-    program only)."""
+    roll in degrees, or None for a name not set (a program names it, no
+    LSET yet)."""
     lay = store_layout()
-    out = []
-    for i in range(lay["NLOCS"]):
-        e = store[lay["ST_LOCS"] + i * lay["LOC_SIZE"]:][:lay["LOC_SIZE"]]
-        name = _name(e[:6])
-        if name:
-            p = lay["LOC_POSE"]
-            pose = [int.from_bytes(e[p + 4 * k:p + 4 * k + 4], "little", signed=True) / 100 for k in range(4)]
-            out.append({"name": name, "pose_mm": pose if e[lay["LOC_FLAGS"]] & 1 else None})
-    return out
+    p = lay["LOC_POSE"]
+    return [{"name": _name(e[:6]),
+             "pose_mm": [int.from_bytes(e[p + 4 * k:p + 4 * k + 4], "little", signed=True) / 100 for k in range(4)]
+             if e[lay["LOC_FLAGS"]] & 1 else None}
+            for e in _entries(store, "locs") if _name(e[:6])]
 
 
 def decode(rec: bytes, store: bytes, labels: list) -> str:

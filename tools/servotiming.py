@@ -383,8 +383,7 @@ def isr_durations(machine, ticks: int) -> list:
     probe = Probe(machine, [sink])
     try:
         while len(sink.samples["servo.duration"]) < ticks:
-            machine.run(machine.clock.now + machine.quantum)
-            probe.flush(machine.clock.now)
+            machine.run(machine.clock.now + machine.quantum)     # (Machine.run flushes the probe)
     finally:
         probe.close()
     return sink.samples["servo.duration"][:ticks]

@@ -29,7 +29,6 @@ left out of a filter are not even tapped, so a narrow filter costs less.
 from __future__ import annotations
 
 import argparse
-import collections
 import json
 import sys
 

@@ -20,19 +20,18 @@ Strobed (ALT 3/4) port C modes are not wired on this board.
 """
 from __future__ import annotations
 
-from .lines import Lines
+from .lines import PortPins, port_inputs
 
 
 class I8155ModeError(ValueError):
     pass
 
 
-class I8155(Lines):
+class I8155(PortPins):
     PART = "8155"
     OUTPUTS = {"timer_out": "on_timer_out"}
     # Every port pin can be driven from outside: PA0-PA7, PB0-PB7, PC0-PC5.
-    INPUTS = {f"P{port}{bit}": (lambda self, level, port=port, bit=bit: self.set_input_bit(port, bit, level))
-              for port in "ABC" for bit in range(6 if port == "C" else 8)}
+    INPUTS = port_inputs({"A": 8, "B": 8, "C": 6})
     REGISTERS = ("command", "port A", "port B", "port C", "timer low", "timer high")
 
     def __init__(self, clock, tpc: int, name: str = "i8155"):
@@ -91,13 +90,6 @@ class I8155(Lines):
         else:
             self.count_reg = (self.count_reg & 0xFF) | (value & 0x3F) << 8
             self.mode = value >> 6
-
-    def set_input_bit(self, port: str, bit: int, level: bool) -> None:
-        """One pin of a port, driven from outside (read where the port is an input)."""
-        if level:
-            self.pins[port] |= 1 << bit
-        else:
-            self.pins[port] &= ~(1 << bit) & 0xFF
 
     def _is_output(self, port: str) -> bool:
         c = self.command

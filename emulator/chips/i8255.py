@@ -8,18 +8,17 @@ wired on this board: selecting them is reported as an error.
 """
 from __future__ import annotations
 
-from .lines import Lines
+from .lines import PortPins, port_inputs
 
 
 class PPIModeError(ValueError):
     pass
 
 
-class I8255(Lines):
+class I8255(PortPins):
     PART = "8255A"
     # Every port pin can be driven from outside: PA0-PA7, PB0-PB7, PC0-PC7.
-    INPUTS = {f"P{port}{bit}": (lambda self, level, port=port, bit=bit: self.set_input_bit(port, bit, level))
-              for port in "ABC" for bit in range(8)}
+    INPUTS = port_inputs({"A": 8, "B": 8, "C": 8})
 
     def __init__(self, name: str = "ppi"):
         self.name = name
@@ -40,13 +39,6 @@ class I8255(Lines):
     def set_input(self, port: str, value: int) -> None:
         """The outside world drives port pins (meaningful where they are inputs)."""
         self.pins[port] = value & 0xFF
-
-    def set_input_bit(self, port: str, bit: int, level: bool) -> None:
-        """One pin of a port, driven from outside."""
-        if level:
-            self.pins[port] |= 1 << bit
-        else:
-            self.pins[port] &= ~(1 << bit) & 0xFF
 
     def output(self, port: str) -> int:
         """What the chip drives on a port's output pins."""

@@ -54,10 +54,6 @@ class I8259(Lines):
                 self.irr &= ~bit
         self._update()
 
-    def pulse_irq(self, n: int) -> None:
-        self.set_irq(n, True)
-        self.set_irq(n, False)
-
     # --- priority resolution --------------------------------------------
     def _order(self):
         """IR levels from highest to lowest priority."""

@@ -53,3 +53,21 @@ class Lines:
         if callable(target):
             return lambda level, _t=target: _t(self, level)
         return getattr(self, target)
+
+
+def port_inputs(widths: dict) -> dict:
+    """INPUTS for every pin of a chip's ports ({"A": 8, "C": 6} -> PA0..PA7,
+    PC0..PC5), each driving `set_input_bit`."""
+    return {f"P{port}{bit}": (lambda self, level, port=port, bit=bit: self.set_input_bit(port, bit, level))
+            for port, n in widths.items() for bit in range(n)}
+
+
+class PortPins(Lines):
+    """A chip whose port pins the outside world drives: `pins` holds each
+    port's levels (what the chip reads where the port is an input)."""
+
+    def set_input_bit(self, port: str, bit: int, level: bool) -> None:
+        if level:
+            self.pins[port] |= 1 << bit
+        else:
+            self.pins[port] &= ~(1 << bit) & 0xFF

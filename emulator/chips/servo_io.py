@@ -70,16 +70,12 @@ class ServoIO(Lines):
     def amplifier(self, axis: int) -> dict:
         return {"enabled": bool(self.amp[axis] & B.AMP_ON), "brake_released": bool(self.amp[axis] & B.AMP_BRAKE_OFF)}
 
-    def ring(self) -> None:
-        """The main board's doorbell (port C0h) sets the latch."""
-        self.doorbell = True
-        if self.on_doorbell:
-            self.on_doorbell(True)
-
     def ring_in(self, level: bool) -> None:
-        """The doorbell's strobe line: its rising edge sets the latch."""
+        """The main board's doorbell strobe (port C0h): its rising edge sets the latch."""
         if level:
-            self.ring()
+            self.doorbell = True
+            if self.on_doorbell:
+                self.on_doorbell(True)
 
     # --- the 8085 side ------------------------------------------------------
     @staticmethod

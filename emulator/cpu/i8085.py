@@ -295,7 +295,7 @@ def _gen_rim(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
 
 @family("sim")
 def _gen_sim(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
-    return ret_end([f"cpu.write_sim(a)", f"npc = {nxt}", f"dt = {end_t}"])
+    return ret_end(["cpu.write_sim(a)", f"npc = {nxt}", f"dt = {end_t}"])
 
 
 @family("hlt")
@@ -350,11 +350,16 @@ def _gen_call(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
     return ret_end(_push(str(nxt >> 8), str(nxt & 0xFF), off) + [f"npc = {imm16}", f"dt = {end_t}"])
 
 
+def _taken_or_not(cond, body, nxt, end_t):
+    """A conditional call, return or restart: `body` when cond holds, else
+    on to the next instruction at the not-taken T-states."""
+    return ret_end([f"if {cond}:"] + ["    " + x for x in body] + ["else:", f"    npc = {nxt}", f"    dt = {end_t}"])
+
+
 @family("ccc")
 def _gen_ccc(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
     body = _push(str(nxt >> 8), str(nxt & 0xFF), off) + [f"npc = {imm16}", f"dt = {jmp_t}"]
-    return ret_end([f"if {_COND[args[0]]}:"] + ["    " + x for x in body]
-                   + ["else:", f"    npc = {nxt}", f"    dt = {end_t}"])
+    return _taken_or_not(_COND[args[0]], body, nxt, end_t)
 
 
 @family("ret")
@@ -365,8 +370,7 @@ def _gen_ret(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
 @family("rcc")
 def _gen_rcc(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
     body = _pop("hi", "lo", off) + ["npc = hi << 8 | lo", f"dt = {jmp_t}"]
-    return ret_end([f"if {_COND[args[0]]}:"] + ["    " + x for x in body]
-                   + ["else:", f"    npc = {nxt}", f"    dt = {end_t}"])
+    return _taken_or_not(_COND[args[0]], body, nxt, end_t)
 
 
 @family("rst")
@@ -377,8 +381,7 @@ def _gen_rst(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
 @family("rstv")
 def _gen_rstv(fam, args, b1, b2, off, nxt, imm16, end_t, jmp_t):
     body = _push(str(nxt >> 8), str(nxt & 0xFF), off) + ["npc = 0x40", f"dt = {jmp_t}"]
-    return ret_end(["if f & 0x02:"] + ["    " + x for x in body]
-                   + ["else:", f"    npc = {nxt}", f"    dt = {end_t}"])
+    return _taken_or_not("f & 0x02", body, nxt, end_t)
 
 
 @family("pop")
