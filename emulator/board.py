@@ -106,6 +106,47 @@ FIRMWARE_CONSTANTS = {
     "TICK_HZ": 100,
 }
 
+# The teach pendant's byte protocol on its 8251A (docs/pendant.md).  From
+# the pendant: one byte per key event, the key's code when it is pressed
+# (and again every PENDANT_REPEAT_S while a jog key is held), the code |
+# PENDANT_RELEASE when a jog key is let go.  To the pendant: a display row,
+# PENDANT_STX, the row ('1' or '2'), PENDANT_COLS characters, PENDANT_ETX.
+@dataclass(frozen=True)
+class PendantKey:
+    ident: str            # PK_<ident> in board.h
+    label: str            # as a script (@pendant) and the docs name it
+    code: int
+    doc: str
+
+
+PENDANT_KEYS = (
+    PendantKey("AXIS1", "1", 0x31, "axis 1: J1 in joint mode, X in world mode"),
+    PendantKey("AXIS2", "2", 0x32, "axis 2: J2, or Y"),
+    PendantKey("AXIS3", "3", 0x33, "axis 3: Z (the quill) in either mode"),
+    PendantKey("AXIS4", "4", 0x34, "axis 4: J4, or the tool's roll"),
+    PendantKey("JOGP", "+", 0x2B, "jog the axis in its + direction while held"),
+    PendantKey("JOGM", "-", 0x2D, "jog it in - while held"),
+    PendantKey("SPEED", "SPEED", 0x53, "jog speed: LOW, MED, HIGH, LOW, ..."),
+    PendantKey("MODE", "MODE", 0x4D, "joint mode / world mode"),
+    PendantKey("RECORD", "RECORD", 0x52, "store the pose (and, teaching a program, a MOVE line)"),
+    PendantKey("DELETE", "DELETE", 0x44, "take back the last RECORD"),
+    PendantKey("EXIT", "EXIT", 0x58, "leave teach mode (the program taught is saved)"),
+)
+PENDANT_JOG_KEYS = ("+", "-")
+PENDANT_RELEASE = 0x80
+PENDANT_REPEAT_S = 0.1        # a held jog key is sent again this often ...
+PENDANT_HOLD_TICKS = 30       # ... and the controller stops the jog after 30 ticks (300 ms) without it
+PENDANT_STX, PENDANT_ETX = 0x02, 0x03
+PENDANT_COLS, PENDANT_ROWS = 16, 2
+FIRMWARE_CONSTANTS.update({f"PK_{k.ident}": k.code for k in PENDANT_KEYS},
+                          PK_RELEASE=PENDANT_RELEASE, PND_HOLD_TICKS=PENDANT_HOLD_TICKS,
+                          PND_STX=PENDANT_STX, PND_ETX=PENDANT_ETX, PND_COLS=PENDANT_COLS)
+
+# The work cell's part sensor (sim/cell.py: a light barrier across the
+# infeed nest) drives external input 8, the 8255's PA7: on while a block
+# stands in the nest.
+PART_SENSOR_INPUT = 8
+
 # 8255 port C bits (lower half outputs, upper half inputs).
 # (PC0, which board.md also names for the gripper valve, is left unconnected:
 # the valve is driven by the servo board, its I/O slot 4; docs/board.md.)
@@ -150,13 +191,14 @@ WIRES = (
     ("estop.closed", f"ppi.PC{PPI_ESTOP_BIT}"),  # the 8255 reads the chain (1 = closed)
     ("doorbell.ring", "servo_io.ring"),  # port C0h's write strobe sets the servo board's latch
     ("estop.closed", f"i8155.PA{S55_ESTOP_BIT}"),  # the servo ROM waits on it to start again
+    ("cell.part", f"ppi.PA{PART_SENSOR_INPUT - 1}"),  # the part sensor (only when the arm is simulated)
 )
 # The devices of each board by the names the netlist uses (the CPUs too).
 # (The E-stop chain is outside both boards; the main board's object holds it,
 # and its lines reach either board directly, not as events.)
 MAIN_DEVICES = ("pic", "pit", "ppi", "console", "pendant", "doorbell", "estop", "i8086")
 SERVO_DEVICES = ("i8155", "servo_io", "i8085")
-EXTERNAL_DEVICES = ("estop",)
+EXTERNAL_DEVICES = ("estop", "cell")   # outside both boards (the work cell: sim/cell.py)
 
 SERVO_TICK_COUNT = 6144               # 3.072 MHz / 6144 = 500 Hz (2 ms)
 NAXES = len(AXIS_NAMES)

@@ -26,6 +26,7 @@ class ConsoleSession:
         syms = self.board.symbols
         self._flags = all(n in syms for n in ("_con_wait", "_con_head", "_con_tail"))
         self.unmet = None                 # the @expect a scripted run ended waiting for
+        self.script_error = None          # a directive that could not be carried out
 
     def _tx(self, byte: int) -> None:
         self.out.append(byte)
@@ -59,21 +60,24 @@ class ConsoleSession:
         """Type each line at the next wait for input, and carry out the
         script's directives (emulator/script.py); return True when the
         script is done and the machine idles, False if the limit came first
-        (`self.unmet` then names an @expect not seen) or the CPU stopped.
+        (`self.unmet` then names an @expect not seen), a directive could
+        not be carried out (`self.script_error` says which and why) or the
+        CPU stopped.
         A malformed directive raises ScriptError before anything runs."""
         from .script import ScriptRunner, parse
         machine = self.machine
-        runner = ScriptRunner(self, parse(lines, name))
+        runner = ScriptRunner(self, parse(lines, name), name)
         state = {"done": False}
 
         def stop():
-            if machine.main.cpu.stopped:
+            if machine.main.cpu.stopped or runner.error:
                 return True
             if runner.poll():
-                state["done"] = True
+                state["done"] = runner.error is None
                 return True
             return False
 
         machine.run(limit_ticks, stop)
         self.unmet = runner.failed
+        self.script_error = runner.error
         return state["done"]

@@ -19,6 +19,7 @@ from .chips.i8255 import I8255
 from .chips.i8259 import I8259
 from .chips.nvram import NVRAM
 from .clock import MASTER_HZ, Clock
+from .pendant import Pendant
 from .cpu.i8086 import I8086
 from .symbols import SymbolMap
 
@@ -94,6 +95,7 @@ def wire(clock, main: dict, servo: dict | None) -> list:
     too; any other name the devices do not have is an error.  Returns the
     (output, input) pairs wired."""
     board_of = {n: "main" for n in B.MAIN_DEVICES} | {n: "servo" for n in B.SERVO_DEVICES}
+    board_of |= {n: "world" for n in B.EXTERNAL_DEVICES if n not in board_of}
     devices = {**main, **(servo or {})}
     done = []
     for src, dst in Machine.netlist():
@@ -134,16 +136,24 @@ class Machine:
             dpram = self.servo.dpram
         self.main = MainBoard(self.clock, rom, nvram_path, symbols, dpram=dpram)
         self.main.faults = faults
-        self.cpus = [self.main.cpu]
-        if self.servo is not None:
-            self.cpus.append(self.servo.cpu)
-        self.wiring = wire(self.clock, self.main.devices, self.servo.devices if self.servo else None)
-        self.main.estop.publish()                  # the chain's level onto its lines at power-on
+        self.cell = None
+        world = {}
         if arm is not None:
             if self.servo is None:
                 raise ValueError("the arm needs the servo board (give a servo ROM)")
             from sim.bridge import ServoBridge
+            from sim.cell import WorkCell
             self.bridge = ServoBridge(self.clock, self.servo.io, arm)
+            self.cell = WorkCell(arm)              # its part sensor on an external input
+            self.bridge.observers.append(self.cell.observe)
+            world["cell"] = self.cell
+        self.cpus = [self.main.cpu]
+        if self.servo is not None:
+            self.cpus.append(self.servo.cpu)
+        self.wiring = wire(self.clock, {**self.main.devices, **world}, self.servo.devices if self.servo else None)
+        self.main.estop.publish()                  # the chain's level onto its lines at power-on
+        # The pendant plugged into the second serial line (emulator/pendant.py).
+        self.pendant = Pendant(self.clock, self.main.pendant)
         self.quantum = quantum or (LOCKSTEP_QUANTUM if self.servo else QUANTUM)
         # A halted 8086 with nothing to take does nothing until an event
         # wakes it, so the 8085 may run first: an IRQ3 it raises then pulls

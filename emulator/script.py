@@ -7,6 +7,12 @@ next waits for input, and directives, carried out in emulated time:
                              or off: now, or at T emulated seconds after power-on
     @estop on|off [at T]     the E-stop chain opened (on: a button pressed)
                              or closed again
+    @pendant KEY [hold S]    press a key of the teach pendant (docs/pendant.md):
+                             1 2 3 4 + - SPEED MODE RECORD DELETE EXIT; a jog
+                             key (+, -) held for S emulated seconds, the script
+                             going on when it is let go
+    @part [at T]             upstream drops a block into the work cell's infeed
+                             nest (its part sensor: input 8), now or at T
     @wait S                  go on with the script S emulated seconds later
     @expect TEXT             go on once the console has shown TEXT (since the
                              last @expect); if it has not by the end of the
@@ -23,6 +29,8 @@ import math
 from dataclasses import dataclass
 
 from .clock import MASTER_HZ
+from .pendant import PendantError, key_label
+from . import board as B
 
 
 class ScriptError(ValueError):
@@ -32,12 +40,13 @@ class ScriptError(ValueError):
 @dataclass
 class Step:
     line: int                 # 1-based, in the script
-    kind: str                 # "type", "input", "estop", "wait", "expect"
+    kind: str                 # "type", "input", "estop", "pendant", "part", "wait", "expect"
     text: str = ""            # what to type / expect
     number: int = 0           # the input
     on: bool = False
     at: float | None = None   # emulated seconds, for a timed input / E-stop
-    seconds: float = 0.0      # for @wait
+    seconds: float = 0.0      # for @wait, and a pendant key's hold
+    key: str = ""             # the pendant's key
 
 
 def _seconds(word: str, where: str) -> float:
@@ -79,6 +88,30 @@ def parse(lines, name: str = "script") -> list:
                     raise ScriptError(f"{where}: @{d}: after on|off only 'at T' (emulated seconds) may follow")
                 at = _seconds(rest[1], where)
             steps.append(Step(n, d, number=number, on=on, at=at))
+        elif d == "pendant":
+            if not args:
+                raise ScriptError(f"{where}: @pendant KEY [hold S]: which key "
+                                  f"({' '.join(k.label for k in B.PENDANT_KEYS)})")
+            try:
+                key = key_label(args[0])
+            except PendantError as e:
+                raise ScriptError(f"{where}: @pendant: {e}") from None
+            hold = 0.0
+            if len(args) > 1:
+                if len(args) != 3 or args[1].lower() != "hold":
+                    raise ScriptError(f"{where}: @pendant KEY [hold S]: after the key only 'hold S' may follow")
+                if key not in B.PENDANT_JOG_KEYS:
+                    raise ScriptError(f"{where}: @pendant {key} hold: only the jog keys "
+                                      f"({' '.join(B.PENDANT_JOG_KEYS)}) are held")
+                hold = _seconds(args[2], where)
+            steps.append(Step(n, "pendant", key=key, seconds=hold))
+        elif d == "part":
+            at = None
+            if args:
+                if len(args) != 2 or args[0].lower() != "at":
+                    raise ScriptError(f"{where}: @part [at T]: only 'at T' (emulated seconds) may follow")
+                at = _seconds(args[1], where)
+            steps.append(Step(n, "part", at=at))
         elif d == "wait":
             if len(args) != 1:
                 raise ScriptError(f"{where}: @wait S: one number of emulated seconds")
@@ -89,15 +122,18 @@ def parse(lines, name: str = "script") -> list:
                 raise ScriptError(f"{where}: @expect TEXT: the text the console must show")
             steps.append(Step(n, "expect", text=text.strip()))
         else:
-            raise ScriptError(f"{where}: unknown directive @{words[0]} (known: @input, @estop, @wait, @expect)")
+            raise ScriptError(f"{where}: unknown directive @{words[0]} "
+                              "(known: @input, @estop, @pendant, @part, @wait, @expect)")
     return steps
 
 
 class ScriptRunner:
     """Carries a script's steps out on a machine through its console session."""
 
-    def __init__(self, session, steps):
+    def __init__(self, session, steps, name: str = "script"):
         self.session = session
+        self.name = name
+        self.error = None             # a step that could not be carried out (the run stops)
         self.machine = session.machine
         self.steps = list(steps)
         self.pending_events = 0
@@ -109,6 +145,12 @@ class ScriptRunner:
         main = self.machine.main
         if step.kind == "input":
             main.ppi.set_input_bit("A", step.number - 1, step.on)
+        elif step.kind == "part":
+            from sim.cell import CellError
+            try:
+                self.machine.cell.deliver(self.machine.clock.now / MASTER_HZ)
+            except CellError as e:
+                self.error = f"{self.name}:{step.line}: @part: {e}"
         else:
             main.estop.set_closed(not step.on)
 
@@ -128,7 +170,24 @@ class ScriptRunner:
                 s.type(step.text.encode("latin-1") + b"\r")
                 self.steps.pop(0)
                 return False                 # the next waits for this one to be taken
-            if step.kind in ("input", "estop"):
+            if step.kind == "part" and self.machine.cell is None:
+                self.error = f"{self.name}:{step.line}: @part: no work cell (the arm is not simulated)"
+                return True
+            if step.kind == "pendant":
+                if self._wait_until is None:
+                    pendant = self.machine.pendant
+                    if step.seconds:
+                        pendant.hold(step.key, step.seconds)
+                        self._wait_until = clock.now + round(step.seconds * MASTER_HZ)
+                    else:
+                        pendant.tap(step.key)
+                if self._wait_until is not None:
+                    if clock.now < self._wait_until:
+                        return False
+                    self._wait_until = None
+                self.steps.pop(0)
+                continue
+            if step.kind in ("input", "estop", "part"):
                 if step.at is None or step.at * MASTER_HZ <= clock.now:
                     self._world(step)
                 else:

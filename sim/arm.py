@@ -22,10 +22,12 @@ GRIP_CLOSED = 0.025     # commanded past the block: the fingers stop on it and s
 
 
 class Arm:
-    def __init__(self, initial=(0.0, 0.0, 0.0, 0.0), blocks=9):
-        self.model = mujoco.MjModel.from_xml_string(mjcf(blocks))
+    def __init__(self, initial=(0.0, 0.0, 0.0, 0.0), blocks=9, parts=P.INFEED_PARTS):
+        self.model = mujoco.MjModel.from_xml_string(mjcf(blocks, parts))
         self.data = mujoco.MjData(self.model)
         self.blocks = blocks
+        self.parts = parts
+        self._eye = self.model.sensor_adr[self.model.sensor("part_sensor").id]
         self._qadr = [self.model.jnt_qposadr[self.model.joint(n).id] for n in AXES]
         self._vadr = [self.model.jnt_dofadr[self.model.joint(n).id] for n in AXES]
         self._act = [self.model.actuator(n).id for n in AXES]
@@ -83,6 +85,30 @@ class Arm:
                         round(1000 * float(pos[2] - P.TABLE_HEIGHT), 2)])
         return out
 
+    def part_range(self) -> float:
+        """The part sensor's light barrier: how far its beam gets (m), -1 if
+        nothing is in its way (MuJoCo's rangefinder)."""
+        return float(self.data.sensordata[self._eye])
+
+    def drop_part(self, k: int, x: float, y: float) -> None:
+        """Upstream drops infeed block k into the nest at x, y (m): from 2 mm
+        above the table, at rest, under gravity from now on."""
+        body = self.model.body(f"part{k}")
+        jnt = self.model.body_jntadr[body.id]
+        qa, va = self.model.jnt_qposadr[jnt], self.model.jnt_dofadr[jnt]
+        self.data.qpos[qa:qa + 7] = (x, y, P.TABLE_HEIGHT + P.BLOCK / 2 + 0.002, 1, 0, 0, 0)
+        self.data.qvel[va:va + 6] = 0
+        self.model.body_gravcomp[body.id] = 0.0
+
+    def parts_mm(self, delivered: int) -> list:
+        """Where the first `delivered` infeed blocks are (mm, z above the table)."""
+        out = []
+        for k in range(delivered):
+            pos = self.data.xpos[self.model.body(f"part{k}").id]
+            out.append([round(1000 * float(pos[0]), 2), round(1000 * float(pos[1]), 2),
+                        round(1000 * float(pos[2] - P.TABLE_HEIGHT), 2)])
+        return out
+
     def forward(self, j1, j2) -> tuple:
         """The tip's x, y (m) from the two arm joints: the kinematics the
         firmware's MLIB-C must match."""
@@ -105,7 +131,7 @@ def feedforward_gains(posture=(0.0, math.pi / 2, 0.0, 0.0)):
     segment.  From the drives' figures and the arm's inertia as MuJoCo
     has it at `posture` (the ready posture: J1's inertia varies with the
     elbow; the loop takes up the rest)."""
-    arm = Arm(initial=posture, blocks=0)
+    arm = Arm(initial=posture, blocks=0, parts=0)
     m = np.zeros((arm.model.nv, arm.model.nv))
     mujoco.mj_fullM(arm.model, arm.data, m)
     out = []

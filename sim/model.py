@@ -12,7 +12,12 @@ def _joint(d: P.Drive) -> str:
             f'frictionloss="{d.coulomb}" armature="{d.armature:.6f}"/>')
 
 
-def mjcf(blocks=9) -> str:
+# Where the infeed's blocks wait before upstream delivers them: out of the
+# cell, held up against gravity (gravcomp) so that they touch nothing.
+PART_STORE = (-1.5, -1.0, 2.5)
+
+
+def mjcf(blocks=9, parts=P.INFEED_PARTS) -> str:
     j1, j2, z, j4 = P.DRIVES
     h = P.BASE_HEIGHT
     table_top = P.TABLE_HEIGHT
@@ -27,6 +32,13 @@ def mjcf(blocks=9) -> str:
             f'<body name="block{k}" pos="{bx:.4f} {by:.4f} {table_top + half + 0.0005:.4f}">'
             f'<freejoint/><geom type="box" size="{half} {half} {half}" mass="{P.BLOCK_MASS}" '
             f'rgba="0.8 0.5 0.1 1" friction="1.0 0.01 0.001"/></body>')
+    for k in range(parts):
+        sx, sy, sz = PART_STORE
+        block_bodies.append(
+            f'<body name="part{k}" pos="{sx:.4f} {sy + 0.1 * k:.4f} {sz:.4f}" gravcomp="1">'
+            f'<freejoint/><geom type="box" size="{half} {half} {half}" mass="{P.BLOCK_MASS}" '
+            f'rgba="0.2 0.6 0.2 1" friction="1.0 0.01 0.001"/></body>')
+    nx, ny = P.INFEED
     px, py = P.PALLET
     m = P.MASSES
     return f"""<mujoco model="scara86">
@@ -39,6 +51,9 @@ def mjcf(blocks=9) -> str:
     <geom name="table" type="box" pos="0.55 0 {table_top / 2}" size="0.35 0.75 {table_top / 2}" rgba="0.5 0.4 0.3 1"/>
     <geom name="pallet" type="box" pos="{px + P.PALLET_PITCH:.4f} {py + P.PALLET_PITCH:.4f} {table_top + 0.0005}"
           size="0.09 0.09 0.0005" rgba="0.2 0.3 0.8 1" contype="0" conaffinity="0"/>
+    <geom name="nest" type="box" pos="{nx:.4f} {ny:.4f} {table_top + 0.0005}" size="{half + 0.005} {half + 0.005} 0.0005"
+          rgba="0.2 0.6 0.2 1" contype="0" conaffinity="0"/>
+    <site name="part_eye" pos="{nx:.4f} {ny - P.PART_EYE_GAP:.4f} {table_top + half:.4f}" zaxis="0 1 0" size="0.004"/>
     <geom name="column" type="cylinder" pos="0 0 {h / 2}" size="0.12 {h / 2}" rgba="0.3 0.3 0.3 1"/>
     <body name="link1" pos="0 0 {h}">
       {_joint(j1)}
@@ -75,6 +90,9 @@ def mjcf(blocks=9) -> str:
     <position name="grip_l" joint="grip_l" kp="400" forcerange="-20 20" forcelimited="true"/>
     <position name="grip_r" joint="grip_r" kp="400" forcerange="-20 20" forcelimited="true"/>
   </actuator>
+  <sensor>
+    <rangefinder name="part_sensor" site="part_eye"/>
+  </sensor>
   <equality>
     <!-- the jaws are geared together (rack and pinion), so they close centred on the tool -->
     <joint joint1="grip_l" joint2="grip_r" polycoef="0 1 0 0 0" solref="0.002 1"/>

@@ -102,6 +102,13 @@ FEEDER = (0.350, -0.450)   # m, x, y of the feeder's first block (base frame)
 FEEDER_PITCH = 0.060
 PALLET = (0.550, 0.150)    # m, the pallet's first cell
 PALLET_PITCH = 0.050
+# The infeed nest (sim/cell.py): where a block from upstream arrives (an
+# upstream machine drops it in), with a light barrier across it at half a
+# block's height: the part sensor, on external input board.PART_SENSOR_INPUT.
+INFEED = (0.600, -0.300)   # m, the nest's centre
+INFEED_PARTS = 4           # blocks upstream has to deliver in a run
+PART_EYE_GAP = 0.050       # m, from the light barrier's eye to the nest's centre
+PART_EYE_RANGE = 0.080     # m: something nearer than this interrupts the beam
 
 # The servo gains tuned for this arm (docs/dpram.md, an axis' block): Kp,
 # Kd, Ki shift, bias x 4 DAC steps (Z: -41, about the quill's weight).  The

@@ -89,6 +89,9 @@ def _robot(machine) -> dict:
     state = machine.bridge.state()
     if "_homed" in machine.main.symbols:
         state["homed"] = machine.main.read_symbol("_homed", 2) != b"\0\0"
+    cell = machine.cell
+    state["infeed"] = {"part_sensor": "on" if cell.part else "off", "arrivals_s": cell.arrivals,
+                       "blocks_mm": machine.bridge.arm.parts_mm(cell.delivered)}
     return state
 
 
@@ -139,6 +142,7 @@ def _report(machine, session, wall: float, done: bool, iolog=None) -> dict:
         "idle": done,
         "faults": [str(f) for f in machine.faults],
         "io": _io(machine, iolog),
+        "pendant": machine.pendant.rows,
         **_store_tables(machine),
         **({"robot": _robot(machine)} if machine.bridge is not None else {}),
     }
@@ -172,6 +176,8 @@ def run_script(args, lines, summary=None) -> int:
     rep = _report(machine, session, wall, done, iolog)
     if session.unmet is not None:
         rep["unmet"] = f"@expect {session.unmet.text} (line {session.unmet.line})"
+    if session.script_error is not None:
+        rep["script_error"] = session.script_error
     if getattr(args, "dump_icode", None):
         from tools import icode
         try:
@@ -190,13 +196,15 @@ def run_script(args, lines, summary=None) -> int:
             sys.stdout.write(summary(rep))
         for f in rep["faults"]:
             print(f"scara86: {f}", file=sys.stderr)
-        if session.unmet is None and not done:
+        if session.unmet is None and session.script_error is None and not done:
             print(f"scara86: stopped after {rep['emulated_s']} emulated seconds "
                   "before the script finished and the machine idled", file=sys.stderr)
     if session.unmet is not None:
         print(f"scara86: {name}:{session.unmet.line}: @expect "
               f"{session.unmet.text!r}: not shown by the console within {rep['emulated_s']} emulated seconds",
               file=sys.stderr)
+    if session.script_error is not None:
+        print(f"scara86: {session.script_error}", file=sys.stderr)
     return 0 if done else 1
 
 

@@ -18,6 +18,7 @@ export _start
 .globl __segoff
 .globl _int_tick
 .globl _int_console
+.globl _int_pendant
 .globl _int_irq_other
 .globl _int_servo
 .globl _int_estop
@@ -80,7 +81,7 @@ fill:
 ! ... then the 8259A's eight inputs at PIC_VECTOR_BASE: each to
 ! int_irq_other (it sends the EOI), and the lines of board.MAIN_IRQS that
 ! the firmware serves to their handlers, by their generated vector offsets
-! (board.inc: VEC_<name>).  The pendant (IRQ_PENDANT) is not served yet.
+! (board.inc: VEC_<name>).
 	mov	di,#PIC_VECTOR_BASE*4
 	mov	bx,#8
 irqs:
@@ -93,6 +94,9 @@ irqs:
 	call	setvec
 	mov	di,#VEC_CONSOLE
 	mov	ax,#_int_console
+	call	setvec
+	mov	di,#VEC_PENDANT
+	mov	ax,#_int_pendant
 	call	setvec
 	mov	di,#VEC_SERVO
 	mov	ax,#_int_servo

@@ -125,14 +125,11 @@ char *what;
     con_puts(")\n");
 }
 
-static void cmd_delete(args)
-char *args;
+static void cmd_delete_lines(from, to)
+int from;
+int to;
 {
-    int from, to, a, b;
-    if (get_range(args, &from, &to, 0) || from < 1 || to < from || to > lines()) {
-        bad_range("D n[,m]");
-        return;
-    }
+    int a, b;
     a = image_line(edit_buf, from);
     b = image_line(edit_buf, to + 1);
     mem_move(edit_buf + a, edit_buf + b, edit_used - b);
@@ -142,6 +139,17 @@ char *args;
         cursor -= to - from + 1;
     else if (cursor > from)
         cursor = from;
+}
+
+static void cmd_delete(args)
+char *args;
+{
+    int from, to;
+    if (get_range(args, &from, &to, 0) || from < 1 || to < from || to > lines()) {
+        bad_range("D n[,m]");
+        return;
+    }
+    cmd_delete_lines(from, to);
 }
 
 static void cmd_list(args)
@@ -195,37 +203,100 @@ char *text;
     return 0;
 }
 
-/* T loc / TS loc: the arm's pose (its encoders, MLIB-C's forward
- * kinematics) into loc, and MOVE loc / MOVES loc stored at the cursor. */
+/* The arm's pose (its encoders, MLIB-C's forward kinematics) into the
+ * location `name`, and "MOVE name" / "MOVES name" stored at the cursor:
+ * the editor's T and TS, and TEACH's RECORD (`who` names the command in
+ * a message).  0, or -1 with the reason told. */
+int edit_teach(name, cmd, who)
+char *name;
+char *cmd;
+char *who;
+{
+    char text[LINE_MAX + 1];
+    int n = str_cat(text, str_cat(text, 0, cmd, LINE_MAX), " ", LINE_MAX);
+    str_cat(text, n, name, LINE_MAX);
+    if (!homed) {
+        con_puts("? ");
+        con_puts(who);
+        con_puts(": the arm is not homed (ZERO-RETURN first)\n");
+        return -1;
+    }
+    arm_pose();
+    if (loc_store(name, kin_pose, who))
+        return -1;
+    if (inter_line(text)) {
+        inter_report(text);
+        return -1;
+    }
+    return store_line(text);
+}
+
+/* T loc / TS loc, as typed in the editor. */
 static void teach(args, cmd)
 char *args;
 char *cmd;
 {
-    char text[LINE_MAX + 1];
+    char name[NAME_MAX + 1];
     char *p = skip_spaces(args);
-    int n = str_cat(text, str_cat(text, 0, cmd, LINE_MAX), " ", LINE_MAX);
-    while (is_letter(*p) && n < str_len(cmd) + 1 + NAME_MAX)
-        text[n++] = *p++;
-    text[n] = 0;
-    if (n == str_len(cmd) + 1 || is_letter(*p) || !at_end(p)) {
+    int n = 0;
+    while (is_letter(*p) && n < NAME_MAX)
+        name[n++] = *p++;
+    name[n] = 0;
+    if (!n || is_letter(*p) || !at_end(p)) {
         con_puts(cmd[4] == 'S' ? "? TS loc" : "? T loc");
         con_puts(": one location name (letters, at most 5)\n");
         return;
     }
-    if (!homed) {
-        con_puts(cmd[4] == 'S' ? "? TS" : "? T");
-        con_puts(": the arm is not homed (ZERO-RETURN first)\n");
-        return;
-    }
-    arm_pose();
-    if (loc_store(text + str_len(cmd) + 1, kin_pose, cmd[4] == 'S' ? "TS" : "T"))
-        return;
-    if (inter_line(text))
-        inter_report(text);
-    else if (!store_line(text)) {
-        con_puts(text + str_len(cmd) + 1);
+    if (!edit_teach(name, cmd, cmd[4] == 'S' ? "TS" : "T")) {
+        con_puts(name);
         con_puts(" taught\n");
     }
+}
+
+/* Take the program `name` into the editor (a new one if there is none):
+ * 1 if it was stored, 0 if new; the cursor after its last line. */
+int edit_open(name)
+char *name;
+{
+    int i = prog_find(name), n;
+    mem_move(edit_name, name, NAME_MAX + 1);
+    if (i >= 0) {
+        n = get16(DIRENT(i) + DIR_BYTES);
+        mem_move(edit_buf, ST(get16(DIRENT(i) + DIR_OFFSET)), n);
+        edit_used = n;
+    } else
+        new_image();
+    cursor = lines() + 1;
+    return i >= 0;
+}
+
+/* Save the program in the editor into the store (E): 0, or -1 (told). */
+int edit_save()
+{
+    image_sweep_labels(edit_buf);
+    if (prog_save(edit_name, edit_buf, edit_used))
+        return -1;
+    store_sweep();
+    con_puts(edit_name);
+    con_puts(" saved: ");
+    con_putdec(lines());
+    con_puts(" lines, ");
+    con_putdec(edit_used);
+    con_puts(" bytes\n");
+    return 0;
+}
+
+/* The cursor to the end, for lines appended (TEACH's RECORD). */
+void edit_to_end()
+{
+    cursor = lines() + 1;
+}
+
+/* Take the last line back (TEACH's DELETE). */
+void edit_drop_last()
+{
+    if (lines())
+        cmd_delete_lines(lines(), lines());
 }
 
 static void prompt()
@@ -241,26 +312,19 @@ static void prompt()
 void editor(name)
 char *name;
 {
-    int i, n;
+    int n;
     char *args;
-    mem_move(edit_name, name, NAME_MAX + 1);
-    i = prog_find(name);
-    if (i >= 0) {
-        n = get16(DIRENT(i) + DIR_BYTES);
-        mem_move(edit_buf, ST(get16(DIRENT(i) + DIR_OFFSET)), n);
-        edit_used = n;
+    if (edit_open(name)) {
         con_puts("EDIT ");
         con_puts(name);
         con_puts(": ");
         con_putdec(lines());
         con_puts(" lines\n");
     } else {
-        new_image();
         con_puts("EDIT ");
         con_puts(name);
         con_puts(": new program\n");
     }
-    cursor = lines() + 1;
     for (;;) {
         prompt();
         con_getline(line, LINE_MAX);
@@ -287,17 +351,8 @@ char *name;
                 con_puts(" left as it was\n");
                 return;
             case 'E':
-                image_sweep_labels(edit_buf);
-                if (prog_save(name, edit_buf, edit_used) == 0) {
-                    store_sweep();
-                    con_puts(name);
-                    con_puts(" saved: ");
-                    con_putdec(lines());
-                    con_puts(" lines, ");
-                    con_putdec(edit_used);
-                    con_puts(" bytes\n");
+                if (edit_save() == 0)
                     return;
-                }
                 break;
             case 'T':
                 teach(args + 1, "MOVE");

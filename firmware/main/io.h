@@ -11,6 +11,7 @@ void irq_wait(void);
 void con_putc(int c);
 int con_getc(void);
 int con_poll(void);
+int pnd_poll(void);                /* a byte from the teach pendant, or -1 */
 
 int dp_peek(int offset);
 void dp_poke(int offset, int value);
@@ -21,7 +22,8 @@ void servo_ring(void);
 
 extern unsigned ticks[2];        /* 10 ms ticks since reset, low word first */
 extern unsigned con_errors;      /* console characters lost (overrun, framing, full ring) */
-extern unsigned irq_stray;       /* interrupts on IRQ2, IRQ5-7, not served yet */
+extern unsigned pnd_errors;      /* pendant bytes lost */
+extern unsigned irq_stray;       /* interrupts on IRQ5-7 (not served) */
 extern unsigned servo_irqs;      /* IRQ3s from the servo board */
 extern unsigned estop_irqs;      /* IRQ4s: the E-stop chain opened */
 

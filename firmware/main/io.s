@@ -8,6 +8,7 @@
 include board.inc
 
 CON_RING = 64			! console receive ring, a power of two
+PND_RING = 16			! the pendant's: a few key events
 TXRDY = 0x01
 RXRDY = 0x02
 ERRBITS = 0x38			! PE | OE | FE
@@ -24,6 +25,8 @@ export _con_getc
 export _con_poll
 export _int_tick
 export _int_console
+export _int_pendant
+export _pnd_poll
 export _int_irq_other
 export _int_servo
 export _dp_peek
@@ -88,24 +91,76 @@ putc1:
 	pop	bp
 	ret
 
-! int con_poll(void): the next received character, or -1 if none.
-_con_poll:
-	cli
-	mov	bl,[_con_tail]
-	cmp	bl,[_con_head]
-	je	poll_none
+! The two USARTs' receivers (console, pendant) work alike: the interrupt
+! puts each character into a ring (a power of two long), or counts it as
+! lost; the poll takes the next one out.  One macro each, for both:
+!   RX_ISR(prefix, status port, data port, ring size)
+!   RX_POLL(prefix, ring size)
+! with the data _prefix_rxbuf, _prefix_head, _prefix_tail, _prefix_errors.
+macro RX_ISR
+	push	ax
+	push	bx
+	push	ds
+	mov	ax,#DATA_SEG
+	mov	ds,ax
+	in	al,?2
+	test	al,#ERRBITS
+	jz	?1_noerr
+	inc	word ptr [_?1_errors]
+	mov	al,#USART_CMD		! error reset
+	out	?2,al
+	in	al,?2
+?1_noerr:
+	test	al,#RXRDY
+	jz	?1_eoi
+	in	al,?3
+	mov	bl,[_?1_head]
 	xor	bh,bh
-	mov	al,_con_rxbuf[bx]
+	mov	ah,bl
+	inc	ah
+	and	ah,#?4-1
+	cmp	ah,[_?1_tail]
+	je	?1_full
+	mov	_?1_rxbuf[bx],al
+	mov	[_?1_head],ah
+	jmp	?1_eoi
+?1_full:
+	inc	word ptr [_?1_errors]
+?1_eoi:
+	mov	al,#PIC_EOI
+	out	PIC_CMD,al
+	pop	ds
+	pop	bx
+	pop	ax
+	iret
+mend
+
+macro RX_POLL
+	cli
+	mov	bl,[_?1_tail]
+	cmp	bl,[_?1_head]
+	je	?1_none
+	xor	bh,bh
+	mov	al,_?1_rxbuf[bx]
 	xor	ah,ah
 	inc	bl
-	and	bl,#CON_RING-1
-	mov	[_con_tail],bl
+	and	bl,#?2-1
+	mov	[_?1_tail],bl
 	sti
 	ret
-poll_none:
+?1_none:
 	mov	ax,#-1
 	sti
 	ret
+mend
+
+! int con_poll(void): the next character from the console, or -1 if none.
+_con_poll:
+	RX_POLL(con,CON_RING)
+
+! int pnd_poll(void): the next byte from the teach pendant, or -1 if none.
+_pnd_poll:
+	RX_POLL(pnd,PND_RING)
 
 ! int con_getc(void): block until a character arrives.  While it sleeps,
 ! con_wait is 1: the host's console script types its next line then.
@@ -157,43 +212,13 @@ _int_tick:
 	pop	ax
 	iret
 
-! IRQ1: a character from the console; into the ring, or counted as lost.
+! IRQ1: a character from the console.
 _int_console:
-	push	ax
-	push	bx
-	push	ds
-	mov	ax,#DATA_SEG
-	mov	ds,ax
-	in	al,CON_STAT
-	test	al,#ERRBITS
-	jz	con_noerr
-	inc	word ptr [_con_errors]
-	mov	al,#USART_CMD		! error reset
-	out	CON_STAT,al
-	in	al,CON_STAT
-con_noerr:
-	test	al,#RXRDY
-	jz	con_eoi
-	in	al,CON_DATA
-	mov	bl,[_con_head]
-	xor	bh,bh
-	mov	ah,bl
-	inc	ah
-	and	ah,#CON_RING-1
-	cmp	ah,[_con_tail]
-	je	con_full
-	mov	_con_rxbuf[bx],al
-	mov	[_con_head],ah
-	jmp	con_eoi
-con_full:
-	inc	word ptr [_con_errors]
-con_eoi:
-	mov	al,#PIC_EOI
-	out	PIC_CMD,al
-	pop	ds
-	pop	bx
-	pop	ax
-	iret
+	RX_ISR(con,CON_STAT,CON_DATA,CON_RING)
+
+! IRQ2: a byte from the teach pendant (docs/pendant.md).
+_int_pendant:
+	RX_ISR(pnd,PND_STAT,PND_DATA,PND_RING)
 
 ! int dp_peek(int offset): a byte of the dual-port RAM (at DPRAM_SEG:0).
 _dp_peek:
@@ -314,7 +339,7 @@ _int_servo:
 	pop	ax
 	iret
 
-! IRQ2, IRQ4-7: not served yet; acknowledge so that lower levels are not blocked.
+! IRQ5-7: not served; acknowledge so that lower levels are not blocked.
 _int_irq_other:
 	push	ax
 	push	ds
@@ -373,6 +398,7 @@ export _con_rxbuf
 export _con_head
 export _con_tail
 export _con_errors
+export _pnd_errors
 export _irq_stray
 export _servo_irqs
 export _trap_last
@@ -383,6 +409,10 @@ _con_rxbuf:	.blkb CON_RING
 _con_head:	.blkb 1
 _con_tail:	.blkb 1
 _con_errors:	.blkw 1
+_pnd_rxbuf:	.blkb PND_RING
+_pnd_head:	.blkb 1
+_pnd_tail:	.blkb 1
+_pnd_errors:	.blkw 1
 _irq_stray:	.blkw 1
 _servo_irqs:	.blkw 1
 _trap_last:	.blkb 1

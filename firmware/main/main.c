@@ -53,12 +53,12 @@ static void init_chips()
     outb(PPI_C, 0);
 
     /* 8259A: ICW1 edge triggered, single, ICW4 follows; ICW2 vector base;
-     * ICW4 8086 mode, normal EOI; OCW1 unmasks the tick, the console and
-     * the servo board. */
+     * ICW4 8086 mode, normal EOI; OCW1 unmasks the tick, the console, the
+     * pendant, the servo board and the E-stop. */
     outb(PIC_CMD, 0x13);
     outb(PIC_DATA, PIC_VECTOR_BASE);
     outb(PIC_DATA, 0x01);
-    outb(PIC_DATA, ~((1 << IRQ_TICK) | (1 << IRQ_CONSOLE) | (1 << IRQ_SERVO) | (1 << IRQ_ESTOP)) & 0xFF);
+    outb(PIC_DATA, ~((1 << IRQ_TICK) | (1 << IRQ_CONSOLE) | (1 << IRQ_PENDANT) | (1 << IRQ_SERVO) | (1 << IRQ_ESTOP)) & 0xFF);
 }
 
 static void banner()
@@ -138,13 +138,6 @@ char *args;
     editor(name);
 }
 
-static void mon_teach(args)
-char *args;
-{
-    con_puts("? TEACH: teach mode (jogging from the pendant) is not in this firmware yet;\n"
-             "  HERE loc, or T loc in the editor, takes the pose where the arm stands\n");
-}
-
 static void mon_llimit(args)
 char *args;
 {
@@ -166,7 +159,7 @@ struct moncmd {
 static struct moncmd moncmds[] = {
     {"EDIT", mon_edit},          {"INITIAL", mcom_initial},
     {"SPEED", mcom_speed},       {"RUN", mcom_run},
-    {"HERE", mcom_here},         {"TEACH", mon_teach},
+    {"HERE", mcom_here},         {"TEACH", mcom_teach},
     {"LDIR", mcom_ldir},         {"LSET", mcom_lset},
     {"LLIMIT", mon_llimit},      {"ULIMIT", mon_ulimit},
     {"LDELETE", mcom_ldelete},   {"ZERO-RETURN", mcom_zero_return},

@@ -252,6 +252,16 @@ char *args;
     con_puts(" set\n");
 }
 
+/* Location i no longer set (LDELETE, TEACH's DELETE).  Records in stored
+ * programs refer to the name by its index: it keeps its slot while one
+ * does (MCOM-20's store_sweep frees it otherwise). */
+void loc_unset(i)
+int i;
+{
+    LOC(i)[LOC_FLAGS] &= ~1;
+    mem_set(LOC(i) + LOC_POSE, 0, 16);
+}
+
 void mcom_ldelete(args)
 char *args;
 {
@@ -266,10 +276,7 @@ char *args;
         con_puts("\n");
         return;
     }
-    /* Records in stored programs refer to the name by its index: it keeps its
-     * slot while one does (MCOM-20's store_sweep). */
-    LOC(i)[LOC_FLAGS] &= ~1;
-    mem_set(LOC(i) + LOC_POSE, 0, 16);
+    loc_unset(i);
     store_sweep();                  /* its slot is free again unless a stored program names it */
     con_puts(name);
     con_puts(" deleted\n");

@@ -8,6 +8,7 @@ void mcom_ldir(char *args);
 void mcom_lset(char *args);
 void mcom_limit(char *args, int upper);
 void mcom_ldelete(char *args);
+void loc_unset(int i);
 int loc_store(char *name, long *pose, char *cmd);   /* 0, or -1 with the message told */
 
 #endif

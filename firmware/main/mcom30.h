@@ -5,6 +5,9 @@
 #ifndef MCOM30_H
 #define MCOM30_H
 
+/* mcom30_teach.c: TEACH, jogging from the pendant */
+void mcom_teach(char *args);
+
 /* mcom30_home.c: start-up, ZERO-RETURN, joints and counts, HERE */
 void servo_init(void);
 void mcom_zero_return(char *args);
@@ -24,6 +27,10 @@ int motion_ready(void);
 extern int via_n;                 /* VPNT points waiting for MOVEP */
 
 /* mcom30_plan.c */
+void plan_sync(void);             /* the planner starts from where the setpoints stand */
+void plan_emit(long *c, int last);   /* one segment towards c (counts); last: landing on it */
+int motion_settle(void);          /* in position: 0, or -1 on a servo fault */
+int servo_fault(void);            /* a fault standing: told into exec_error, the arm unhomed */
 int servo_fault_new(void);        /* a servo fault not told yet (in exec_error) */
 extern unsigned seg_starved;      /* moves during which the setpoint ring ran dry */
 
@@ -42,6 +49,7 @@ int speed_pct(void);
 int motion_start(char *cmd, char *what);
 int m_fail(char *text, char *name);
 char *limits_check(long *j);
+extern int limit_axis, limit_upper;   /* the last limit limits_check found broken */
 long wrap_j4(long j, long near);
 char *pose_joints(long *pose, int righty, long *j, int either);
 void sent_joints(long *j);

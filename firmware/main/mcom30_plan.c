@@ -46,7 +46,7 @@ int speed_pct()
 }
 
 /* Where the setpoints stand now (the ring idle), counts. */
-static void sync_sent()
+void plan_sync()
 {
     int a;
     for (a = 0; a < NAXES; a++) {
@@ -82,8 +82,8 @@ static void sent_round()
 }
 
 /* One 10 ms segment towards `c` (counts), or (last) the one servo tick
- * that lands on it exactly. */
-static void emit(c, last)
+ * that lands on it exactly: every move's, and TEACH's jog. */
+void plan_emit(c, last)
 long *c;
 int last;
 {
@@ -91,6 +91,11 @@ int last;
     int ff[NAXES], a, any = 0;
     for (a = 0; a < NAXES; a++) {
         d = c[a] * 256 - sent256[a];
+        if (!(HI(d) | LO(d) | HI(last_step[a]) | LO(last_step[a]))) {
+            steps[a] = 0;                 /* an axis that stands (the arithmetic below gives the same) */
+            ff[a] = 0;
+            continue;
+        }
         steps[a] = last ? d : mulfrac(d, 13107);       /* d / 5 (what it leaves, the next takes up) */
         sent256[a] += last ? d : 5 * steps[a];
         ff[a] = last ? 0 : feed_forward(a, steps[a], steps[a] - last_step[a]);
@@ -103,8 +108,10 @@ int last;
         seg_push(steps, ff, last ? 1 : 5);
 }
 
-/* The joints (joint units) within the soft limits?  0, or the message. */
+/* The joints (joint units) within the soft limits?  0, or the message
+ * (and which axis, and whether its upper limit, in limit_axis / limit_upper). */
 static char limit_msg[48];
+int limit_axis, limit_upper;
 char *limits_check(j)
 long *j;
 {
@@ -115,6 +122,8 @@ long *j;
         lo = get32(ST(ST_LIMITS + 8 * a));
         hi = get32(ST(ST_LIMITS + 8 * a + 4));
         if (v < lo || v > hi) {
+            limit_axis = a;
+            limit_upper = v > hi;
             str_cat(limit_msg, str_cat(limit_msg, str_cat(limit_msg, 0, axis_names[a], 47),
                                        v < lo ? " would be below its lower" : " would be above its upper", 47),
                     " soft limit", 47);
@@ -187,7 +196,7 @@ static int fault_now()
     return f;
 }
 
-static int servo_fault()
+int servo_fault()
 {
     int f = fault_now();
     if (!f)
@@ -246,7 +255,7 @@ int every;
 {
     long c[NAXES], c0[NAXES], c1[NAXES];
     unsigned g;
-    int k, a, r = X_NEXT, settle, k0 = 0, k1 = 0, dry = dp_peek(DP_RDRY), abort, input;
+    int k, a, r = X_NEXT, k0 = 0, k1 = 0, dry = dp_peek(DP_RDRY), abort, input;
     runcom_grip();                   /* OPEN / CLOSE: with a motion that starts, not one refused */
     f_acc = F_ONE / ((long)plan_Ta * (plan_T - plan_Ta)) + 1;
     f_stopping = 0;
@@ -293,23 +302,33 @@ int every;
             g = (unsigned)(((unsigned long)(k - k0) << 16) / (k1 - k0));
         for (a = 0; a < NAXES; a++)
             c[a] = g ? c0[a] + mulfrac(c1[a] - c0[a], g) : c1[a];
-        emit(c, 0);
+        plan_emit(c, 0);
     }
     if (f_stopping) {                 /* stopped short: on the whole count it reached */
         sent_round();
         for (a = 0; a < NAXES; a++)
             c[a] = sent[a];
     }
-    emit(c, 1);
+    plan_emit(c, 1);
     if (dp_peek(DP_RDRY) != dry)
         seg_starved++;                /* the servo board waited for the planner */
     if (seg_wait())
         return stalled();
+    if (motion_settle())
+        return X_ERROR;
+    return r;
+}
+
+/* Until every axis is in position (its following error within inpos),
+ * at most INPOS_TICKS: 0, or -1 on a servo fault (in exec_error). */
+int motion_settle()
+{
+    int settle, a, e;
     for (settle = 0; settle < INPOS_TICKS; settle++) {
         if (servo_fault())
-            return X_ERROR;
+            return -1;
         for (a = 0; a < NAXES; a++) {
-            int e = (int)dp_peekw(DP_AXIS + AX_SIZE * a + AX_FERR);
+            e = (int)dp_peekw(DP_AXIS + AX_SIZE * a + AX_FERR);
             if (e > inpos[a] || e < -inpos[a])
                 break;
         }
@@ -317,7 +336,7 @@ int every;
             break;
         wait_tick();
     }
-    return r;
+    return 0;
 }
 
 /* A refused or failed move: "MOVES: <text>: <name>". */
@@ -356,7 +375,7 @@ char *what;
     seg_stalled = 0;
     if (seg_wait())
         return stalled();
-    sync_sent();
+    plan_sync();
     return X_NEXT;
 }
 

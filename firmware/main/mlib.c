@@ -134,45 +134,44 @@ int decimals;
 void put_long(v)
 long v;
 {
-    char buf[12];
-    int i = 0;
+    put_fixed(v, 0);
+}
+
+/* A scaled value as decimal text into buf (at least 14 bytes), NUL
+ * ended: fixed_text(buf, -1250, 2) gives "-12.50"; returns its length.
+ * (The console's put_fixed and the pendant's display both use it.) */
+int fixed_text(buf, v, decimals)
+char *buf;
+long v;
+int decimals;
+{
+    char digits[12];
+    int i = 0, n = 0;
     if (v < 0) {
-        con_putc('-');
+        buf[n++] = '-';
         v = -v;
     }
     do {
-        buf[i++] = '0' + (int)(v % 10);
+        digits[i++] = '0' + (int)(v % 10);
         v /= 10;
-    } while (v);
-    while (i)
-        con_putc(buf[--i]);
+    } while (v || i <= decimals);
+    while (i) {
+        if (i == decimals)
+            buf[n++] = '.';
+        buf[n++] = digits[--i];
+    }
+    buf[n] = 0;
+    return n;
 }
 
-/* A scaled value as a decimal: put_fixed(-1250, 2) prints -12.50. */
+/* A scaled value on the console: put_fixed(-1250, 2) prints -12.50. */
 void put_fixed(v, decimals)
 long v;
 int decimals;
 {
-    long scale = 1;
-    int i;
-    for (i = 0; i < decimals; i++)
-        scale *= 10;
-    if (v < 0) {
-        con_putc('-');
-        v = -v;
-    }
-    put_long(v / scale);
-    if (decimals) {
-        long frac = v % scale;
-        con_putc('.');
-        for (i = decimals - 1; i >= 0; i--) {
-            long p = 1;
-            int k;
-            for (k = 0; k < i; k++)
-                p *= 10;
-            con_putc('0' + (int)(frac / p % 10));
-        }
-    }
+    char buf[14];
+    fixed_text(buf, v, decimals);
+    con_puts(buf);
 }
 
 /* ---- kinematics ---------------------------------------------------------

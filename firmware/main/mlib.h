@@ -8,6 +8,7 @@
 int parse_fixed(char **p, long *out, int decimals);
 void put_fixed(long v, int decimals);
 void put_long(long v);
+int fixed_text(char *buf, long v, int decimals);
 unsigned get16(char *p);
 void put16(char *p, unsigned v);
 long get32(char *p);

@@ -14,9 +14,9 @@ def machine(servo=True):
 
 
 def test_every_line_of_the_board_description_is_wired():
-    m = machine()
+    m = machine()                                  # (no arm: the work cell's line is left out)
     wired = set(m.wiring)
-    assert wired == set(Machine.netlist())
+    assert wired == {net for net in Machine.netlist() if not net[0].startswith("cell.")}
     assert ("servo_io.irq_main", "pic.IR3") in wired and ("estop.open", "i8085.trap") in wired
     assert ("pic.int", "i8086.intr") in wired
 
@@ -76,3 +76,16 @@ def test_the_firmware_gets_each_irq_and_its_vector_from_the_description():
     crt0 = (MAIN_ROM.parent.parent / "main" / "crt0.s").read_text()
     for name, handler in (("TICK", "_int_tick"), ("CONSOLE", "_int_console"), ("SERVO", "_int_servo")):
         assert f"mov\tdi,#VEC_{name}\n\tmov\tax,#{handler}" in crt0
+
+
+def test_with_the_arm_the_work_cells_part_sensor_drives_its_external_input():
+    from sim.arm import Arm
+    m = Machine(load(str(MAIN_ROM)), servo_rom=load_servo(str(MAIN_ROM.with_name("servo.rom"))),
+                arm=Arm(blocks=0))
+    assert set(m.wiring) == set(Machine.netlist())
+    bit = 1 << (B.PART_SENSOR_INPUT - 1)
+    m.run_seconds(0.02)
+    assert not m.main.ppi.pins["A"] & bit                      # the nest is empty
+    m.cell.deliver(m.clock.seconds())
+    m.run_seconds(0.05)
+    assert m.main.ppi.pins["A"] & bit and m.cell.part          # a block in it breaks the beam
