@@ -139,7 +139,7 @@ class ScriptRunner:
         self.pending_events = 0
         self.failed = None            # the @expect that was not met, when the run ended
         self._wait_until = None
-        self._expect_from = 0
+        self._expect_from = len(session.transcript)   # (what the console showed before the script does not count)
 
     def _world(self, step) -> None:
         main = self.machine.main

@@ -209,6 +209,29 @@ def run_script(args, lines, summary=None) -> int:
 
 
 WORLD_KEY = 0x14           # Ctrl-T: the next key acts on the world, not the console
+PENDANT_KEY = 0x10         # Ctrl-P: keys go to the teach pendant until the next Ctrl-P
+# The terminal's keys for the pendant's (docs/pendant.md); a jog key holds
+# its key down for JOG_HOLD_S, and the terminal's auto-repeat keeps it down.
+PENDANT_KEYMAP = {"1": "1", "2": "2", "3": "3", "4": "4", "+": "+", "=": "+", "-": "-",
+                  "s": "SPEED", "m": "MODE", "r": "RECORD", "d": "DELETE", "x": "EXIT"}
+JOG_HOLD_S = 0.6
+
+
+def pendant_key(machine, key: int) -> bool:
+    """A key typed while Ctrl-P has the terminal on the pendant: pressed on
+    it (True), or False for a key that means nothing there."""
+    label = PENDANT_KEYMAP.get(chr(key).lower())
+    if label is None:
+        return False
+    if label in ("+", "-"):
+        machine.pendant.extend(label, JOG_HOLD_S)
+    else:
+        machine.pendant.tap(label)
+    return True
+
+
+def pendant_status(machine) -> str:
+    return f"[pendant | {' | '.join(machine.pendant.rows)} ]"
 
 
 def world_key(machine, key: int) -> str | None:
@@ -231,7 +254,9 @@ def world_key(machine, key: int) -> str | None:
 def run_interactive(args) -> int:
     """The terminal is the operator console; emulation is paced to real time.
     Ctrl-] leaves; Ctrl-T then 1-8 toggles an external input, Ctrl-T e the
-    E-stop chain (world_key)."""
+    E-stop chain (world_key); Ctrl-P turns the keys over to the teach
+    pendant (pendant_key) until the next Ctrl-P, its display shown in a
+    status line as it changes."""
     import select
     import termios
     import tty
@@ -250,8 +275,15 @@ def run_interactive(args) -> int:
     fd = sys.stdin.fileno()
     old = termios.tcgetattr(fd)
     print("scara86: console on this terminal, paced to real time; Ctrl-] leaves; "
-          "Ctrl-T 1..8 toggles an external input, Ctrl-T e the E-stop chain.\r", file=sys.stderr)
+          "Ctrl-T 1..8 toggles an external input, Ctrl-T e the E-stop chain; "
+          "Ctrl-P: the keys to the teach pendant (1-4 + - s m r d x) and back.\r", file=sys.stderr)
     prefix = False
+    on_pendant = False
+    shown = {"changed": False, "at": 0.0}
+
+    def changed():
+        shown["changed"] = True
+    machine.pendant.on_change = changed
     step = MASTER_HZ // 100
     limit = int(args.seconds * MASTER_HZ) if args.seconds else None
     try:
@@ -266,7 +298,13 @@ def run_interactive(args) -> int:
                     break
                 typed = bytearray()
                 for b in data:
-                    if prefix:
+                    if b == PENDANT_KEY:
+                        on_pendant = not on_pendant
+                        print(f"\r\n[keys to the {'pendant: 1-4 axis, + - jog, s speed, m mode, r record, d delete, x exit; Ctrl-P back' if on_pendant else 'console'}]\r",
+                              file=sys.stderr)
+                    elif on_pendant:
+                        pendant_key(machine, b)
+                    elif prefix:
                         prefix = False
                         status = world_key(machine, b)
                         if status:
@@ -280,6 +318,13 @@ def run_interactive(args) -> int:
             machine.run(machine.clock.now + step)
             if machine.main.cpu.stopped:
                 break
+            now = time.perf_counter()
+            mid_line = session.out[-1:] not in (b"", b"\n") and now - shown["at"] < 1.0
+            if shown["changed"] and now - shown["at"] >= 0.25 and not mid_line:
+                # (the display changes ten times a second; a console line is not cut in two)
+                shown["changed"] = False
+                shown["at"] = now
+                print(f"\r\n{pendant_status(machine)}\r", file=sys.stderr)
             ahead = (machine.clock.now - e0) / MASTER_HZ - (time.perf_counter() - t0)
             if ahead > 0:
                 time.sleep(ahead)

@@ -40,10 +40,12 @@ static char t_whybuf[48];
 #define REACH 2
 
 
-/* Joints the jog may reach?  0, LIMIT (a soft limit: which in limit_axis,
- * limit_upper, as limits_check says) or REACH (world mode: the elbow too
- * near straight, where the tool's speed would need the joints' to run
- * away).  Joint mode looks at its one axis. */
+/* Joints the jog may reach from the last point's (t_j)?  0, LIMIT (a
+ * soft limit: which in limit_axis, limit_upper, as limits_check says) or
+ * REACH (world mode: the elbow too near straight, where the tool's speed
+ * would need the joints' to run away).  Only a step further out is
+ * refused, so that an arm standing outside (limits changed under it) can
+ * be jogged back in.  Joint mode looks at its one axis. */
 static int jog_allowed(j)
 long *j;
 {
@@ -52,12 +54,12 @@ long *j;
     if (!t_world)
         last = a;
     for (; a <= last; a++)
-        if (j[a] < t_lo[a] || j[a] > t_hi[a]) {
+        if ((j[a] > t_hi[a] && j[a] > t_j[a]) || (j[a] < t_lo[a] && j[a] < t_j[a])) {
             limit_axis = a;
             limit_upper = j[a] > t_hi[a];
             return LIMIT;
         }
-    if (t_world && (t_righty ? j[1] < J2_EDGE : j[1] > -J2_EDGE))
+    if (t_world && (t_righty ? j[1] < J2_EDGE && j[1] < t_j[1] : j[1] > -J2_EDGE && j[1] > t_j[1]))
         return REACH;
     return 0;
 }

@@ -25,7 +25,7 @@
 
 #define MAX_REC 26                 /* a name's last letter: A..Z */
 
-int t_world, t_axis, t_speed;      /* the operator's choices, kept from one TEACH to the next */
+int t_world, t_axis, t_speed;      /* the operator's choices (mode, axis, jog speed) */
 int t_key, t_latch;
 static unsigned t_seen;
 static int t_pending;              /* a key that waits for the jog to stop (the keys after it
@@ -198,6 +198,7 @@ char *args;
         ;                                /* keys pressed before TEACH do not count */
     con_puts("TEACH: jog with the pendant; RECORD, DELETE; EXIT (or ESC here) to the monitor\n");
     t_key = t_latch = t_pending = t_exit = t_dir = t_nrec = 0;
+    t_world = t_axis = t_speed = 0;     /* every TEACH starts in joint mode, J1, LOW */
     t_why = 0;
     display_reset();
     plan_sync();

@@ -24,7 +24,20 @@ def test_lines_and_directives():
     ("@wait inf", "finite"),
     ("@expect", "the text the console must show"),
     ("@teleport 3", "unknown directive @teleport"),
+    ("@pendant", "which key"),
+    ("@pendant JUMP", "the pendant has no key 'JUMP'"),
+    ("@pendant RECORD hold 2", "only the jog keys"),
+    ("@pendant + hold", "only 'hold S'"),
+    ("@pendant + hold -1", "0 or more"),
+    ("@part soon", "only 'at T'"),
 ])
 def test_a_malformed_directive_names_its_line(line, says):
     with pytest.raises(ScriptError, match=f"s.txt:2: .*{says}".replace("(", r"\(").replace(")", r"\)")):
         parse(["ZERO-RETURN", line], "s.txt")
+
+
+def test_pendant_and_part_directives():
+    steps = parse(["@pendant + hold 1.5", "@pendant record", "@pendant 3", "@part", "@part at 4"])
+    assert [(st.kind, st.key, st.seconds) for st in steps[:3]] == [
+        ("pendant", "+", 1.5), ("pendant", "RECORD", 0.0), ("pendant", "3", 0.0)]
+    assert [(st.kind, st.at) for st in steps[3:]] == [("part", None), ("part", 4.0)]

@@ -47,3 +47,34 @@ def test_a_program_waiting_on_an_input_goes_on_when_the_operator_toggles_it():
         if p.poll() is None:
             p.kill()
         os.close(master)
+
+
+def test_the_operator_teaches_from_the_terminal_through_ctrl_p():
+    master, slave = pty.openpty()
+    p = subprocess.Popen([sys.executable, "-m", "tools.cli", "boot", "--nvram", "none"],
+                         stdin=slave, stdout=slave, stderr=slave, cwd=ROOT, close_fds=True)
+    os.close(slave)
+    try:
+        read_until(master, "> ")
+        os.write(master, b"ZERO-RETURN\r")
+        read_until(master, "all axes homed", seconds=60)
+        os.write(master, b"TEACH\r")
+        read_until(master, "to the monitor")
+        os.write(master, b"\x10")                       # Ctrl-P: the keys to the pendant
+        read_until(master, "[keys to the pendant")
+        os.write(master, b"s")                          # SPEED: MED
+        read_until(master, "[pendant | JOINT J1     MED |")
+        os.write(master, b"+")
+        time.sleep(0.2)
+        os.write(master, b"+")                          # (as the terminal's auto-repeat would)
+        time.sleep(1.5)
+        os.write(master, b"x")                          # EXIT
+        shown = read_until(master, "TEACH: back to the monitor")
+        os.write(master, b"\x10\x1d")                   # the keys back; Ctrl-] leaves
+        assert p.wait(timeout=20) == 0
+        angles = [float(line.split("| J1")[1].split("deg")[0]) for line in shown.splitlines() if "| J1 " in line]
+        assert max(angles) > 3                          # jogged ~0.8 s at 10 deg/s, shown as it went
+    finally:
+        if p.poll() is None:
+            p.kill()
+        os.close(master)

@@ -88,3 +88,26 @@ def test_json_has_the_variables_and_locations(tmp_path):
     locs = {e["name"]: e["pose_mm"] for e in out["locations"]}
     assert locs["A"] == [500.0, 300.0, 50.0, 12.5]
     assert locs["P"] == locs["A"]
+
+
+def test_ifsig_waits_for_the_part_sensor_and_the_block_is_picked_after_it_arrives(tmp_path):
+    prog = ["LSET NEST = 600, -300, 100, 0", "EDIT PK", "OPENI", "MOVE NEST",
+            "10 IFSIG 8 THEN 20", "GOTO 10",                       # input 8: the infeed's part sensor
+            "20 SIGNAL 1", "DOWN 400", "CLOSEI", "DELAY 30", "UP 400", "E"]
+    r = run(tmp_path, HOME[:1] + prog + ["RUN PK", "@wait 3", "@part"], "--seconds", "40")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    infeed = out["robot"]["infeed"]
+    [arrived] = infeed["arrivals_s"]
+    went = next(h["t"] for h in out["io"]["history"] if h["outputs"] == [1])
+    assert 0 < went - arrived < 0.2                              # it waited for the block, then went on
+    x, y, z = infeed["blocks_mm"][0]
+    assert z > 30 and math.hypot(x - 600, y + 300) < 3           # lifted out of the nest, in the gripper
+    assert infeed["part_sensor"] == "off" and out["robot"]["gripper"] == "closed"
+    assert "RUN PK: done" in out["console"]
+
+
+def test_part_needs_the_simulated_arm_and_a_block_left(tmp_path):
+    r = run(tmp_path, ["@part", "@part", "@part", "@part", "@part"], "--seconds", "2")
+    assert r.returncode == 1
+    assert "s.txt:5: @part: upstream has no block left to deliver (it had 4)" in r.stderr
