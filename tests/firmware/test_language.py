@@ -238,7 +238,7 @@ def test_commands_that_need_the_servo_system_say_so():
     t, _ = run(["HERE P", "TEACH", "ZERO-RETURN", "EDIT T", "T PICK", "TS PICK", "Q"])
     assert "? HERE: the arm is not homed (ZERO-RETURN first)" in t
     assert "? ZERO-RETURN: no servo board (it did not answer at power-on)" in t
-    assert "? TEACH: teach mode (jogging from the pendant) is not in this firmware yet" in t
+    assert "? TEACH: the arm is not homed (ZERO-RETURN first)" in t
     assert "? T: the arm is not homed (ZERO-RETURN first)" in t
     assert "? TS: the arm is not homed (ZERO-RETURN first)" in t
 
