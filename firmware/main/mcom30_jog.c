@@ -33,7 +33,9 @@ static long t_v16, t_s16, t_a16, t_top16;
 static long t_from[NAXES];         /* where it began: the joints (joint mode) or the pose */
 static long t_lo[NAXES], t_hi[NAXES];   /* the soft limits in joint units (no division a tick) */
 static long t_c[NAXES];            /* the counts of the last point sent */
-static int t_half;                 /* world mode: a stretch's second tick is due */
+#define STRETCH 3                  /* world mode: ticks a stretch */
+static long t_next[STRETCH][NAXES]; /* the stretch's points, counts */
+static int t_queued, t_qat;        /* how many, and the next to send */
 static int t_righty;
 static char t_whybuf[48];
 #define LIMIT 1                    /* jog_point's answers */
@@ -150,7 +152,7 @@ int dir;
     t_top16 = top * 16;
     t_a16 = top;                         /* top speed in 16 ticks */
     t_v16 = t_s16 = 0;
-    t_half = 0;
+    t_queued = t_qat = 0;
     say("");
 }
 
@@ -183,30 +185,37 @@ int go;
     return v > t_a16 ? v - t_a16 : 0;
 }
 
-/* One stretch of the jog, a segment a tick: one tick in joint mode; two
- * in world mode, where the inverse kinematics (half a tick on this 8086)
- * solves the stretch's end and the tick between takes the counts that far
- * along the way (a chord of at most 2 mm, far under a micrometre off the
- * straight line).  Before it speeds up again it looks ahead: the joints
- * extrapolated by the distance a stop from the next speed would take must
- * stay inside, or it begins to slow down now. */
+/* One stretch of the jog, a segment a tick: one tick in joint mode;
+ * STRETCH ticks in world mode, where the inverse kinematics (5 ms of the
+ * 8086's 10 ms tick) solves the stretch's end and the ticks between take
+ * the counts that far along the way (a chord of at most 3 mm: far under a
+ * micrometre off the straight line).  Before it speeds up again it looks
+ * ahead: the joints extrapolated by the distance a stop from the next
+ * speed would take must stay inside, or it begins to slow down now. */
 void jog_stretch()
 {
-    long j[NAXES], c[NAXES], v, v1, v2, s, ahead, r16;
+    long j[NAXES], c0[NAXES], v[STRETCH], sum, s, ahead, r16, part;
     unsigned g;
-    int a, why, go = t_key == t_dir && !t_why;
-    if (t_half) {
-        t_half = 0;
-        plan_emit(t_c, 0);
+    int a, k, n, why, go = t_key == t_dir && !t_why;
+    if (t_qat < t_queued) {              /* a tick of the stretch under way */
+        plan_emit(t_next[t_qat++], 0);
         return;
     }
-    v1 = next_speed(t_v16, go);
-    if (!v1) {
+    v[0] = next_speed(t_v16, go);
+    if (!v[0]) {
         jog_end();
         return;
     }
-    v2 = t_world ? next_speed(v1, go) : 0;
-    s = t_s16 + t_dir * (v1 + v2);
+    sum = v[0];
+    n = 1;
+    if (t_world)
+        for (; n < STRETCH; n++) {
+            v[n] = next_speed(v[n - 1], go);
+            if (!v[n])
+                break;
+            sum += v[n];
+        }
+    s = t_dir > 0 ? t_s16 + sum : t_s16 - sum;
     why = jog_point(s >> 4, j);
     if (why) {                           /* (the look-ahead missed it: stop here) */
         stop_for(why);
@@ -214,36 +223,39 @@ void jog_stretch()
         jog_end();
         return;
     }
-    v = v2 ? v2 : v1;                    /* the speed at the stretch's end */
     if (go) {
-        ahead = next_speed(v, 1);
+        ahead = next_speed(v[n - 1], 1);
         ahead = ahead * (ahead / t_a16 + 1) >> 1;
         if (t_world) {                   /* the joints' speeds, extrapolated */
-            r16 = ahead * 16 / (v1 + v2);
+            r16 = ahead * 16 / sum;
             for (a = 0; a < NAXES; a++)
-                c[a] = j[a] + ((j[a] - t_j[a]) * r16 >> 4);
+                c0[a] = j[a] + ((j[a] - t_j[a]) * r16 >> 4);
         } else                           /* the one axis: exactly */
-            c[t_axis] = j[t_axis] + (t_dir > 0 ? ahead >> 4 : -(ahead >> 4));
-        why = jog_allowed(c);
+            c0[t_axis] = j[t_axis] + (t_dir > 0 ? ahead >> 4 : -(ahead >> 4));
+        why = jog_allowed(c0);
         if (why)
             stop_for(why);
     }
-    t_v16 = v;
+    t_v16 = v[n - 1];
     t_s16 = s;
     for (a = 0; a < NAXES; a++) {
-        c[a] = t_c[a];                   /* where the last stretch ended */
-        if (t_world || a == t_axis)
-            t_c[a] = to_counts(a, j[a]); /* (joint mode: the others stand) */
+        c0[a] = t_c[a];                  /* where the last stretch ended */
+        if (j[a] != t_j[a])
+            t_c[a] = to_counts(a, j[a]); /* (the joints that stand keep their counts) */
         t_j[a] = j[a];
     }
     if (t_world)
         t_pose[t_axis] = t_from[t_axis] + (s >> 4);
-    if (v2) {                            /* the tick between */
-        g = (unsigned)((v1 << 16) / (v1 + v2));
+    part = 0;
+    for (k = 0; k < n - 1; k++) {        /* the ticks on the way */
+        part += v[k];
+        g = (unsigned)((part << 16) / sum);
         for (a = 0; a < NAXES; a++)
-            c[a] += mulfrac(t_c[a] - c[a], g);
-        t_half = 1;
-        plan_emit(c, 0);
-    } else
-        plan_emit(t_c, 0);
+            t_next[k][a] = c0[a] + mulfrac(t_c[a] - c0[a], g);
+    }
+    for (a = 0; a < NAXES; a++)
+        t_next[n - 1][a] = t_c[a];
+    t_queued = n;
+    t_qat = 1;
+    plan_emit(t_next[0], 0);
 }

@@ -90,14 +90,14 @@ int last;
     long steps[NAXES], d;
     int ff[NAXES], a, any = 0;
     for (a = 0; a < NAXES; a++) {
-        d = c[a] * 256 - sent256[a];
+        d = (c[a] << 8) - sent256[a];
         if (!(HI(d) | LO(d) | HI(last_step[a]) | LO(last_step[a]))) {
             steps[a] = 0;                 /* an axis that stands (the arithmetic below gives the same) */
             ff[a] = 0;
             continue;
         }
         steps[a] = last ? d : mulfrac(d, 13107);       /* d / 5 (what it leaves, the next takes up) */
-        sent256[a] += last ? d : 5 * steps[a];
+        sent256[a] += last ? d : (steps[a] << 2) + steps[a];   /* (5 x, without bcc's long multiply) */
         ff[a] = last ? 0 : feed_forward(a, steps[a], steps[a] - last_step[a]);
         last_step[a] = last ? 0 : steps[a];
         any |= HI(d) | LO(d);

@@ -115,6 +115,18 @@ def test_delete_takes_the_last_record_back(cell):
     assert "DELA" in ldir and "DELB" not in ldir
 
 
+def test_an_e_stop_mid_jog_ends_teach_mode_and_keeps_what_was_taught(cell):
+    c = cell
+    out = c.script(["TEACH ES", f"@expect {TEACH_READY}", "@pendant SPEED", "@pendant 1",
+                    "@pendant + hold 0.5", "@pendant RECORD", "@expect RECORD ESA", "@pendant - hold 3",
+                    "@wait 0.5", "@estop on", "@expect back to the monitor", "@estop off"], 30)
+    assert "! E-stop: the chain is open; amplifiers off, brake on" in out
+    assert "ES saved: 1 lines" in out
+    assert c.m.pendant.rows[1].startswith("E-STOP")
+    out = c.script(["ZERO-RETURN", "FDIR", "LDIR"], 60)
+    assert "all axes homed" in out and "ES " in out and "ESA" in out
+
+
 def test_teach_refuses_without_homing_and_a_bad_name():
     c = Cell()
     out = c.script(["TEACH", "TEACH AB1", "TEACH ABCDEF"], 10)

@@ -68,12 +68,15 @@ def test_a_malformed_directive_is_refused_before_the_run(tmp_path):
 
 def test_estop_in_mid_move_from_the_script_and_the_recovery(tmp_path):
     prog = ["EDIT TOA", "MOVE A", "MOVE B", "E"]
-    r = run(tmp_path, HOME + prog + ["RUN TOA", "@wait 0.5", "@estop on", "@expect E-stop", "ZERO-RETURN",
-                                     "@expect ZERO-RETURN: the E-stop", "@estop off", "@wait 0.2", "ZERO-RETURN",
-                                     "@expect all axes homed", "RUN TOA"], "--seconds", "120")
+    r = run(tmp_path, HOME + prog + ["FDIR", "LDIR", "RUN TOA", "@wait 0.5", "@estop on", "@expect E-stop",
+                                     "ZERO-RETURN", "@expect ZERO-RETURN: the E-stop", "@estop off", "@wait 0.2",
+                                     "ZERO-RETURN", "@expect all axes homed", "FDIR", "LDIR", "RUN TOA"],
+            "--seconds", "120")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     c = out["console"]
+    before, after = (part.split("> RUN TOA")[0] for part in c.split("> FDIR")[1:3])
+    assert before == after and "TOA" in before and "A " in before      # programs and locations intact
     assert "? line 1: E-stop: the chain is open; amplifiers off, brake on" in c, c[-600:]
     assert "? ZERO-RETURN: the E-stop chain is open" in c
     assert c.count("ZERO-RETURN: all axes homed") == 2 and c.rstrip().endswith("RUN TOA: done, 1 time\n>")
