@@ -13,6 +13,7 @@ from __future__ import annotations
 from .clock import MASTER_HZ
 
 QUIET_TICKS = MASTER_HZ // 10
+CHECK_TICKS = MASTER_HZ // 100      # how often a run looks whether the store changed at the prompt
 
 
 class ConsoleSession:
@@ -25,6 +26,7 @@ class ConsoleSession:
         self.board.console.on_tx = self._tx
         syms = self.board.symbols
         self._flags = all(n in syms for n in ("_con_wait", "_con_head", "_con_tail"))
+        self._checked = 0
         self.unmet = None                 # the @expect a scripted run ended waiting for
         self.script_error = None          # a directive that could not be carried out
 
@@ -52,17 +54,30 @@ class ConsoleSession:
             return wait == 1 and head == tail
         return self.machine.clock.now - self._last_tx >= QUIET_TICKS
 
+    def checkpoint(self) -> None:
+        """At the prompt the store is whole: keep it (the NVRAM file) now."""
+        if self.waiting_for_input():
+            self.board.nvram.checkpoint()
+
+    def checkpoint_due(self) -> None:
+        """checkpoint(), at most every CHECK_TICKS of emulated time (the run
+        loops call this after every quantum)."""
+        now = self.machine.clock.now
+        if now - self._checked >= CHECK_TICKS:
+            self._checked = now
+            self.checkpoint()
+
     @property
     def transcript(self) -> str:
         return self.out.decode("latin-1").replace("\r\n", "\n")
 
-    def run_script(self, lines, limit_ticks: int, name: str = "script") -> bool:
+    def run_script(self, lines, limit_ticks: int, name: str = "script", interrupted=None) -> bool:
         """Type each line at the next wait for input, and carry out the
         script's directives (emulator/script.py); return True when the
         script is done and the machine idles, False if the limit came first
         (`self.unmet` then names an @expect not seen), a directive could
         not be carried out (`self.script_error` says which and why) or the
-        CPU stopped.
+        CPU stopped, or `interrupted()` came true (the host was told to stop).
         A malformed directive raises ScriptError before anything runs."""
         from .script import ScriptRunner, parse
         machine = self.machine
@@ -70,8 +85,9 @@ class ConsoleSession:
         state = {"done": False}
 
         def stop():
-            if machine.main.cpu.stopped or runner.error:
+            if machine.main.cpu.stopped or runner.error or (interrupted is not None and interrupted()):
                 return True
+            self.checkpoint_due()
             if runner.poll():
                 state["done"] = runner.error is None
                 return True

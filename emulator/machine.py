@@ -35,13 +35,13 @@ class MainBoard:
     """The 8086 board: CPU, memories, and the chips of board.md."""
 
     def __init__(self, clock: Clock, rom: bytes, nvram_path: str | None = None,
-                 symbols: SymbolMap | None = None, dpram=None):
+                 symbols: SymbolMap | None = None, dpram=None, nvram_read_only: bool = False):
         self.clock = clock
         self.symbols = symbols or SymbolMap()
         self.faults: list[BusFault] = []
         sizes = {r.name: r.size for r in B.MAIN_MEMORY}
         self.ram = bytearray(sizes["ram"])
-        self.nvram = NVRAM(sizes["nvram"], nvram_path)
+        self.nvram = NVRAM(sizes["nvram"], nvram_path, read_only=nvram_read_only)
         self.dpram = dpram if dpram is not None else bytearray(sizes["dpram"])
         self.rom = bytearray(rom)
         if len(self.rom) != sizes["rom"]:
@@ -84,8 +84,11 @@ class MainBoard:
     def read_symbol(self, name: str, size: int | None = None) -> bytes:
         return self.read_linear(self.symbols.linear(name), size or self.symbols.size(name))
 
-    def power_off(self) -> None:
-        self.nvram.save()
+    def power_off(self, whole_only: bool = False) -> None:
+        """The NVRAM file written (`whole_only`: as the store was at the last
+        prompt, for an exit in the middle of a command) and released."""
+        self.nvram.save(whole_only)
+        self.nvram.close()
 
 
 def wire(clock, main: dict, servo: dict | None) -> list:
@@ -123,7 +126,8 @@ class Machine:
     servo board when a servo ROM is given."""
 
     def __init__(self, rom: bytes, nvram_path: str | None = None, symbols: SymbolMap | None = None,
-                 servo_rom: bytes | None = None, quantum: int | None = None, arm=None):
+                 servo_rom: bytes | None = None, quantum: int | None = None, arm=None,
+                 nvram_read_only: bool = False):
         """`arm`: a sim.arm.Arm to connect to the servo board's I/O block."""
         self.clock = Clock()
         self.servo = None
@@ -134,7 +138,7 @@ class Machine:
             from .servoboard import ServoBoard
             self.servo = ServoBoard(self.clock, servo_rom, faults)
             dpram = self.servo.dpram
-        self.main = MainBoard(self.clock, rom, nvram_path, symbols, dpram=dpram)
+        self.main = MainBoard(self.clock, rom, nvram_path, symbols, dpram=dpram, nvram_read_only=nvram_read_only)
         self.main.faults = faults
         self.cell = None
         world = {}
@@ -207,5 +211,5 @@ class Machine:
     def run_seconds(self, seconds: float, stop=None) -> None:
         self.run(self.clock.now + int(seconds * MASTER_HZ), stop)
 
-    def power_off(self) -> None:
-        self.main.power_off()
+    def power_off(self, whole_only: bool = False) -> None:
+        self.main.power_off(whole_only)

@@ -167,6 +167,7 @@ class ScriptRunner:
             if step.kind == "type":
                 if not s.waiting_for_input():
                     return False
+                s.board.nvram.checkpoint()       # (at the prompt the store is whole: kept now)
                 s.type(step.text.encode("latin-1") + b"\r")
                 self.steps.pop(0)
                 return False                 # the next waits for this one to be taken
@@ -207,4 +208,7 @@ class ScriptRunner:
                 self._expect_from = k + len(step.text)
                 self.failed = None
             self.steps.pop(0)
-        return not self.pending_events and s.waiting_for_input()
+        if self.pending_events or not s.waiting_for_input():
+            return False
+        s.board.nvram.checkpoint()
+        return True

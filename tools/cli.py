@@ -12,8 +12,10 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
+import signal
 import sys
 import time
 
@@ -48,7 +50,8 @@ def _machine(args):
         from sim.arm import Arm, POWER_ON_POSE
         arm = Arm(initial=POWER_ON_POSE)
     try:
-        return Machine(rom, nvram_path=nvram, symbols=symbols, servo_rom=servo, arm=arm)
+        return Machine(rom, nvram_path=nvram, symbols=symbols, servo_rom=servo, arm=arm,
+                       nvram_read_only=getattr(args, "nvram_read_only", False))
     except NVRAMError as e:
         raise ROMError(str(e)) from None
 
@@ -148,6 +151,36 @@ def _report(machine, session, wall: float, done: bool, iolog=None) -> dict:
     }
 
 
+# SIGTERM, SIGHUP (the terminal closed) and SIGINT stop a run between two
+# quanta, never inside one: the run loops look at this list.
+_SIGNALS = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)
+_signalled: list = []
+
+
+@contextlib.contextmanager
+def host_signals():
+    def note(signum, frame):
+        _signalled.append(signum)
+    old = {sig: signal.signal(sig, note) for sig in _SIGNALS}
+    try:
+        yield
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+
+
+def _stopped_by_signal(machine, session) -> int:
+    """The host was told to stop: keep the store as it was at the last
+    prompt (or now, at a prompt), say so, exit 128 + the signal."""
+    signum = _signalled[0]
+    session.checkpoint()
+    machine.power_off(whole_only=True)
+    where = machine.main.nvram.path or "nowhere (--nvram none)"
+    print(f"\r\nscara86: stopped by {signal.Signals(signum).name} at {machine.clock.now / MASTER_HZ:.3f} "
+          f"emulated s; the CMOS store kept as at the last prompt, in {where}\r", file=sys.stderr)
+    return 128 + signum
+
+
 def run_script(args, lines, summary=None) -> int:
     """Type `lines` at the prompts; print the JSON report, or the transcript
     and then `summary(report)`'s text, if given."""
@@ -167,7 +200,10 @@ def run_script(args, lines, summary=None) -> int:
     iolog = IOLog(machine)
     t0 = time.perf_counter()
     try:
-        done = session.run_script(lines, int(args.seconds * MASTER_HZ), name)
+        with host_signals():
+            done = session.run_script(lines, int(args.seconds * MASTER_HZ), name, interrupted=lambda: _signalled)
+            if _signalled:
+                return _stopped_by_signal(machine, session)
     finally:
         if probe is not None:
             probe.close()
@@ -256,8 +292,9 @@ def run_interactive(args) -> int:
     Ctrl-] leaves; Ctrl-T then 1-8 toggles an external input, Ctrl-T e the
     E-stop chain (world_key); Ctrl-P turns the keys over to the teach
     pendant (pendant_key) until the next Ctrl-P, its display shown in a
-    status line as it changes."""
-    import select
+    status line as it changes.  The CMOS store is written whenever the
+    firmware is back at its prompt with it changed, and on every way out
+    (Ctrl-], SIGTERM, SIGHUP, SIGINT), with the terminal restored."""
     import termios
     import tty
     from emulator.console import ConsoleSession
@@ -277,66 +314,82 @@ def run_interactive(args) -> int:
     print("scara86: console on this terminal, paced to real time; Ctrl-] leaves; "
           "Ctrl-T 1..8 toggles an external input, Ctrl-T e the E-stop chain; "
           "Ctrl-P: the keys to the teach pendant (1-4 + - s m r d x) and back.\r", file=sys.stderr)
-    prefix = False
-    on_pendant = False
+    limit = int(args.seconds * MASTER_HZ) if args.seconds else None
+    code = 0
+    try:
+        tty.setraw(fd)
+        with host_signals():
+            _console_loop(machine, session, fd, limit)
+    finally:
+        termios.tcsetattr(fd, termios.TCSADRAIN, old)
+        if probe is not None:
+            probe.close()
+        if _signalled:
+            code = _stopped_by_signal(machine, session)
+        else:
+            session.checkpoint()
+            machine.power_off(whole_only=True)
+    print("", file=sys.stderr)
+    for f in machine.faults:
+        print(f"scara86: {f}", file=sys.stderr)
+    return code
+
+
+def _console_loop(machine, session, fd, limit) -> None:
+    """run_interactive's loop: the terminal's keys in, 10 ms of emulation,
+    paced; until Ctrl-], a signal, the CPU stopping or `limit`."""
+    import select
+    prefix = on_pendant = False
     shown = {"changed": False, "at": 0.0}
 
     def changed():
         shown["changed"] = True
     machine.pendant.on_change = changed
     step = MASTER_HZ // 100
-    limit = int(args.seconds * MASTER_HZ) if args.seconds else None
-    try:
-        tty.setraw(fd)
-        t0 = time.perf_counter()
-        e0 = machine.clock.now
-        while limit is None or machine.clock.now < limit:
-            r, _, _ = select.select([fd], [], [], 0)
-            if r:
-                data = os.read(fd, 64)
-                if b"\x1d" in data:
-                    break
-                typed = bytearray()
-                for b in data:
-                    if b == PENDANT_KEY:
-                        on_pendant = not on_pendant
-                        print(f"\r\n[keys to the {'pendant: 1-4 axis, + - jog, s speed, m mode, r record, d delete, x exit; Ctrl-P back' if on_pendant else 'console'}]\r",
-                              file=sys.stderr)
-                    elif on_pendant:
-                        pendant_key(machine, b)
-                    elif prefix:
-                        prefix = False
-                        status = world_key(machine, b)
-                        if status:
-                            print(f"\r\n{status}\r", file=sys.stderr)
-                    elif b == WORLD_KEY:
-                        prefix = True
-                    else:
-                        typed.append(b)
-                if typed:
-                    session.type(bytes(typed).replace(b"\n", b"\r"))
-            machine.run(machine.clock.now + step)
-            if machine.main.cpu.stopped:
+    t0 = time.perf_counter()
+    e0 = machine.clock.now
+    n = 0
+    while (limit is None or machine.clock.now < limit) and not _signalled:
+        r, _, _ = select.select([fd], [], [], 0)
+        if r:
+            data = os.read(fd, 64)
+            if b"\x1d" in data:
                 break
-            now = time.perf_counter()
-            mid_line = session.out[-1:] not in (b"", b"\n") and now - shown["at"] < 1.0
-            if shown["changed"] and now - shown["at"] >= 0.25 and not mid_line:
-                # (the display changes ten times a second; a console line is not cut in two)
-                shown["changed"] = False
-                shown["at"] = now
-                print(f"\r\n{pendant_status(machine)}\r", file=sys.stderr)
-            ahead = (machine.clock.now - e0) / MASTER_HZ - (time.perf_counter() - t0)
-            if ahead > 0:
-                time.sleep(ahead)
-    finally:
-        termios.tcsetattr(fd, termios.TCSADRAIN, old)
-        if probe is not None:
-            probe.close()
-        machine.power_off()
-    print("", file=sys.stderr)
-    for f in machine.faults:
-        print(f"scara86: {f}", file=sys.stderr)
-    return 0
+            typed = bytearray()
+            for b in data:
+                if b == PENDANT_KEY:
+                    on_pendant = not on_pendant
+                    print(f"\r\n[keys to the {'pendant: 1-4 axis, + - jog, s speed, m mode, r record, d delete, x exit; Ctrl-P back' if on_pendant else 'console'}]\r",
+                          file=sys.stderr)
+                elif on_pendant:
+                    pendant_key(machine, b)
+                elif prefix:
+                    prefix = False
+                    status = world_key(machine, b)
+                    if status:
+                        print(f"\r\n{status}\r", file=sys.stderr)
+                elif b == WORLD_KEY:
+                    prefix = True
+                else:
+                    typed.append(b)
+            if typed:
+                session.type(bytes(typed).replace(b"\n", b"\r"))
+        machine.run(machine.clock.now + step)
+        if machine.main.cpu.stopped:
+            break
+        n += 1
+        if n % 10 == 0:
+            session.checkpoint()              # (a tenth of a second: a completed save is on disk)
+        now = time.perf_counter()
+        mid_line = session.out[-1:] not in (b"", b"\n") and now - shown["at"] < 1.0
+        if shown["changed"] and now - shown["at"] >= 0.25 and not mid_line:
+            # (the display changes ten times a second; a console line is not cut in two)
+            shown["changed"] = False
+            shown["at"] = now
+            print(f"\r\n{pendant_status(machine)}\r", file=sys.stderr)
+        ahead = (machine.clock.now - e0) / MASTER_HZ - (time.perf_counter() - t0)
+        if ahead > 0:
+            time.sleep(ahead)
 
 
 def cmd_boot(args) -> int:
@@ -366,11 +419,13 @@ def cmd_icode(args) -> int:
     from tools import icode
     if not os.path.exists(args.nvram):
         return _fail(f"no CMOS RAM file {args.nvram} (give --nvram)")
+    args.nvram_read_only = True
     try:
         machine = _machine(args)
     except ROMError as e:
         return _fail(str(e))
-    machine.main.nvram.path = None                     # read only: nothing is written back
+    # (read only: nothing is written back, and no lock, so it may read a
+    # store another emulator has open)
     ConsoleSession(machine).run_script([], 10 * MASTER_HZ)
     try:
         sys.stdout.write(icode.table_text(machine.main, args.name.upper()))
