@@ -2,6 +2,7 @@
 #
 #   make demo    boot the controller and run the demonstration
 #   make test    the whole test suite (installs what it needs first)
+#   make sweep   the CMOS store's power-cut test at every write (long)
 #
 # Set-up is part of both: a virtual environment with the Python packages,
 # and for the tests (which rebuild the firmware) Debian's bcc and bin86.
@@ -11,7 +12,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test firmware toolchain bench clean
+.PHONY: demo test sweep firmware toolchain bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -39,6 +40,11 @@ firmware: $(STAMP) toolchain
 
 test: $(STAMP) toolchain
 	$(PY) -m pytest -q
+
+# The power-cut sweep at every write into the CMOS store (tests/firmware/
+# test_store_power.py; make test cuts at a sample of them).  About 15 minutes.
+sweep: $(STAMP) toolchain
+	SCARA86_FULL_SWEEP=1 $(PY) -m pytest -q -s tests/firmware/test_store_power.py -k cut_point
 
 bench: $(STAMP)
 	for b in benchmarks/*.py; do $(PY) $$b || exit 1; done

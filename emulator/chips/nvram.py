@@ -37,13 +37,13 @@ class NVRAM:
         if path and not read_only:
             self._check_path(path)
             self._take_lock(path)
-            if os.path.exists(path):
-                blob = open(path, "rb").read()
-                if len(blob) != size:
-                    self.close()
-                    raise NVRAMError(f"NVRAM file {path!r} holds {len(blob)} bytes; this board's "
-                                     f"battery-backed RAM is {size} bytes. Move it aside to start blank.")
-                self.data[:] = blob
+        if path and os.path.exists(path):
+            blob = open(path, "rb").read()
+            if len(blob) != size:
+                self.close()
+                raise NVRAMError(f"NVRAM file {path!r} holds {len(blob)} bytes; this board's "
+                                 f"battery-backed RAM is {size} bytes. Move it aside to start blank.")
+            self.data[:] = blob
         if read_only:
             self.path = None
         self._saved = bytes(self.data)       # what the file holds (or would, blank)

@@ -254,11 +254,14 @@ char *cmd;
 }
 
 /* Take the program `name` into the editor (a new one if there is none):
- * 1 if it was stored, 0 if new; the cursor after its last line. */
+ * 1 if it was stored, 0 if new, -1 if it is damaged (said); the cursor
+ * after its last line. */
 int edit_open(name)
 char *name;
 {
     int i = prog_find(name), n;
+    if (i >= 0 && prog_damaged(i, "EDIT"))
+        return -1;
     mem_move(edit_name, name, NAME_MAX + 1);
     if (i >= 0) {
         n = get16(DIRENT(i) + DIR_BYTES);
@@ -314,7 +317,10 @@ char *name;
 {
     int n;
     char *args;
-    if (edit_open(name)) {
+    n = edit_open(name);
+    if (n < 0)
+        return;
+    if (n) {
         con_puts("EDIT ");
         con_puts(name);
         con_puts(": ");

@@ -237,6 +237,8 @@ char *args;
         con_puts("\n");
         return;
     }
+    if (prog_damaged(i, "RUN"))
+        return;
     img = ST(get16(DIRENT(i) + DIR_OFFSET));
     if (get16(img) > MAX_LINES) {
         con_puts("? RUN: the program is longer than execution mode handles (300 lines)\n");

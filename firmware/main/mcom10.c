@@ -76,12 +76,16 @@ char *cmd;
             con_puts(": the location table is full (50)\n");
             return -1;
         }
+    }
+    st_begin(ST_LOCS + i * LOC_SIZE, LOC_SIZE);     /* (a power cut: the old entry or the new) */
+    if (loc_find(name) != i) {
         mem_set(LOC(i), 0, LOC_SIZE);
         mem_move(LOC(i), name, NAME_MAX + 1);
     }
     for (k = 0; k < 4; k++)
         put32(LOC(i) + LOC_POSE + 4 * k, p[k]);
     LOC(i)[LOC_FLAGS] |= 1;
+    st_end();
     return 0;
 }
 
@@ -258,8 +262,10 @@ char *args;
 void loc_unset(i)
 int i;
 {
+    st_begin(ST_LOCS + i * LOC_SIZE, LOC_SIZE);
     LOC(i)[LOC_FLAGS] &= ~1;
     mem_set(LOC(i) + LOC_POSE, 0, 16);
+    st_end();
 }
 
 void mcom_ldelete(args)
@@ -345,7 +351,9 @@ int upper;
         con_puts(": the lower limit must stay below the upper\n");
         return;
     }
+    st_begin(ST_LIMITS + 8 * (int)(axis - 1) + (upper ? 4 : 0), 4);
     put32(ST(ST_LIMITS + 8 * (int)(axis - 1) + (upper ? 4 : 0)), v);
+    st_end();
     list_limits();
 }
 

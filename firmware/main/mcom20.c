@@ -1,6 +1,7 @@
 /* MCOM-20 -- monitor-mode command execution and data initialisation (the
- * paper's Table 1): the CMOS store's format, its program directory, and
- * INITIAL. */
+ * paper's Table 1): the name tables' housekeeping and INITIAL.  The
+ * store itself -- its format, the program directory, power-cut safety --
+ * is mcom20_store.c. */
 #include "board.h"
 #include "arm.h"
 #include "io.h"
@@ -8,50 +9,6 @@
 #include "lang.h"
 
 char *store = (char *)NV_BASE;
-
-/* Default soft limits: the arm's mechanical ranges (arm.h, from
- * sim/params.py), lower and upper per axis, 0.01 units. */
-static long default_limits[8] = ARM_LIMITS;
-
-static int magic_ok()
-{
-    return store[0] == 'S' && store[1] == 'C' && store[2] == '8' && store[3] == '6' &&
-           store[4] == ST_VERSION;
-}
-
-void store_format()
-{
-    int i;
-    mem_set(store, 0, ST_HEAP);
-    for (i = 0; i < 8; i++)
-        put32(ST(ST_LIMITS + 4 * i), default_limits[i]);
-    store[ST_SPEED] = 100;
-    store[0] = 'S';
-    store[1] = 'C';
-    store[2] = '8';
-    store[3] = '6';
-    store[4] = ST_VERSION;
-}
-
-/* At power-on: keep what the battery kept, or start a fresh store. */
-void store_open()
-{
-    if (!magic_ok()) {
-        store_format();
-        con_puts("CMOS store: blank, formatted\n");
-        return;
-    }
-    con_puts("CMOS store: kept, ");
-    {
-        int i, n = 0;
-        for (i = 0; i < NPROGS; i++)
-            if (DIRENT(i)[0])
-                n++;
-        con_putdec(n);
-    }
-    con_puts(" programs\n");
-    store_sweep();
-}
 
 /* ---- the name tables' housekeeping ---------------------------------------
  * A name stays in the variable or location table while a stored program
@@ -147,85 +104,6 @@ void store_sweep()
     for (i = 0; i < NLOCS; i++)
         if (LOC(i)[0] && !used_loc[i] && !loc_defined(i))
             mem_set(LOC(i), 0, LOC_SIZE);
-}
-
-int prog_find(name)
-char *name;
-{
-    int i;
-    for (i = 0; i < NPROGS; i++)
-        if (DIRENT(i)[0] && str_eq(DIRENT(i), name))
-            return i;
-    return -1;
-}
-
-static unsigned heap_end()
-{
-    int i;
-    unsigned end = ST_HEAP, e;
-    for (i = 0; i < NPROGS; i++)
-        if (DIRENT(i)[0]) {
-            e = get16(DIRENT(i) + DIR_OFFSET) + get16(DIRENT(i) + DIR_BYTES);
-            if (e > end)
-                end = e;
-        }
-    return end;
-}
-
-/* Remove program i and close the gap behind it. */
-void prog_delete(i)
-int i;
-{
-    unsigned off = get16(DIRENT(i) + DIR_OFFSET);
-    unsigned bytes = get16(DIRENT(i) + DIR_BYTES);
-    unsigned end = heap_end();
-    int k;
-    mem_move(ST(off), ST(off + bytes), end - off - bytes);
-    mem_set(DIRENT(i), 0, DIR_SIZE);
-    for (k = 0; k < NPROGS; k++)
-        if (DIRENT(k)[0] && get16(DIRENT(k) + DIR_OFFSET) > off)
-            put16(DIRENT(k) + DIR_OFFSET, get16(DIRENT(k) + DIR_OFFSET) - bytes);
-}
-
-/* Save an image under `name`; the old version goes only once the new one
- * is sure to fit.  0, or -1 with the reason printed. */
-int prog_save(name, img, bytes)
-char *name;
-char *img;
-int bytes;
-{
-    int i = prog_find(name), k;
-    unsigned room = ST_END - heap_end();
-    if (i >= 0)
-        room += get16(DIRENT(i) + DIR_BYTES);
-    if ((unsigned)bytes > room) {
-        con_puts("? the CMOS store is full: ");
-        con_putdec(room);
-        con_puts(" bytes free, ");
-        con_putdec(bytes);
-        con_puts(" needed; nothing saved\n");
-        return -1;
-    }
-    if (i < 0) {
-        for (k = 0; k < NPROGS; k++)
-            if (!DIRENT(k)[0])
-                break;
-        if (k == NPROGS) {
-            con_puts("? the program directory is full (16); nothing saved\n");
-            return -1;
-        }
-    } else {
-        prog_delete(i);
-        k = i;
-    }
-    i = heap_end();
-    mem_move(ST(i), img, bytes);
-    mem_set(DIRENT(k), 0, DIR_SIZE);
-    mem_move(DIRENT(k), name, NAME_MAX + 1);
-    put16(DIRENT(k) + DIR_LINES, get16(img));
-    put16(DIRENT(k) + DIR_OFFSET, i);
-    put16(DIRENT(k) + DIR_BYTES, bytes);
-    return 0;
 }
 
 int ask_yes(question)

@@ -186,7 +186,10 @@ char *args;
     }
     t_prog = n > 0;
     if (t_prog) {
-        con_puts(edit_open(name) ? "TEACH: RECORD adds MOVE lines to " : "TEACH: RECORD adds MOVE lines to the new program ");
+        b = edit_open(name);
+        if (b < 0)
+            return;
+        con_puts(b ? "TEACH: RECORD adds MOVE lines to " : "TEACH: RECORD adds MOVE lines to the new program ");
         con_puts(name);
         con_puts("\n");
         if (n > 4)

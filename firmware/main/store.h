@@ -12,7 +12,8 @@
 #define NV_SIZE      0x8000
 
 #define ST_MAGIC     0x0000   /* "SC86" and a layout version byte */
-#define ST_VERSION   1
+#define ST_VERSION   2
+#define ST_FORMATTING 0x0005  /* 1 while INITIAL formats: a format cut short is finished at power-on */
 #define ST_SPEED     0x0006   /* monitor speed, 1..100 % (1 byte) */
 #define ST_LIMITS    0x0010   /* 4 joints x (lower, upper): long, 0.01 deg or 0.01 mm */
 
@@ -30,12 +31,33 @@
 
 #define ST_DIR       0x0740   /* the program directory */
 #define NPROGS       16
-#define DIR_SIZE     16       /* name[6] ("" = free), lines, image offset, image bytes, spare */
+#define DIR_SIZE     16       /* name[6] ("" = free), lines, image offset, image bytes, image checksum, flags */
 #define DIR_LINES    6
 #define DIR_OFFSET   8
 #define DIR_BYTES    10
+#define DIR_SUM      12
+#define DIR_FLAGS    14       /* bit 0: the image failed its checksum at power-on */
+#define DIR_DAMAGED  1
+#define ST_DIRSUM    0x0840   /* the directory's checksum (16 bits) */
 
-#define ST_HEAP      0x0840   /* program images, packed in directory order */
+/* Power-cut safety (mcom20_store.c, docs/store.md).  The move record: an
+ * image being moved down to close a gap, finished at power-on if cut. */
+#define ST_MOVE      0x0842
+#define MV_SLOT      0        /* directory slot + 1 (0: no move under way; written last) */
+#define MV_SRC       2
+#define MV_DST       4
+#define MV_LEN       6
+#define MV_DONE      8        /* bytes copied so far */
+/* The undo journal: the old bytes of a change in place, put back at
+ * power-on if the change was cut short. */
+#define ST_UNDO      0x0850
+#define UNDO_VALID   0        /* 1: the copy below is whole and the change not finished */
+#define UNDO_ADDR    2
+#define UNDO_LEN     4
+#define UNDO_DATA    6
+#define UNDO_MAX     272      /* the directory and its checksum (258) fit */
+
+#define ST_HEAP      0x0970   /* program images, packed from here */
 #define ST_END       0x8000
 
 /* A program image: [lines: 2][the label table: NLABELS x 2 (label numbers,

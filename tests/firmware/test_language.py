@@ -178,7 +178,7 @@ def test_saved_program_survives_a_restart(tmp_path):
     first, _ = run(["EDIT PICK", "FOR I = 1 TO 3", "10 MOVE PICK", "NEXT I", "E"], nv)
     assert "PICK saved: 3 lines" in first
     second, m = run(["FDIR", "EDIT PICK", "L", "Q"], nv)
-    assert "CMOS store: kept, 1 programs" in second
+    assert "CMOS store: kept, 1 program" in second
     assert re.search(r"PICK\s+3 lines\s+\d+ bytes", second)
     assert "  1  FOR I = 1 TO 3\n  2  10 MOVE PICK\n  3  NEXT I\n" in second
     assert icode.dump(m.main, "PICK")[0]["bytes"] == "09 08 F0 00 00 01 00 03 00"
