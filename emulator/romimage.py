@@ -63,7 +63,12 @@ def load(path: str, verify_checksum: bool = True, size: int = ROM_SIZE, base: in
     """Read and check an EPROM image; raise ROMError with a plain message."""
     if not os.path.exists(path):
         raise ROMError(f"{path}: no such ROM image")
-    blob = open(path, "rb").read()
+    if os.path.isdir(path):
+        raise ROMError(f"{path}: a directory, not a ROM image")
+    try:
+        blob = open(path, "rb").read()
+    except OSError as e:
+        raise ROMError(f"{path}: cannot be read ({e.strerror})") from None
     if blob[:1] == b":" or path.lower().endswith((".hex", ".ihx")):
         try:
             text = blob.decode("ascii")

@@ -449,11 +449,24 @@ def cmd_lint(args) -> int:
     return 1 if errors else 0
 
 
-def _machine_args(p):
+def _seconds(text: str) -> float:
+    """--seconds: a finite number of emulated seconds above 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number of seconds") from None
+    if not v > 0 or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"'{text}': give a finite number of emulated seconds above 0")
+    return v
+
+
+def _machine_args(p, nvram_default=DEFAULT_NVRAM):
     p.add_argument("--rom", help="main board EPROM image (raw 64 KB or Intel HEX); "
                    "default: the committed firmware/images/main.rom")
-    p.add_argument("--nvram", default=DEFAULT_NVRAM,
-                   help=f"battery-backed RAM file (default ./{DEFAULT_NVRAM}; 'none' = blank, not kept)")
+    p.add_argument("--nvram", default=nvram_default,
+                   help=(f"battery-backed RAM file (default ./{nvram_default}; " if nvram_default != "none" else
+                         "battery-backed RAM file (default none: a blank store, not kept; ")
+                   + "'none' = blank, not kept)")
     p.add_argument("--servo-rom", help="servo board EPROM image (raw 8 KB or Intel HEX); default: the "
                    "committed firmware/images/servo.rom; 'none' leaves the servo board out")
     p.add_argument("--no-checksum", action="store_true", help="boot an image whose checksum byte is wrong")
@@ -478,6 +491,12 @@ def _servo_timing(args) -> int:
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    # The tools with their own command lines get theirs whole (so that
+    # `scara86 asm85 --help` and `scara86 asm85 -o x.bin t.asm` reach them).
+    if argv and argv[0] in ("asm85", "trace"):
+        from importlib import import_module
+        return import_module(f"tools.{argv[0]}").main(argv[1:])
     ap = argparse.ArgumentParser(prog="scara86", description="SCARA robot controller emulator")
     sub = ap.add_subparsers(dest="cmd", required=True)
     from tools.trace import FILTER_HELP
@@ -488,7 +507,7 @@ def main(argv=None) -> int:
     p.add_argument("--script", help="type each line of FILE when the firmware waits for input; lines "
                    "starting with @ are directives in emulated time: @input N on|off [at T], @estop on|off "
                    "[at T], @wait S, @expect TEXT (see README)")
-    p.add_argument("--seconds", type=float, default=None,
+    p.add_argument("--seconds", type=_seconds, default=None,
                    help="emulated seconds to run at most (script default 60)")
     p.add_argument("--dump-icode", metavar="NAME",
                    help="after the script, read program NAME's records from emulated memory (with --json)")
@@ -502,10 +521,9 @@ def main(argv=None) -> int:
     p.set_defaults(fn=cmd_icode)
     p = sub.add_parser("demo", help="the demonstration: home, then palletize 9 blocks (examples/palletize.txt)",
                        epilog="trace " + FILTER_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
-    _machine_args(p)
+    _machine_args(p, nvram_default="none")   # a fresh store: the demo types its program into it
     _instrument_args(p)
-    p.set_defaults(nvram="none")          # a fresh store: the demo types its program into it
-    p.add_argument("--seconds", type=float, default=240.0)
+    p.add_argument("--seconds", type=_seconds, default=240.0, help="emulated seconds at most (default 240)")
     p.set_defaults(fn=cmd_demo)
     p = sub.add_parser("asm85", help="the 8085 assembler (see python -m tools.asm85 --help)", add_help=False)
     p.add_argument("rest", nargs=argparse.REMAINDER)
@@ -516,10 +534,9 @@ def main(argv=None) -> int:
     from tools.servotiming import __doc__ as st_doc
     p = sub.add_parser("servo-timing", help="both boards' interrupt timing figures, checked against a baseline",
                        description=st_doc.split("\n\n", 2)[2], formatter_class=argparse.RawDescriptionHelpFormatter)
-    _machine_args(p)
-    p.set_defaults(nvram="none")
+    _machine_args(p, nvram_default="none")
     p.add_argument("--script", help="type each line of FILE at the prompts (default: boot and stay idle)")
-    p.add_argument("--seconds", type=float, default=2.0, help="emulated seconds to measure (default 2)")
+    p.add_argument("--seconds", type=_seconds, default=2.0, help="emulated seconds to measure (default 2)")
     p.add_argument("--baseline", metavar="B.json", help="check the figures against this baseline (exit 1 if any regressed)")
     p.add_argument("--update-baseline", action="store_true", help="write the figures as the new baseline B.json")
     p.add_argument("--plot", metavar="OUT.png", help="draw the histograms and the per-tick timeline (matplotlib)")

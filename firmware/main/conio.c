@@ -38,16 +38,34 @@ int digits;
 /* Read one line: printable characters are echoed, BS/DEL rub out the last
  * one, Ctrl-U the whole line, RETURN ends it.  A full buffer rings the
  * bell instead of storing more.  Returns the length. */
+/* "1 line", "2 lines": n and the word, plural unless n is 1. */
+void con_count(n, one)
+unsigned n;
+char *one;
+{
+    con_putdec(n);
+    con_putc(' ');
+    con_puts(one);
+    if (n != 1)
+        con_putc('s');
+}
+
 int con_getline(buf, max)
 char *buf;
 int max;
 {
-    int n = 0;
+    int n = 0, over = 0;
     int c;
     for (;;) {
         c = con_getc();
         if (c == CR) {
             con_puts("\n");
+            if (over) {
+                con_puts("? the line is longer than ");
+                con_putdec(max);
+                con_puts(" characters: not taken (nothing of it is stored)\n");
+                n = 0;
+            }
             buf[n] = 0;
             return n;
         }
@@ -57,6 +75,7 @@ int max;
                 con_puts("\b \b");
             }
         } else if (c == NAK) {
+            over = 0;
             while (n > 0) {
                 n--;
                 con_puts("\b \b");
@@ -65,8 +84,10 @@ int max;
             if (n < max) {
                 buf[n++] = c;
                 con_putc(c);
-            } else
-                con_putc(BEL);
+            } else {
+                con_putc(BEL);             /* (the rest is not echoed; at CR the line is refused) */
+                over = 1;
+            }
         }
     }
 }

@@ -5,6 +5,7 @@
 void con_puts(char *s);
 void con_putdec(unsigned v);
 void con_puthex(unsigned v, int digits);
-int con_getline(char *buf, int max);
+int con_getline(char *buf, int max);   /* a line longer than max: refused, "" */
+void con_count(unsigned n, char *one);
 
 #endif

@@ -282,10 +282,10 @@ int edit_save()
     store_sweep();
     con_puts(edit_name);
     con_puts(" saved: ");
-    con_putdec(lines());
-    con_puts(" lines, ");
-    con_putdec(edit_used);
-    con_puts(" bytes\n");
+    con_count(lines(), "line");
+    con_puts(", ");
+    con_count(edit_used, "byte");
+    con_puts("\n");
     return 0;
 }
 
@@ -324,8 +324,8 @@ char *name;
         con_puts("EDIT ");
         con_puts(name);
         con_puts(": ");
-        con_putdec(lines());
-        con_puts(" lines\n");
+        con_count(lines(), "line");
+        con_puts("\n");
     } else {
         con_puts("EDIT ");
         con_puts(name);

@@ -197,6 +197,7 @@ char *args;
     char *p = args;
     long times = 1;
     int step = 0, i, n = 0, r;
+    unsigned k;                   /* the run being made: up to 65485, past an int's range */
     p = skip_spaces(p);
     while (is_letter(*p) && n < NAME_MAX)
         name[n++] = *p++;
@@ -245,8 +246,8 @@ char *args;
         return;
     }
     index_program();
-    for (n = 1; n <= times; n++) {
-        r = n == 1 && check_fors() ? X_ERROR : run_once(step);
+    for (k = 1; (long)k <= times; k++) {
+        r = k == 1 && check_fors() ? X_ERROR : run_once(step);
         if (r == X_ERROR) {
             con_puts("? line ");
             con_putdec(exec_line);
@@ -267,11 +268,11 @@ char *args;
         if (r == X_STOP)
             break;
     }
-    if (n > times)
-        n = (int)times;
+    if ((long)k > times)
+        k = (unsigned)times;
     con_puts("RUN ");
     con_puts(name);
     con_puts(": done, ");
-    con_putdec(n);
-    con_puts(n == 1 ? " time\n" : " times\n");
+    con_count(k, "time");
+    con_puts("\n");
 }

@@ -150,22 +150,48 @@ char *args;
     mcom_limit(args, 1);
 }
 
-/* The 14 monitor commands of the paper. */
+/* The 14 monitor commands of the paper, and HELP (or ?) that lists them. */
 struct moncmd {
     char *name;
     void (*run)();
+    char *usage;
 };
 
+static void mon_help(char *args);
+
 static struct moncmd moncmds[] = {
-    {"EDIT", mon_edit},          {"INITIAL", mcom_initial},
-    {"SPEED", mcom_speed},       {"RUN", mcom_run},
-    {"HERE", mcom_here},         {"TEACH", mcom_teach},
-    {"LDIR", mcom_ldir},         {"LSET", mcom_lset},
-    {"LLIMIT", mon_llimit},      {"ULIMIT", mon_ulimit},
-    {"LDELETE", mcom_ldelete},   {"ZERO-RETURN", mcom_zero_return},
-    {"FDIR", mcom_fdir},         {"FDEL", mcom_fdel},
-    {0, 0}
+    {"EDIT", mon_edit, "EDIT name          the editor: a new or a stored program"},
+    {"INITIAL", mcom_initial, "INITIAL            erase programs, locations, variables (asks Y/N)"},
+    {"SPEED", mcom_speed, "SPEED [n]          the monitor's speed, 1..100 %"},
+    {"RUN", mcom_run, "RUN name [, n] [, S]  run a program n times, S: line by line"},
+    {"HERE", mcom_here, "HERE loc           the arm's pose into a location"},
+    {"TEACH", mcom_teach, "TEACH [prog]       jog from the pendant, RECORD poses (into prog)"},
+    {"LDIR", mcom_ldir, "LDIR               the locations"},
+    {"LSET", mcom_lset, "LSET loc = x, y, z, r   set a location (mm, degrees)"},
+    {"LLIMIT", mon_llimit, "LLIMIT [axis, value]    a lower soft limit, or the table"},
+    {"ULIMIT", mon_ulimit, "ULIMIT [axis, value]    an upper soft limit, or the table"},
+    {"LDELETE", mcom_ldelete, "LDELETE loc        unset a location"},
+    {"ZERO-RETURN", mcom_zero_return, "ZERO-RETURN        home every axis"},
+    {"FDIR", mcom_fdir, "FDIR               the programs"},
+    {"FDEL", mcom_fdel, "FDEL name          delete a program"},
+    {"HELP", mon_help, "HELP (or ?)        this list"},
+    {"?", mon_help, 0},
+    {0, 0, 0}
 };
+
+static void mon_help(args)
+char *args;
+{
+    int i;
+    for (i = 0; moncmds[i].name; i++)
+        if (moncmds[i].usage) {
+            con_puts("  ");
+            con_puts(moncmds[i].usage);
+            con_puts("\n");
+        }
+    con_puts("In the editor: L [n[,m]] list, D n[,m] delete, I n insert before, T loc / TS loc\n"
+             "teach, E save, Q quit; any other line is a program line (docs/language.md)\n");
+}
 
 
 static void monitor_command(s)

@@ -325,9 +325,15 @@ int upper;
     }
     p = skip_spaces(p);
     if (*p != ',' || (p++, parse_fixed(&p, &v, 2)) || !at_end(p)) {
+        char *q = skip_spaces(args);
+        while (*q && *q != ',')
+            q++;
+        q = *q ? skip_spaces(q + 1) : q;
         con_puts("? ");
         con_puts(cmd);
-        con_puts(" axis, value: expected ', value' (degrees or mm, two decimals)\n");
+        con_puts(is_digit(*q) || *q == '-' || *q == '+' || *q == '.'
+                 ? " axis, value: the value is not a number the axis can take (degrees or mm, at most two decimals)\n"
+                 : " axis, value: expected ', value' (degrees or mm, two decimals)\n");
         return;
     }
     lo = get32(ST(ST_LIMITS + 8 * (int)(axis - 1)));
@@ -373,8 +379,8 @@ char *args;
         n++;
         con_puts(d);
         con_puts("      " + str_len(d));
-        con_putdec(get16(d + DIR_LINES));
-        con_puts(" lines  ");
+        con_count(get16(d + DIR_LINES), "line");
+        con_puts(get16(d + DIR_LINES) == 1 ? "   " : "  ");
         con_putdec(get16(d + DIR_BYTES));
         con_puts(" bytes\n");
         used += get16(d + DIR_BYTES);

@@ -153,7 +153,7 @@ def test_malformed_lines_store_nothing(malformed_session):
     transcript, m = malformed_session
     dump = icode.dump(m.main, "BAD")
     assert [d["source"] for d in dump] == ["MOVE PICK"]
-    assert "BAD saved: 1 lines" in transcript
+    assert "BAD saved: 1 line," in transcript
     store = icode.store_bytes(m.main)
     # FOR I2, FOR ABCDEF, SETI N ... registered nothing: no variable at all.
     assert [n for n in icode.names(store, "vars") if n] == []

@@ -110,7 +110,7 @@ def test_delete_takes_the_last_record_back(cell):
                 "@pendant + hold 0.5", "@pendant RECORD", "@pendant + hold 0.5", "@pendant RECORD",
                 "@pendant DELETE")
     assert "RECORD DELA" in out and "RECORD DELB" in out
-    assert "DELETE DELB: the location and its line taken back" in out and "DEL saved: 1 lines" in out
+    assert "DELETE DELB: the location and its line taken back" in out and "DEL saved: 1 line," in out
     ldir = c.script(["LDIR"])
     assert "DELA" in ldir and "DELB" not in ldir
 
@@ -121,7 +121,7 @@ def test_an_e_stop_mid_jog_ends_teach_mode_and_keeps_what_was_taught(cell):
                     "@pendant + hold 0.5", "@pendant RECORD", "@expect RECORD ESA", "@pendant - hold 3",
                     "@wait 0.5", "@estop on", "@expect back to the monitor", "@estop off"], 30)
     assert "! E-stop: the chain is open; amplifiers off, brake on" in out
-    assert "ES saved: 1 lines" in out
+    assert "ES saved: 1 line," in out
     assert c.m.pendant.rows[1].startswith("E-STOP")
     out = c.script(["ZERO-RETURN", "FDIR", "LDIR"], 60)
     assert "all axes homed" in out and "ES " in out and "ESA" in out

@@ -201,3 +201,28 @@ def test_demo_reports_where_each_block_ended_up(demo):
     from tools.demo import block_report
     rows = [l for l in block_report(demo["robot"]).splitlines() if l.strip()[:1].isdigit()]
     assert len(rows) == 9 and all(l.endswith(" mm") and float(l.split()[-2]) < 2.0 for l in rows)
+
+
+@pytest.mark.parametrize("args, says", [
+    (["boot", "--rom", "."], "a directory, not a ROM image"),
+    (["boot", "--servo-rom", "."], "a directory, not a ROM image"),
+    (["lint", "."], "a directory, not a ROM image"),
+    (["boot", "--seconds", "nan"], "give a finite number of emulated seconds"),
+    (["boot", "--seconds", "inf"], "give a finite number of emulated seconds"),
+    (["servo-timing", "--seconds", "-1"], "give a finite number of emulated seconds"),
+])
+def test_bad_arguments_are_answered_without_a_traceback(args, says):
+    r = scara86(*args, "--nvram", "none") if args[0] == "boot" else scara86(*args)
+    assert r.returncode == 2 and says in r.stderr and "Traceback" not in r.stderr, r.stderr
+
+
+def test_the_tools_get_their_own_command_lines(tmp_path):
+    r = scara86("asm85", "--help")
+    assert r.returncode == 0 and "usage: asm85" in r.stdout
+    src = tmp_path / "t.asm"
+    src.write_text("        MVI A,1\n        HLT\n")
+    r = scara86("asm85", "-o", str(tmp_path / "t.bin"), str(src))
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "t.bin").read_bytes() == bytes([0x3E, 0x01, 0x76])
+    r = scara86("demo", "--help")
+    assert "default none" in r.stdout and "scara86.nvram" not in r.stdout

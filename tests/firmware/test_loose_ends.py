@@ -1,0 +1,42 @@
+"""Small lies and limits found by trying every command (issue 12, items
+6, 8 and 9): each fails on the firmware before its fix."""
+import pytest
+
+from tests.firmware.test_language import run
+
+
+def test_run_counts_past_an_ints_range():
+    t, _ = run(["EDIT A", "SETI K = 1", "E", "RUN A, 32770"])
+    assert "RUN A: done, 32770 times" in t                  # (an int counter never got there)
+
+
+@pytest.mark.parametrize("where", ["monitor", "editor"])
+def test_a_line_over_72_characters_is_refused_and_nothing_of_it_stored(where):
+    long_line = "DELAY 1" + " " * 70 + "00"
+    lines = ["EDIT A", long_line, "L", "E"] if where == "editor" else ["LSET" + " " * 70 + "P = 1, 2, 3, 4", "LDIR"]
+    t, _ = run(lines)
+    assert "? the line is longer than 72 characters: not taken (nothing of it is stored)" in t
+    if where == "editor":
+        assert "A saved: 0 lines" in t and "DELAY" not in t.split("  1* L")[1]
+    else:
+        assert "no locations" in t
+
+
+def test_help_and_question_mark_list_every_monitor_command():
+    t, _ = run(["HELP", "?"])
+    for name in ("EDIT", "INITIAL", "SPEED", "RUN", "HERE", "TEACH", "LDIR", "LSET", "LLIMIT", "ULIMIT",
+                 "LDELETE", "ZERO-RETURN", "FDIR", "FDEL"):
+        assert t.count(f"\n  {name} ") == 2, name
+    assert "unknown command" not in t
+
+
+def test_a_limit_value_too_big_is_called_that_not_a_missing_comma():
+    t, _ = run(["LLIMIT 1, 999999999", "LLIMIT 1 999"])
+    assert "? LLIMIT axis, value: the value is not a number the axis can take" in t
+    assert "? LLIMIT axis, value: expected ', value'" in t
+
+
+def test_one_is_singular():
+    t, _ = run(["EDIT A", "SIGNAL 1", "E", "EDIT A", "Q", "FDIR", "RUN A"])
+    assert "A saved: 1 line, " in t and "EDIT A: 1 line\n" in t and "A     1 line   " in t
+    assert "RUN A: done, 1 time\n" in t and "1 lines" not in t
