@@ -3,6 +3,7 @@
 #   make demo    boot the controller and run the demonstration
 #   make test    the whole test suite (installs what it needs first)
 #   make sweep   the CMOS store's power-cut test at every write (long)
+#   make fuzz    the console fuzzed with 10,000 lines (long)
 #
 # Set-up is part of both: a virtual environment with the Python packages,
 # and for the tests (which rebuild the firmware) Debian's bcc and bin86.
@@ -12,7 +13,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test sweep firmware toolchain bench clean
+.PHONY: demo test sweep fuzz firmware toolchain bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -45,6 +46,11 @@ test: $(STAMP) toolchain
 # test_store_power.py; make test cuts at a sample of them).  About 15 minutes.
 sweep: $(STAMP) toolchain
 	SCARA86_FULL_SWEEP=1 $(PY) -m pytest -q -s tests/firmware/test_store_power.py -k cut_point
+
+# The console fuzzed with 10,000 lines at the editor and 5,000 at the
+# monitor (make test runs 600 and 300).  About ten minutes.
+fuzz: $(STAMP) toolchain
+	SCARA86_FUZZ_LINES=10000 $(PY) -m pytest -q -s tests/firmware/test_fuzz.py
 
 bench: $(STAMP)
 	for b in benchmarks/*.py; do $(PY) $$b || exit 1; done

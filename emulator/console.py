@@ -37,7 +37,7 @@ class ConsoleSession:
             self.echo(byte)
 
     def type(self, data: bytes) -> None:
-        self.board.console.receive(data)
+        self.machine.inputs.console(data)
 
     def waiting_for_input(self) -> bool:
         b = self.board

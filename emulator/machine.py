@@ -19,6 +19,7 @@ from .chips.i8255 import I8255
 from .chips.i8259 import I8259
 from .chips.nvram import NVRAM
 from .clock import MASTER_HZ, Clock
+from .inputs import Inputs
 from .pendant import Pendant
 from .cpu.i8086 import I8086
 from .symbols import SymbolMap
@@ -156,8 +157,10 @@ class Machine:
             self.cpus.append(self.servo.cpu)
         self.wiring = wire(self.clock, {**self.main.devices, **world}, self.servo.devices if self.servo else None)
         self.main.estop.publish()                  # the chain's level onto its lines at power-on
+        # Every input from outside, through one place (recording, replay).
+        self.inputs = Inputs(self)
         # The pendant plugged into the second serial line (emulator/pendant.py).
-        self.pendant = Pendant(self.clock, self.main.pendant)
+        self.pendant = Pendant(self.clock, self.main.pendant, send=self.inputs.pendant)
         self.quantum = quantum or (LOCKSTEP_QUANTUM if self.servo else QUANTUM)
         # A halted 8086 with nothing to take does nothing until an event
         # wakes it, so the 8085 may run first: an IRQ3 it raises then pulls

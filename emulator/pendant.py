@@ -35,9 +35,12 @@ def key_code(label: str) -> int:
 
 
 class Pendant:
-    def __init__(self, clock, usart):
+    def __init__(self, clock, usart, send=None):
+        """`send(bytes)`: how a key's byte reaches the line (the machine's
+        inputs, so that it is recorded); the USART's receiver by default."""
         self.clock = clock
         self.usart = usart
+        self._line = send or usart.receive
         self.rows = [" " * B.PENDANT_COLS] * B.PENDANT_ROWS
         self.frames = 0            # rows received
         self.bad_frames = 0        # frames that broke the protocol (counted, ignored)
@@ -78,7 +81,7 @@ class Pendant:
 
     # --- the keys ---------------------------------------------------------
     def _send(self, code: int) -> None:
-        self.usart.receive(bytes([code]))
+        self._line(bytes([code]))
 
     def press(self, label: str) -> None:
         """A key goes down: its code (a jog key is then held until `release`)."""

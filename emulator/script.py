@@ -142,17 +142,17 @@ class ScriptRunner:
         self._expect_from = len(session.transcript)   # (what the console showed before the script does not count)
 
     def _world(self, step) -> None:
-        main = self.machine.main
+        inputs = self.machine.inputs
         if step.kind == "input":
-            main.ppi.set_input_bit("A", step.number - 1, step.on)
+            inputs.input(step.number, step.on)
         elif step.kind == "part":
             from sim.cell import CellError
             try:
-                self.machine.cell.deliver(self.machine.clock.now / MASTER_HZ)
+                inputs.part()
             except CellError as e:
                 self.error = f"{self.name}:{step.line}: @part: {e}"
         else:
-            main.estop.set_closed(not step.on)
+            inputs.estop(not step.on)
 
     def _timed(self, step) -> None:
         self.pending_events -= 1

@@ -79,6 +79,7 @@ class ServoBoard:
         if len(rom) != rom_r.size:
             raise ValueError(f"servo ROM image is {len(rom)} bytes; the EPROM holds {rom_r.size}")
         self.mem[:rom_r.size] = rom
+        self.rom = bytes(rom)                     # (as loaded: what a recording names)
         dp = B.region("dpram", B.SERVO_MEMORY)
         self.dpram = memoryview(self.mem)[dp.base:dp.end]
         self.io = ServoIO()

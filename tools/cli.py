@@ -198,13 +198,17 @@ def run_script(args, lines, summary=None) -> int:
         return _fail(str(e))
     session = ConsoleSession(machine)
     iolog = IOLog(machine)
+    if getattr(args, "record", None):
+        machine.inputs.record(args.record)
     t0 = time.perf_counter()
     try:
         with host_signals():
             done = session.run_script(lines, int(args.seconds * MASTER_HZ), name, interrupted=lambda: _signalled)
             if _signalled:
+                machine.inputs.end()
                 return _stopped_by_signal(machine, session)
     finally:
+        machine.inputs.end()
         if probe is not None:
             probe.close()
     wall = time.perf_counter() - t0
@@ -277,9 +281,9 @@ def world_key(machine, key: int) -> str | None:
     main = machine.main
     if ord("1") <= key <= ord("8"):
         n = key - ord("0")
-        main.ppi.set_input_bit("A", n - 1, not main.ppi.pins["A"] >> (n - 1) & 1)
+        machine.inputs.input(n, not main.ppi.pins["A"] >> (n - 1) & 1)
     elif key in (ord("e"), ord("E")):
-        main.estop.set_closed(not main.estop.closed)
+        machine.inputs.estop(not main.estop.closed)
     else:
         return None
     on = _bits(main.ppi.pins["A"])
@@ -316,11 +320,14 @@ def run_interactive(args) -> int:
           "Ctrl-P: the keys to the teach pendant (1-4 + - s m r d x) and back.\r", file=sys.stderr)
     limit = int(args.seconds * MASTER_HZ) if args.seconds else None
     code = 0
+    if getattr(args, "record", None):
+        machine.inputs.record(args.record, step=CONSOLE_STEP)
     try:
         tty.setraw(fd)
         with host_signals():
             _console_loop(machine, session, fd, limit)
     finally:
+        machine.inputs.end()
         termios.tcsetattr(fd, termios.TCSADRAIN, old)
         if probe is not None:
             probe.close()
@@ -335,6 +342,9 @@ def run_interactive(args) -> int:
     return code
 
 
+CONSOLE_STEP = MASTER_HZ // 100     # the interactive loop's stride: 10 ms of emulated time
+
+
 def _console_loop(machine, session, fd, limit) -> None:
     """run_interactive's loop: the terminal's keys in, 10 ms of emulation,
     paced; until Ctrl-], a signal, the CPU stopping or `limit`."""
@@ -345,7 +355,7 @@ def _console_loop(machine, session, fd, limit) -> None:
     def changed():
         shown["changed"] = True
     machine.pendant.on_change = changed
-    step = MASTER_HZ // 100
+    step = CONSOLE_STEP
     t0 = time.perf_counter()
     e0 = machine.clock.now
     n = 0
@@ -392,8 +402,49 @@ def _console_loop(machine, session, fd, limit) -> None:
             time.sleep(ahead)
 
 
+def run_replay(args) -> int:
+    """Run a recording (--record) again: the same inputs at the same
+    emulated times, from the CMOS store it began with (no NVRAM file is
+    read or written); print what a scripted run prints."""
+    from emulator.console import ConsoleSession
+    from emulator.inputs import Replay, ReplayError
+    try:
+        rec = Replay(args.replay)
+    except ReplayError as e:
+        return _fail(str(e))
+    args.nvram = "none"
+    if rec.header["arm"] is False:
+        args.no_arm = True
+    machine = _machine(args)
+    try:
+        rec.check(machine)
+    except ReplayError as e:
+        return _fail(str(e))
+    machine.main.nvram.data[:] = rec.nvram
+    try:
+        probe = _instruments(args, machine)
+    except InstrumentError as e:
+        return _fail(str(e))
+    session = ConsoleSession(machine)
+    iolog = IOLog(machine)
+    t0 = time.perf_counter()
+    try:
+        rec.run(machine)
+    finally:
+        if probe is not None:
+            probe.close()
+    rep = _report(machine, session, time.perf_counter() - t0, True, iolog)
+    if args.json:
+        print(json.dumps(rep, indent=1))
+    else:
+        sys.stdout.write(rep["console"])
+    return 0
+
+
 def cmd_boot(args) -> int:
     try:
+        if getattr(args, "replay", None):
+            return run_replay(args)
         if args.script:
             try:
                 lines = open(args.script, encoding="latin-1").read().splitlines()
@@ -509,6 +560,10 @@ def main(argv=None) -> int:
                    "[at T], @wait S, @expect TEXT (see README)")
     p.add_argument("--seconds", type=_seconds, default=None,
                    help="emulated seconds to run at most (script default 60)")
+    p.add_argument("--record", metavar="FILE", help="keep every input (console, pendant, external inputs, "
+                   "E-stop, deliveries) with its emulated time, for --replay")
+    p.add_argument("--replay", metavar="FILE", help="run a --record recording again: the same run, "
+                   "cycle for cycle (the ROMs must be the ones it was made with)")
     p.add_argument("--dump-icode", metavar="NAME",
                    help="after the script, read program NAME's records from emulated memory (with --json)")
     p.set_defaults(fn=cmd_boot)

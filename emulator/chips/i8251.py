@@ -15,6 +15,7 @@ from __future__ import annotations
 from .lines import Lines
 
 TXRDY, RXRDY, TXEMPTY, PE, OE, FE, SYNDET, DSR = (1 << i for i in range(8))
+CMD_RTS = 0x20            # command bit 5: the RTS pin (the far end's CTS)
 
 
 class I8251(Lines):
@@ -106,6 +107,7 @@ class I8251(Lines):
             self.status &= ~(PE | OE | FE)
         self._update_rxrdy()
         self._start_tx()
+        self._start_rx()                              # (RTS on again: the far end goes on)
 
     def write_data(self, value: int) -> None:
         self._tx_buffer = value & 0xFF
@@ -130,8 +132,15 @@ class I8251(Lines):
         self._start_tx()
 
     # --- receiver -------------------------------------------------------
+    @property
+    def rts(self) -> bool:
+        """The RTS pin: the far end (the host's terminal, a script, the pendant)
+        starts a character only while it is on -- RTS/CTS flow control."""
+        return bool(self.command & CMD_RTS)
+
     def receive(self, data) -> None:
-        """The far end sends bytes; each takes one character time on the line."""
+        """The far end sends bytes; each takes one character time on the line,
+        and the next starts only while RTS is on."""
         self._rx_line.extend(data)
         self._start_rx()
 
@@ -140,7 +149,7 @@ class I8251(Lines):
         return not self._rx_busy and not self._rx_line
 
     def _start_rx(self) -> None:
-        if self._rx_busy or not self._rx_line:
+        if self._rx_busy or not self._rx_line or not self.rts:
             return
         self._rx_busy = True
         self.clock.schedule_in(self.char_ticks(), self._rx_done, self._rx_line.pop(0))

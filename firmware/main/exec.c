@@ -131,10 +131,10 @@ unsigned *out;
     return 0;
 }
 
+/* Ctrl-C or ESC typed?  (Anything else typed meanwhile stays for the prompt.) */
 int x_abort_key()
 {
-    int c = con_poll();
-    return c == ETX || c == ESC;
+    return con_abort();
 }
 
 int x_wait_ticks(t)

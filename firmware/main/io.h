@@ -11,6 +11,7 @@ void irq_wait(void);
 void con_putc(int c);
 int con_getc(void);
 int con_poll(void);
+int con_abort(void);               /* Ctrl-C or ESC waiting: taken, 1; else 0, the rest left */
 int pnd_poll(void);                /* a byte from the teach pendant, or -1 */
 
 int dp_peek(int offset);

@@ -13,6 +13,7 @@ TXRDY = 0x01
 RXRDY = 0x02
 ERRBITS = 0x38			! PE | OE | FE
 USART_CMD = 0x37		! RTS, error reset, RxE, DTR, TxEN
+RTS = 0x20
 
 .text
 export _inb
@@ -95,8 +96,11 @@ putc1:
 ! puts each character into a ring (a power of two long), or counts it as
 ! lost; the poll takes the next one out.  One macro each, for both:
 !   RX_ISR(prefix, status port, data port, ring size)
-!   RX_POLL(prefix, ring size)
-! with the data _prefix_rxbuf, _prefix_head, _prefix_tail, _prefix_errors.
+!   RX_POLL(prefix, ring size, status port)
+! with the data _prefix_rxbuf, _prefix_head, _prefix_tail, _prefix_errors,
+! _prefix_rtsoff.  Flow control as the link has it: the 8251A's RTS
+! (command bit 5) goes off when the ring is three quarters full and on
+! again when it is down to a quarter; the far end sends only while it is on.
 macro RX_ISR
 	push	ax
 	push	bx
@@ -123,6 +127,13 @@ macro RX_ISR
 	je	?1_full
 	mov	_?1_rxbuf[bx],al
 	mov	[_?1_head],ah
+	sub	ah,[_?1_tail]		! flow control: three quarters full, RTS off
+	and	ah,#?4-1
+	cmp	ah,#?4-?4/4
+	jb	?1_eoi
+	mov	al,#USART_CMD-RTS
+	out	?2,al
+	mov	byte ptr [_?1_rtsoff],#1
 	jmp	?1_eoi
 ?1_full:
 	inc	word ptr [_?1_errors]
@@ -146,6 +157,19 @@ macro RX_POLL
 	inc	bl
 	and	bl,#?2-1
 	mov	[_?1_tail],bl
+	cmp	byte ptr [_?1_rtsoff],#0	! flow control: a quarter full again, RTS on
+	je	?1_took
+	mov	bh,[_?1_head]
+	sub	bh,bl
+	and	bh,#?2-1
+	cmp	bh,#?2/4
+	ja	?1_took
+	push	ax
+	mov	al,#USART_CMD
+	out	?3,al
+	pop	ax
+	mov	byte ptr [_?1_rtsoff],#0
+?1_took:
 	sti
 	ret
 ?1_none:
@@ -156,11 +180,46 @@ mend
 
 ! int con_poll(void): the next character from the console, or -1 if none.
 _con_poll:
-	RX_POLL(con,CON_RING)
+	RX_POLL(con,CON_RING,CON_STAT)
+
+! int con_abort(void): 1 if Ctrl-C (03h) or ESC (1Bh) waits in the console's
+! ring -- taken, with what was typed before it; else 0, the ring left as
+! it is (type-ahead during a RUN waits for the next prompt).
+export _con_abort
+_con_abort:
+	cli
+	mov	bl,[_con_tail]
+abort_scan:
+	cmp	bl,[_con_head]
+	je	abort_none
+	xor	bh,bh
+	mov	al,_con_rxbuf[bx]
+	inc	bl
+	and	bl,#CON_RING-1
+	cmp	al,#0x03
+	je	abort_found
+	cmp	al,#0x1B
+	jne	abort_scan
+abort_found:
+	mov	[_con_tail],bl
+	mov	ax,#1
+	sti
+	cmp	byte ptr [_con_rtsoff],#0
+	je	abort_ret
+	mov	al,#USART_CMD		! (the ring has room again)
+	out	CON_STAT,al
+	mov	byte ptr [_con_rtsoff],#0
+	mov	ax,#1
+abort_ret:
+	ret
+abort_none:
+	xor	ax,ax
+	sti
+	ret
 
 ! int pnd_poll(void): the next byte from the teach pendant, or -1 if none.
 _pnd_poll:
-	RX_POLL(pnd,PND_RING)
+	RX_POLL(pnd,PND_RING,PND_STAT)
 
 ! int con_getc(void): block until a character arrives.  While it sleeps,
 ! con_wait is 1: the host's console script types its next line then.
@@ -413,6 +472,8 @@ _pnd_rxbuf:	.blkb PND_RING
 _pnd_head:	.blkb 1
 _pnd_tail:	.blkb 1
 _pnd_errors:	.blkw 1
+_con_rtsoff:	.blkb 1
+_pnd_rtsoff:	.blkb 1
 _irq_stray:	.blkw 1
 _servo_irqs:	.blkw 1
 _trap_last:	.blkb 1

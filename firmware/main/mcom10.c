@@ -80,7 +80,7 @@ char *cmd;
     st_begin(ST_LOCS + i * LOC_SIZE, LOC_SIZE);     /* (a power cut: the old entry or the new) */
     if (loc_find(name) != i) {
         mem_set(LOC(i), 0, LOC_SIZE);
-        mem_move(LOC(i), name, NAME_MAX + 1);
+        str_cat(LOC(i), 0, name, NAME_MAX);   /* NUL padded (not what follows the NUL in `name`) */
     }
     for (k = 0; k < 4; k++)
         put32(LOC(i) + LOC_POSE + 4 * k, p[k]);

@@ -231,7 +231,7 @@ int bytes;
     mem_move(ST(at), img, bytes);            /* (free space: nothing live changes) */
     st_begin(ST_DIR, DIRJ);                  /* the switch */
     mem_set(DIRENT(k), 0, DIR_SIZE);
-    mem_move(DIRENT(k), name, NAME_MAX + 1);
+    str_cat(DIRENT(k), 0, name, NAME_MAX);   /* (NUL padded: the entry was cleared) */
     put16(DIRENT(k) + DIR_LINES, get16(img));
     put16(DIRENT(k) + DIR_OFFSET, at);
     put16(DIRENT(k) + DIR_BYTES, bytes);

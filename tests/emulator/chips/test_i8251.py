@@ -82,7 +82,7 @@ def test_overrun_when_not_read_and_error_reset():
 
 def test_receiver_disabled_ignores_the_line():
     clock, u = usart()
-    u.write(1, 0x01)                   # TxEN only
+    u.write(1, 0x21)                   # TxEN and RTS: no RxE
     u.receive(b"A")
     run(clock, MASTER_HZ)
     assert not u.read(1) & RXRDY
@@ -125,3 +125,14 @@ def test_no_baud_clock_is_a_clear_error():
         u.write(1, v)
     with pytest.raises(RuntimeError, match="no baud clock"):
         u.write(0, 0x41)
+
+
+def test_the_far_end_sends_only_while_rts_is_on():
+    clock, u = usart()                 # (command 37h: RTS on)
+    u.write(1, 0x17)                   # RTS off
+    u.receive(b"AB")
+    run(clock, MASTER_HZ // 100)
+    assert not u.read(1) & RXRDY and not u.line_idle      # held at the far end
+    u.write(1, 0x37)                   # RTS on again
+    run(clock, MASTER_HZ // 100)
+    assert u.read(1) & RXRDY and u.line_idle
