@@ -37,6 +37,16 @@ class ScriptError(ValueError):
     pass
 
 
+def script_lines(text: str) -> list:
+    """A script file's lines: split at LF (CR LF too) only -- not at the
+    other bytes str.splitlines() takes for line ends (0Bh, 0Ch, 1Ch-1Eh,
+    85h), which are characters a script may type."""
+    lines = text.split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    return [line[:-1] if line.endswith("\r") else line for line in lines]
+
+
 @dataclass
 class Step:
     line: int                 # 1-based, in the script

@@ -16,7 +16,7 @@ LD86    := ld86 -0 -i -d -M
 LIBC    := /usr/lib/bcc/libc.a
 
 C_MODS   := main editor intercom intercom_names intercom_gen exec runcom mcom10 mcom20 mcom20_store mcom30_home mcom30_plan mcom30_move mcom30_teach mcom30_jog mcom30_pendant mlib conio servo
-ASM_MODS := crt0 io mlibmath
+ASM_MODS := crt0 io serial mlibmath
 # crt0 must come first: its `entry _start` roots the link.
 OBJS := $(ASM_MODS:%=$(BUILD)/%.o) $(C_MODS:%=$(BUILD)/%.o) $(BUILD)/mlibtab.o
 

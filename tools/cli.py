@@ -442,17 +442,18 @@ def run_replay(args) -> int:
 
 
 def cmd_boot(args) -> int:
+    from emulator.script import script_lines
     try:
         if getattr(args, "replay", None):
             return run_replay(args)
         if args.script:
             try:
-                lines = open(args.script, encoding="latin-1").read().splitlines()
+                lines = script_lines(open(args.script, encoding="latin-1").read())
             except OSError as e:
                 return _fail(f"cannot read script {args.script}: {e.strerror}")
             return run_script(args, lines)
         if not sys.stdin.isatty():
-            return run_script(args, sys.stdin.read().splitlines())
+            return run_script(args, script_lines(sys.stdin.read()))
         return run_interactive(args)
     except ROMError as e:
         return _fail(str(e))

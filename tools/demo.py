@@ -41,7 +41,8 @@ def run_demo(args) -> int:
     args.script = None
     try:
         with open(DEMO_PROGRAM) as f:
-            lines = f.read().splitlines()
+            from emulator.script import script_lines
+            lines = script_lines(f.read())
     except OSError as e:
         return _fail(f"demo: cannot read its program: {e}")
     try:

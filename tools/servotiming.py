@@ -398,7 +398,8 @@ def main(args) -> int:
     lines = []
     if args.script:
         try:
-            lines = open(args.script, encoding="latin-1").read().splitlines()
+            from emulator.script import script_lines
+            lines = script_lines(open(args.script, encoding="latin-1").read())
         except OSError as e:
             return _fail(f"servo-timing: cannot read script {args.script}: {e.strerror}")
         try:
@@ -418,8 +419,6 @@ def main(args) -> int:
             return _fail(f"servo-timing: --update-baseline: {e} (remove it to start afresh)")
     if args.update_baseline and not args.baseline:
         return _fail("servo-timing: --update-baseline needs --baseline FILE to write")
-    if not (args.seconds > 0 and math.isfinite(args.seconds)):
-        return _fail(f"servo-timing: --seconds {args.seconds}: give a positive number of emulated seconds")
     try:
         machine = _machine(args)
     except ROMError as e:

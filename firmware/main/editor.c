@@ -9,6 +9,7 @@
 #include "io.h"
 #include "conio.h"
 #include "lang.h"
+#include "exec.h"
 
 char edit_buf[EDIT_MAX];
 char edit_name[NAME_MAX + 1];
@@ -116,6 +117,12 @@ int optional;
 static void bad_range(what)
 char *what;
 {
+    if (!lines()) {
+        con_puts("? ");
+        con_puts(what);
+        con_puts(": the program has no lines yet\n");
+        return;
+    }
     con_puts("? ");
     con_puts(what);
     con_puts(": lines 1..");
@@ -156,7 +163,7 @@ static void cmd_list(args)
 char *args;
 {
     int from, to, n;
-    if (get_range(args, &from, &to, 1) || (lines() && (from < 1 || to < from || to > lines()))) {
+    if (get_range(args, &from, &to, 1) || (*skip_spaces(args) && (from < 1 || to < from || to > lines()))) {
         bad_range("L [n[,m]]");
         return;
     }
@@ -286,6 +293,11 @@ int edit_save()
     con_puts(", ");
     con_count(edit_used, "byte");
     con_puts("\n");
+    if (lines() > MAX_LINES) {
+        con_puts("  (RUN takes programs of up to ");
+        con_putdec(MAX_LINES);
+        con_puts(" lines: this one is stored, and RUN will refuse it)\n");
+    }
     return 0;
 }
 

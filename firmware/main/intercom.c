@@ -96,7 +96,8 @@ void sp()
         ic_pos++;
 }
 
-static int keyword(w)
+/* The words a line's syntax uses between its operands: never a name. */
+int is_keyword(w)
 char *w;
 {
     return str_eq(w, "TO") || str_eq(w, "STEP") || str_eq(w, "THEN") || str_eq(w, "BY");
@@ -119,7 +120,7 @@ char *out;
         out[n++] = ic_src[ic_pos++];
     }
     out[n] = 0;
-    if (keyword(out))
+    if (is_keyword(out))
         return fail_word(start + 1, "expected a name, not the keyword ", out);
     return 0;
 }

@@ -19,6 +19,7 @@ void inter_report(char *text);
 /* names and tables */
 int is_letter(int c);
 int is_digit(int c);
+int is_keyword(char *w);     /* TO, STEP, THEN, BY: not names */
 int var_find(char *name);
 int loc_find(char *name);
 int loc_defined(int i);

@@ -54,6 +54,14 @@ char *what;
         out[n++] = *p++;
     }
     out[n] = 0;
+    if (is_keyword(out)) {
+        con_puts("? ");
+        con_puts(what);
+        con_puts(": expected a name, not the keyword ");
+        con_puts(out);
+        con_puts("\n");
+        return -1;
+    }
     *pp = p;
     return 0;
 }

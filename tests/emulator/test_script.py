@@ -41,3 +41,9 @@ def test_pendant_and_part_directives():
     assert [(st.kind, st.key, st.seconds) for st in steps[:3]] == [
         ("pendant", "+", 1.5), ("pendant", "RECORD", 0.0), ("pendant", "3", 0.0)]
     assert [(st.kind, st.at) for st in steps[3:]] == [("part", None), ("part", 4.0)]
+
+
+def test_script_files_split_only_at_line_feeds():
+    from emulator.script import script_lines
+    assert script_lines("A\x0bB\x0cC\r\nD\x1c\x85E\n") == ["A\x0bB\x0cC", "D\x1c\x85E"]
+    assert script_lines("X\n\nY") == ["X", "", "Y"]

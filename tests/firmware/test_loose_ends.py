@@ -40,3 +40,14 @@ def test_one_is_singular():
     t, _ = run(["EDIT A", "SIGNAL 1", "E", "EDIT A", "Q", "FDIR", "RUN A"])
     assert "A saved: 1 line, " in t and "EDIT A: 1 line\n" in t and "A     1 line   " in t
     assert "RUN A: done, 1 time\n" in t and "1 lines" not in t
+
+
+def test_keywords_are_not_location_names():
+    t, _ = run(["LSET TO = 500, 300, 50, 0", "LSET BY = 500, 300, 50, 0", "LDELETE STEP", "LDIR"])
+    assert t.count("expected a name, not the keyword") == 3 and "no locations" in t
+
+
+def test_listing_a_new_program_shows_nothing_old():
+    t, _ = run(["EDIT A", "SIGNAL 1", "SIGNAL 2", "Q", "EDIT B", "L 0", "L 1", "L", "Q"])
+    after = t.split("EDIT B: new program")[1]
+    assert "SIGNAL" not in after and after.count("the program has no lines yet") == 2

@@ -92,10 +92,10 @@ def test_lines_are_typed_when_the_prompt_is_back(tmp_path):
 
 def test_backspace_rubs_out(tmp_path):
     p = tmp_path / "s.txt"
-    p.write_bytes(b"HEX\x08LP\n")
+    p.write_bytes(b"HEX\x08LO\n")
     out = json.loads(scara86("boot", "--script", str(p), "--json", "--nvram", "none").stdout)
-    assert "? unknown command: HELP" in out["console"]
-    assert "HEX\b \bLP" in out["console"]
+    assert "? unknown command: HELO" in out["console"]
+    assert "HEX\b \bLO" in out["console"]
 
 
 def test_plain_transcript_and_seconds_limit(hello):

@@ -117,7 +117,7 @@ def test_bad_input_exits_2_with_what_and_where(tmp_path):
     r = timing("--seconds", 0.1, "--script", tmp_path / "bad.txt")
     assert r.returncode == 2 and "bad.txt:2: 'soon' is not a number of seconds" in r.stderr, r.stderr
     r = timing("--seconds", "nan")
-    assert r.returncode == 2 and "positive number" in r.stderr
+    assert r.returncode == 2 and "give a finite number of emulated seconds above 0" in r.stderr
     r = timing("--seconds", 0.1, "--servo-rom", "none")
     assert r.returncode == 2 and "needs the servo board" in r.stderr
 

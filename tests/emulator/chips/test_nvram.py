@@ -10,6 +10,7 @@ def test_contents_survive_a_power_cycle(tmp_path):
     n = NVRAM(0x8000, path)
     n.data[0:4] = b"PROG"
     n.save()
+    n.close()                                  # (power-off: written back, the file let go)
     again = NVRAM(0x8000, path)
     assert again.data[0:4] == b"PROG" and len(again.data) == 0x8000
 
