@@ -187,9 +187,10 @@ int inter_for()
 
 int inter_gan()                             /* GAIN axis, kp, ki, kd */
 {
+    /* (a number is checked here, as RUN would; a variable's value at RUN) */
     return val(1, 4, "axes are 1..4 (J1, J2, Z, J4)") || expect_char(',', "expected ','") ||
-           any_val() || expect_char(',', "expected ','") || any_val() ||
-           expect_char(',', "expected ','") || any_val() || end_line();
+           val(0, 127, "kp is 0..127") || expect_char(',', "expected ','") || val(0, 8, "ki is 0..8") ||
+           expect_char(',', "expected ','") || val(0, 127, "kd is 0..127") || end_line();
 }
 
 int inter_get() { return loc_operand() || end_line(); }   /* GETP loc */

@@ -74,6 +74,15 @@ long *p;
 char *cmd;
 {
     int i = loc_find(name), k;
+    for (k = 0; k < 4; k++)
+        kin_pose[k] = p[k];
+    if (mlib_ik(1)) {                    /* HERE, T, RECORD with the elbow straight: */
+        con_puts("? ");                  /* a pose MOVE could not go back to */
+        con_puts(cmd);
+        con_puts(": the arm stands at the edge of its reach (the elbow straight); MOVE could not "
+                 "return there: nothing stored (bend the elbow a little first)\n");
+        return -1;
+    }
     if (i < 0) {
         for (i = 0; i < NLOCS; i++)
             if (!LOC(i)[0])
@@ -209,7 +218,7 @@ char *args;
     char name[NAME_MAX + 1];
     char *p = args;
     long v[4];
-    long xm, ym, r2;
+    int k;
     int i;
     if (monitor_name(&p, name, "LSET loc = x, y, z, r"))
         return;
@@ -237,10 +246,9 @@ char *args;
         con_puts("? LSET: unexpected text after the roll angle\n");
         return;
     }
-    xm = v[0] / 100;
-    ym = v[1] / 100;
-    r2 = xm * xm + ym * ym;
-    if (r2 > REACH_MAX * REACH_MAX || r2 < REACH_MIN * REACH_MIN) {
+    for (k = 0; k < 4; k++)
+        kin_pose[k] = v[k];
+    if (mlib_ik(1)) {                    /* (MOVE's own test: 850.99 mm is out, not rounded in) */
         con_puts("? LSET: x, y out of reach: the arm covers ");
         put_range(REACH_MIN * 100, REACH_MAX * 100);
         con_puts(" mm from its axis\n");

@@ -51,3 +51,15 @@ def test_listing_a_new_program_shows_nothing_old():
     t, _ = run(["EDIT A", "SIGNAL 1", "SIGNAL 2", "Q", "EDIT B", "L 0", "L 1", "L", "Q"])
     after = t.split("EDIT B: new program")[1]
     assert "SIGNAL" not in after and after.count("the program has no lines yet") == 2
+
+
+def test_gain_numbers_are_checked_when_the_line_is_typed():
+    t, _ = run(["EDIT G", "GAIN 1, 200, 5, 50", "GAIN 1, 100, 9, 50", "GAIN 1, 100, 5, 128", "GAIN 1, 100, 5, 50",
+                "SETI K = 3", "GAIN 2, K, K, K", "E"])
+    assert "kp is 0..127" in t and "ki is 0..8" in t and "kd is 0..127" in t
+    assert "G saved: 3 lines" in t
+
+
+def test_lset_takes_only_what_move_can_reach():
+    t, _ = run(["LSET P = 850.99, 0, 50, 0", "LSET Q = 849.99, 0, 50, 0", "LSET R = 601.05, 601.05, 0, 0", "LDIR"])
+    assert t.count("? LSET: x, y out of reach") == 2 and "Q     X  849.99" in t and "P " not in t.split("> LDIR")[1]

@@ -26,6 +26,11 @@ def dist(a, b):
     return math.dist(a[:3], b[:3])
 
 
+def test_here_with_the_elbow_straight_is_refused_not_stored(cell):
+    out = cell.script(["HERE EDGE", "LDIR"])          # right after ZERO-RETURN: J2 at 0, 850 mm out
+    assert "? HERE: the arm stands at the edge of its reach" in out and "EDGE " not in out.split("LDIR")[1]
+
+
 def test_a_program_taught_with_the_pendant_alone_runs_through_its_poses(cell):
     c = cell
     taught = {}                                      # name -> the tool in MuJoCo when it was RECORDed
