@@ -20,6 +20,7 @@ from .chips.i8259 import I8259
 from .chips.nvram import NVRAM
 from .clock import MASTER_HZ, Clock
 from .inputs import Inputs
+from .strict import FaultList
 from .pendant import Pendant
 from .cpu.i8086 import I8086
 from .symbols import SymbolMap
@@ -134,7 +135,7 @@ class Machine:
         self.servo = None
         self.bridge = None
         dpram = None
-        faults = []
+        faults = FaultList()              # (one list for both boards; --strict watches it)
         if servo_rom is not None:
             from .servoboard import ServoBoard
             self.servo = ServoBoard(self.clock, servo_rom, faults)

@@ -200,10 +200,15 @@ def run_script(args, lines, summary=None) -> int:
     iolog = IOLog(machine)
     if getattr(args, "record", None):
         machine.inputs.record(args.record)
+    strict = None
+    if getattr(args, "strict", False):
+        from emulator.strict import Strict
+        strict = Strict(machine)
     t0 = time.perf_counter()
     try:
         with host_signals():
-            done = session.run_script(lines, int(args.seconds * MASTER_HZ), name, interrupted=lambda: _signalled)
+            done = session.run_script(lines, int(args.seconds * MASTER_HZ), name,
+                                      interrupted=lambda: _signalled or (strict is not None and strict.tripped))
             if _signalled:
                 machine.inputs.end()
                 return _stopped_by_signal(machine, session)
@@ -236,7 +241,7 @@ def run_script(args, lines, summary=None) -> int:
             sys.stdout.write(summary(rep))
         for f in rep["faults"]:
             print(f"scara86: {f}", file=sys.stderr)
-        if session.unmet is None and session.script_error is None and not done:
+        if session.unmet is None and session.script_error is None and not done and not (strict and strict.tripped):
             print(f"scara86: stopped after {rep['emulated_s']} emulated seconds "
                   "before the script finished and the machine idled", file=sys.stderr)
     if session.unmet is not None:
@@ -245,6 +250,9 @@ def run_script(args, lines, summary=None) -> int:
               file=sys.stderr)
     if session.script_error is not None:
         print(f"scara86: {session.script_error}", file=sys.stderr)
+    if strict is not None and strict.tripped:
+        print(strict.report(), file=sys.stderr)
+        return 1
     return 0 if done else 1
 
 
@@ -565,6 +573,8 @@ def main(argv=None) -> int:
                    "E-stop, deliveries) with its emulated time, for --replay")
     p.add_argument("--replay", metavar="FILE", help="run a --record recording again: the same run, "
                    "cycle for cycle (the ROMs must be the ones it was made with)")
+    p.add_argument("--strict", action="store_true", help="stop at the first emulator fault (unmapped "
+                   "access, unknown port, EPROM write) and show the 8086's last 32 instructions")
     p.add_argument("--dump-icode", metavar="NAME",
                    help="after the script, read program NAME's records from emulated memory (with --json)")
     p.set_defaults(fn=cmd_boot)

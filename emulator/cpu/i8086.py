@@ -217,9 +217,22 @@ class I8086(Lines):
         return self.cycles * self.tpc
 
     # --- running ----------------------------------------------------------
+    def pause(self) -> None:
+        """Stop after the instruction being executed, and stay (run_until
+        returns at once) until resume(): --strict at a fault, a debugger."""
+        self.paused = True
+        if self._running:
+            self._stop_requested = True
+            self.uc.emu_stop()
+
+    def resume(self) -> None:
+        self.paused = False
+
     def run_until(self, horizon: int) -> None:
         """Run until the CPU's time reaches the clock's horizon (the horizon
         may move closer while running, when a device schedules an event)."""
+        if getattr(self, "paused", False):
+            return
         if self.stopped:
             self._idle_to(horizon)
             return
@@ -242,7 +255,7 @@ class I8086(Lines):
             self._running = False
             self._blk = None
             self._unmap_voids()
-            if self.stopped:
+            if self.stopped or getattr(self, "paused", False):
                 return
             if not self._stop_requested:
                 if self._last_was_hlt():

@@ -226,3 +226,21 @@ def test_the_tools_get_their_own_command_lines(tmp_path):
     assert (tmp_path / "t.bin").read_bytes() == bytes([0x3E, 0x01, 0x76])
     r = scara86("demo", "--help")
     assert "default none" in r.stdout and "scara86.nvram" not in r.stdout
+
+
+def test_strict_stops_at_the_first_fault_and_shows_where(tmp_path):
+    rom = tmp_path / "bad.rom"
+    # MOV AL,1; OUT 0E0h,AL (no device there); MOV AL,2; OUT 0E2h,AL (nor there); HLT
+    rom.write_bytes(make_rom(bytes([0xB0, 0x01, 0xE6, 0xE0, 0xB0, 0x02, 0xE6, 0xE2, 0xF4])))
+    script = tmp_path / "s.txt"
+    script.write_text("")
+    args = ("boot", "--rom", str(rom), "--servo-rom", "none", "--nvram", "none", "--script", str(script),
+            "--seconds", "0.5")
+    loose = scara86(*args)
+    assert "port 00E0h" in loose.stderr and "port 00E2h" in loose.stderr     # (both, without --strict)
+    r = scara86(*args, "--strict")
+    assert r.returncode == 1
+    assert "--strict: stopped at the first fault: unknown-port at port 00E0h from F000:0002" in r.stderr
+    assert "out 0xe0, al" in r.stderr and "port 00E2h" not in r.stderr   # stopped before the second
+    ok = scara86("boot", "--script", str(script), "--nvram", "none", "--no-arm", "--strict", "--seconds", "2")
+    assert ok.returncode == 0 and "--strict" not in ok.stderr

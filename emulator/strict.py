@@ -1,0 +1,85 @@
+"""--strict: stop a run at the first emulator fault (an unmapped access, an
+unknown port, a write into the EPROM, a device error, on either board),
+and say where: the fault with its CPU, address and cycle, and the last
+instructions the 8086 executed, disassembled, with the symbol each lies in.
+
+The 8086's last instructions come from a ring filled by a per-instruction
+hook, installed only in strict mode (the fast path stays without one).
+"""
+from __future__ import annotations
+
+import bisect
+from collections import deque
+
+import capstone
+from unicorn import UC_HOOK_CODE
+
+RING = 32
+
+
+class FaultList(list):
+    """The machine's fault list, telling a watcher of each fault as it is
+    recorded (while the CPU that made it is still at it)."""
+
+    def __init__(self):
+        super().__init__()
+        self.on_append = None
+
+    def append(self, fault) -> None:
+        super().append(fault)
+        if self.on_append is not None:
+            self.on_append(fault)
+
+
+class Strict:
+    def __init__(self, machine):
+        self.machine = machine
+        self.fault = None
+        self.last = []                  # (linear address, size) of the 8086's last instructions
+        self._ring = deque(maxlen=RING)
+        cpu = machine.main.cpu
+        cpu.uc.hook_add(UC_HOOK_CODE, self._step)
+        cpu.uc.ctl_remove_cache(0, 0x100000)
+        machine.faults.on_append = self._trip
+        syms = machine.main.symbols
+        code = sorted((syms.linear(n), n) for n, e in syms.entries.items() if e["addr"].startswith("F000"))
+        self._addrs = [a for a, _ in code]
+        self._names = [n for _, n in code]
+
+    def _step(self, uc, address, size, _):
+        self._ring.append((address, size))
+
+    def _trip(self, fault) -> None:
+        if self.fault is None:
+            self.fault = fault
+            self.last = list(self._ring)
+            if fault.cpu == "i8086":
+                self.machine.main.cpu.pause()
+
+    @property
+    def tripped(self) -> bool:
+        return self.fault is not None
+
+    def _symbol(self, addr: int) -> str:
+        k = bisect.bisect_right(self._addrs, addr) - 1
+        if k < 0 or addr - self._addrs[k] > 0x1000:
+            return ""
+        off = addr - self._addrs[k]
+        return f"{self._names[k]}+{off:X}h" if off else self._names[k]
+
+    def report(self) -> str:
+        """What the run stopped on, for the terminal."""
+        lines = [f"scara86: --strict: stopped at the first fault: {self.fault}"]
+        if self.fault.cpu != "i8086":
+            lines.append(f"  (the {self.fault.cpu} made it; the 8086 was running:)")
+        lines.append(f"  the 8086's last {len(self.last)} instructions:")
+        dis = capstone.Cs(capstone.CS_ARCH_X86, capstone.CS_MODE_16)
+        uc = self.machine.main.cpu.uc
+        for addr, size in self.last:
+            code = bytes(uc.mem_read(addr, size))
+            ins = next(dis.disasm(code, addr & 0xFFFF), None)
+            text = f"{ins.mnemonic} {ins.op_str}".strip() if ins else code.hex()
+            seg = "F000" if addr >= 0xF0000 else f"{addr >> 4:04X}"
+            off = addr - 0xF0000 if addr >= 0xF0000 else addr & 0xF
+            lines.append(f"    {seg}:{off:04X}  {code.hex(' '):<20} {text:<28} {self._symbol(addr)}")
+        return "\n".join(lines)
