@@ -181,10 +181,17 @@ def _stopped_by_signal(machine, session) -> int:
     return 128 + signum
 
 
+def _attach(args, machine):
+    """A scripted run's instruments (--trace, --vcd), console session and
+    output log on a machine."""
+    from emulator.console import ConsoleSession
+    probe = _instruments(args, machine)
+    return probe, ConsoleSession(machine), IOLog(machine)
+
+
 def run_script(args, lines, summary=None) -> int:
     """Type `lines` at the prompts; print the JSON report, or the transcript
     and then `summary(report)`'s text, if given."""
-    from emulator.console import ConsoleSession
     from emulator.script import ScriptError, parse
     name = getattr(args, "script", None) or "script"
     try:
@@ -193,11 +200,9 @@ def run_script(args, lines, summary=None) -> int:
         return _fail(str(e))
     machine = _machine(args)
     try:
-        probe = _instruments(args, machine)
+        probe, session, iolog = _attach(args, machine)
     except InstrumentError as e:
         return _fail(str(e))
-    session = ConsoleSession(machine)
-    iolog = IOLog(machine)
     if getattr(args, "record", None):
         machine.inputs.record(args.record)
     strict = None
@@ -414,7 +419,6 @@ def run_replay(args) -> int:
     """Run a recording (--record) again: the same inputs at the same
     emulated times, from the CMOS store it began with (no NVRAM file is
     read or written); print what a scripted run prints."""
-    from emulator.console import ConsoleSession
     from emulator.inputs import Replay, ReplayError
     try:
         rec = Replay(args.replay)
@@ -430,11 +434,9 @@ def run_replay(args) -> int:
         return _fail(str(e))
     machine.main.nvram.data[:] = rec.nvram
     try:
-        probe = _instruments(args, machine)
+        probe, session, iolog = _attach(args, machine)
     except InstrumentError as e:
         return _fail(str(e))
-    session = ConsoleSession(machine)
-    iolog = IOLog(machine)
     t0 = time.perf_counter()
     try:
         rec.run(machine)

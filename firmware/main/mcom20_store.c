@@ -87,16 +87,22 @@ static void format_tables()
     dir_seal();
 }
 
-void store_format()
+/* The store's mark ("SC86" and the layout), the formatting mark cleared. */
+static void put_mark()
 {
-    store[ST_FORMATTING] = 1;                /* from here on, power-on finishes it */
-    format_tables();
     store[0] = 'S';
     store[1] = 'C';
     store[2] = '8';
     store[3] = '6';
     store[4] = ST_VERSION;
     store[ST_FORMATTING] = 0;
+}
+
+void store_format()
+{
+    store[ST_FORMATTING] = 1;                /* from here on, power-on finishes it */
+    format_tables();
+    put_mark();
 }
 
 /* ---- the program directory and the heap ----------------------------------- */
@@ -398,12 +404,7 @@ void store_open()
             return;
         }
         con_puts("CMOS store: kept; checking what it holds\n");
-        store[0] = 'S';
-        store[1] = 'C';
-        store[2] = '8';
-        store[3] = '6';
-        store[4] = ST_VERSION;
-        store[ST_FORMATTING] = 0;
+        put_mark();
         st_end();
         st_word(ST_MOVE + MV_SLOT, 0);
     } else
