@@ -14,6 +14,8 @@ from collections import deque
 import capstone
 from unicorn import UC_HOOK_CODE
 
+from . import board as B
+
 RING = 32
 
 
@@ -75,11 +77,12 @@ class Strict:
         lines.append(f"  the 8086's last {len(self.last)} instructions:")
         dis = capstone.Cs(capstone.CS_ARCH_X86, capstone.CS_MODE_16)
         uc = self.machine.main.cpu.uc
+        rom = B.region("rom").base
         for addr, size in self.last:
             code = bytes(uc.mem_read(addr, size))
             ins = next(dis.disasm(code, addr & 0xFFFF), None)
             text = f"{ins.mnemonic} {ins.op_str}".strip() if ins else code.hex()
-            seg = "F000" if addr >= 0xF0000 else f"{addr >> 4:04X}"
-            off = addr - 0xF0000 if addr >= 0xF0000 else addr & 0xF
+            seg = f"{rom >> 4:04X}" if addr >= rom else f"{addr >> 4:04X}"
+            off = addr - rom if addr >= rom else addr & 0xF
             lines.append(f"    {seg}:{off:04X}  {code.hex(' '):<20} {text:<28} {self._symbol(addr)}")
         return "\n".join(lines)

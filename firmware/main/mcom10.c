@@ -248,7 +248,7 @@ char *args;
     }
     for (k = 0; k < 4; k++)
         kin_pose[k] = v[k];
-    if (mlib_ik(1)) {                    /* (MOVE's own test: 850.99 mm is out, not rounded in) */
+    if (mlib_ik(1)) {                    /* (MOVE's own test, to the hundredth of a mm: not rounded in) */
         con_puts("? LSET: x, y out of reach: the arm covers ");
         put_range(REACH_MIN * 100, REACH_MAX * 100);
         con_puts(" mm from its axis\n");

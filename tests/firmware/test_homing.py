@@ -11,14 +11,26 @@ import pytest
 from tests.conftest import ROOT
 
 
-@pytest.fixture(scope="module")
-def homed_run(tmp_path_factory):
-    script = tmp_path_factory.mktemp("h") / "home.txt"
-    script.write_text("HERE P\nZERO-RETURN\nHERE P\nLDIR\n")
+def boot(folder, text):
+    script = folder / "home.txt"
+    script.write_text(text)
     r = subprocess.run([sys.executable, "-m", "tools.cli", "boot", "--script", str(script), "--json",
                         "--nvram", "none"], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout)
+
+
+@pytest.fixture(scope="module")
+def homed_run(tmp_path_factory):
+    return boot(tmp_path_factory.mktemp("h"), "HERE P\nZERO-RETURN\nHERE P\nLDIR\n")
+
+
+@pytest.fixture(scope="module")
+def moved_run(tmp_path_factory):
+    """Homed, then moved to a pose with the elbow bent (HERE with it straight,
+    as ZERO-RETURN leaves it, is refused: MOVE could not return there)."""
+    return boot(tmp_path_factory.mktemp("m"), "ZERO-RETURN\nLSET A = 600, 300, 50, 0\nEDIT M\nMOVE A\nE\n"
+                "RUN M\nHERE P\nLDIR\n")
 
 
 def test_here_before_homing_is_refused(homed_run):
@@ -38,9 +50,13 @@ def test_zero_return_homes_every_axis_on_its_switch(homed_run):
     assert homed_run["faults"] == []
 
 
-def test_here_reads_the_arm_where_mujoco_has_it(homed_run):
-    line = [l for l in homed_run["console"].splitlines() if l.startswith("P ") and " X " in l][0]
+def test_here_with_the_elbow_straight_after_homing_is_refused(homed_run):
+    assert "? HERE: the arm stands at the edge of its reach" in homed_run["console"]
+
+
+def test_here_reads_the_arm_where_mujoco_has_it(moved_run):
+    line = [l for l in moved_run["console"].splitlines() if l.startswith("P ") and " X " in l][0]
     nums = [float(v) for v in line.replace("mm", " ").replace("deg", " ").split()[2:10:2]]   # X Y Z R (joints follow)
     x, y = nums[0], nums[1]
-    tx, ty = homed_run["robot"]["tool_mm"][:2]
+    tx, ty = moved_run["robot"]["tool_mm"][:2]
     assert math.hypot(x - tx, y - ty) < 0.5          # homing within a few encoder counts, FK 0.03 mm
