@@ -201,7 +201,7 @@ static struct command commands[] = {
 int inter_line(text)
 char *text;
 {
-    char w[10];
+    char w[14];
     int i, n = 0, start;
     unsigned number;
     ic_src = text;
@@ -251,8 +251,12 @@ char *text;
         w[7] = 0;
         ic_pos += 3;
     }
-    if (is_letter(ic_src[ic_pos]) || is_digit(ic_src[ic_pos]))
+    if (is_letter(ic_src[ic_pos]) || is_digit(ic_src[ic_pos])) {
+        while ((is_letter(ic_src[ic_pos]) || is_digit(ic_src[ic_pos])) && n < 12)
+            w[n++] = ic_src[ic_pos++];         /* the whole word in the message: STOP10, not STOP */
+        w[n] = 0;
         return fail_word(start + 1, "unknown command ", w);
+    }
     for (i = 0; commands[i].name; i++)
         if (str_eq(commands[i].name, w))
             break;

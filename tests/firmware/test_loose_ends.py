@@ -63,3 +63,9 @@ def test_gain_numbers_are_checked_when_the_line_is_typed():
 def test_lset_takes_only_what_move_can_reach():
     t, _ = run(["LSET P = 850.99, 0, 50, 0", "LSET Q = 849.99, 0, 50, 0", "LSET R = 601.05, 601.05, 0, 0", "LDIR"])
     assert t.count("? LSET: x, y out of reach") == 2 and "Q     X  849.99" in t and "P " not in t.split("> LDIR")[1]
+
+
+def test_an_unknown_command_is_named_whole():
+    t, _ = run(["EDIT A", "STOP10", "GOTO10", "Q"])
+    assert "unknown command STOP10" in t and "unknown command GOTO10" in t
+    assert "unknown command STOP\n" not in t
