@@ -160,11 +160,7 @@ int dir;
  * and tell what stopped it. */
 static void jog_end()
 {
-    long c[NAXES];
-    int a;
-    for (a = 0; a < NAXES; a++)
-        c[a] = t_c[a];
-    plan_emit(c, 1);
+    plan_emit(t_c, 1);                   /* (it reads the counts, never writes them) */
     seg_wait();
     t_dir = 0;
     if (t_why) {

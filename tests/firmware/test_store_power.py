@@ -10,6 +10,7 @@ import pytest
 import unicorn
 
 from emulator import board as B
+from emulator.clock import MASTER_HZ
 from emulator.console import ConsoleSession
 from emulator.machine import Machine
 from emulator.romimage import load
@@ -26,7 +27,7 @@ def boot(nvram: bytes | None = None, lines=()):
     if nvram is not None:
         m.main.nvram.data[:] = nvram
     s = ConsoleSession(m)
-    assert s.run_script(list(lines), 60 * 3_840_000_000), s.transcript[-400:]
+    assert s.run_script(list(lines), 60 * MASTER_HZ), s.transcript[-400:]
     return m, s
 
 
@@ -47,7 +48,7 @@ def writes_during(m, s, lines):
         got.append((address - NV.base, size, value))
     h = m.main.cpu.uc.hook_add(unicorn.UC_HOOK_MEM_WRITE, hook, None, NV.base, NV.end - 1)
     m.main.cpu.uc.ctl_remove_cache(0, 0x100000)
-    assert s.run_script(lines, m.clock.now + 60 * 3_840_000_000), s.transcript[-400:]
+    assert s.run_script(lines, m.clock.now + 60 * MASTER_HZ), s.transcript[-400:]
     m.main.cpu.uc.hook_del(h)
     return got
 
