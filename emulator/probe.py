@@ -216,6 +216,8 @@ class Probe:
         dp = B.region("dpram", B.SERVO_MEMORY)
         io = B.region("servo_io", B.SERVO_MEMORY)
         read, write = core.on_read, core.on_write
+        if mmio:
+            core.native_mmio = None      # (every access of the I/O block through the tap below)
         if dpram:
             for page in range(dp.base >> 8, dp.end >> 8):
                 core.rk[page] = 1

@@ -100,6 +100,11 @@ class ServoBoard:
         for page, kind in enumerate(kinds):
             self.core.rk[page] = 0 if kind in ("rom", "ram", "dpram") else 1
             self.core.wk[page] = 0 if kind in ("ram", "dpram") else 1
+        # The I/O block's registers that the core's native loop may touch in
+        # place (ServoIO.native_offsets); everything else in its page comes here.
+        sio = B.region("servo_io", B.SERVO_MEMORY)
+        assert sio.size == 0x100, "the native loop takes the I/O block as one page"
+        self.core.native_mmio = (sio.base >> 8, self.io)
 
         # The devices by the netlist's names (the machine wires them: board.SERVO_INTERRUPTS, WIRES).
         self.devices = {"i8155": self.i8155, "servo_io": self.io, "i8085": self.core}

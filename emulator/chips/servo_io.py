@@ -22,6 +22,8 @@ Anything else in the page reads FFh and is reported.
 """
 from __future__ import annotations
 
+import numpy as np
+
 from .. import board as B
 from .lines import Lines
 
@@ -36,6 +38,31 @@ IRQ_TO_MAIN = B.SIO_IRQ_MAIN_OFF
 CONTROL_REGS = {DOORBELL_LATCH: "doorbell latch", IRQ_TO_MAIN: "IRQ3 to the main board"}
 DAC_ZERO = B.DAC_ZERO
 VOLTS_PER_LSB = B.DAC_VOLTS_PER_STEP
+AMP_BITS = B.AMP_ON | B.AMP_BRAKE_OFF
+
+# The block's state is one array (`ServoIO.regs`), a row per kind and a
+# column per axis slot, so that the 8085's native loop
+# (cpu/i8085_native.py) reads and writes the registers it may touch in
+# place: the encoder counters and their latches, the DAC bytes, switches,
+# amplifier bytes; the doorbell latch in row ROW_DOORBELL, column 0.
+ROW_COUNT, ROW_LATCH, ROW_DAC_LOW, ROW_DAC, ROW_SWITCHES, ROW_AMP, ROW_DOORBELL = range(7)
+
+
+def _native_offsets(dac_observed: bool) -> tuple:
+    """(reads, writes): 256-entry tables of the offsets the native loop may
+    carry out itself (1) -- those with no effect beyond this block's
+    registers.  The doorbell's clear and the IRQ pulse drive other
+    devices' pins, a DAC high byte calls `on_dac` when one is set: those,
+    and every offset that faults, stay with `read` / `write`."""
+    r, w = np.zeros(256, np.uint8), np.zeros(256, np.uint8)
+    r[DOORBELL_LATCH] = 1
+    for axis in range(len(AXES)):
+        base = axis * SLOT
+        for reg in (ENC_LO, ENC_HI, SWITCHES, AMP):
+            r[base + reg] = 1
+        for reg in (DAC_LO, AMP, CLEAR) + (() if dac_observed else (DAC_HI,)):
+            w[base + reg] = 1
+    return r, w
 
 
 def dac_code(low: int, high: int) -> int:
@@ -55,27 +82,40 @@ class ServoIO(Lines):
 
     def __init__(self, name: str = "servo_io"):
         self.name = name
-        self.count = [0] * len(AXES)           # the quadrature counters (16 bits, wrapping)
-        self._latched = [0] * len(AXES)
-        self._dac_low = [0] * len(AXES)
-        self.dac = [DAC_ZERO] * len(AXES)
-        self.switches = [0] * len(AXES)
-        self.amp = [0] * len(AXES)
-        self.doorbell = False
+        self.regs = np.zeros((ROW_DOORBELL + 1, len(AXES)), np.int64)
+        self.regs[ROW_DAC] = DAC_ZERO
         self.on_doorbell = None                # callback(level): RST 6.5
         self.on_irq_main = None                # callback(level): a pulse (True, then False) on the main board's IRQ3
         self.on_dac = None                     # callback(axis, code)
         self.on_fault = None                   # callback(offset, detail)
 
+    # The rows by name (views of `regs`: the array is the state).
+    count = property(lambda self: self.regs[ROW_COUNT])       # the quadrature counters (16 bits, wrapping)
+    dac = property(lambda self: self.regs[ROW_DAC])           # the 12-bit codes the converters hold
+    switches = property(lambda self: self.regs[ROW_SWITCHES])
+    amp = property(lambda self: self.regs[ROW_AMP])
+
+    @property
+    def doorbell(self) -> bool:
+        return bool(self.regs[ROW_DOORBELL, 0])
+
+    @doorbell.setter
+    def doorbell(self, level: bool) -> None:
+        self.regs[ROW_DOORBELL, 0] = 1 if level else 0
+
+    def native_offsets(self) -> tuple:
+        """The offsets the 8085's native loop may carry out (see `_native_offsets`)."""
+        return _native_offsets(self.on_dac is not None)
+
     # --- the physics side -------------------------------------------------
     def set_encoder(self, axis: int, count: int) -> None:
-        self.count[axis] = count & 0xFFFF
+        self.regs[ROW_COUNT, axis] = count & 0xFFFF
 
     def dac_volts(self, axis: int) -> float:
-        return code_volts(self.dac[axis])
+        return code_volts(int(self.regs[ROW_DAC, axis]))
 
     def set_switches(self, axis: int, home=False, lower=False, upper=False) -> None:
-        self.switches[axis] = (B.SW_HOME if home else 0) | (B.SW_LOWER if lower else 0) | (B.SW_UPPER if upper else 0)
+        self.regs[ROW_SWITCHES, axis] = (B.SW_HOME if home else 0) | (B.SW_LOWER if lower else 0) | (B.SW_UPPER if upper else 0)
 
     def amplifier(self, axis: int) -> dict:
         return {"enabled": bool(self.amp[axis] & B.AMP_ON), "brake_released": bool(self.amp[axis] & B.AMP_BRAKE_OFF)}
@@ -103,15 +143,16 @@ class ServoIO(Lines):
             return 1 if self.doorbell else 0
         axis, reg = divmod(offset, SLOT)
         if axis < len(AXES):
+            regs = self.regs
             if reg == ENC_LO:
-                self._latched[axis] = self.count[axis]
-                return self._latched[axis] & 0xFF
+                regs[ROW_LATCH, axis] = regs[ROW_COUNT, axis]
+                return int(regs[ROW_LATCH, axis]) & 0xFF
             if reg == ENC_HI:
-                return self._latched[axis] >> 8
+                return int(regs[ROW_LATCH, axis]) >> 8
             if reg == SWITCHES:
-                return self.switches[axis]
+                return int(regs[ROW_SWITCHES, axis])
             if reg == AMP:
-                return self.amp[axis]
+                return int(regs[ROW_AMP, axis])
         self._fault(offset, "read: no register here")
         return 0xFF
 
@@ -128,19 +169,20 @@ class ServoIO(Lines):
             return
         axis, reg = divmod(offset, SLOT)
         if axis < len(AXES):
+            regs = self.regs
             if reg == DAC_LO:
-                self._dac_low[axis] = value
+                regs[ROW_DAC_LOW, axis] = value
                 return
             if reg == DAC_HI:
-                self.dac[axis] = (value & 0x0F) << 8 | self._dac_low[axis]
+                regs[ROW_DAC, axis] = dac_code(int(regs[ROW_DAC_LOW, axis]), value)
                 if self.on_dac:
-                    self.on_dac(axis, self.dac[axis])
+                    self.on_dac(axis, int(regs[ROW_DAC, axis]))
                 return
             if reg == AMP:
-                self.amp[axis] = value & (B.AMP_ON | B.AMP_BRAKE_OFF)
+                regs[ROW_AMP, axis] = value & AMP_BITS
                 return
             if reg == CLEAR:
-                self.count[axis] = 0
+                regs[ROW_COUNT, axis] = 0
                 return
         self._fault(offset, f"write {value:02X}h: no register here")
 

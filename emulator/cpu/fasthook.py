@@ -18,7 +18,9 @@ copied to and from the Python attributes where Python takes over
 (I8086._sync_in / _sync_out).
 
 The Python hook is the reference: SCARA86_REFERENCE=1 (or no numba) runs
-every block through it, and the tests hold both paths to the same run.
+every block through it -- and the 8085 through its Python core instead of
+its native loop (i8085_native.py) -- and the tests hold both paths to the
+same run.
 """
 from __future__ import annotations
 

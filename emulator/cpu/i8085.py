@@ -27,6 +27,8 @@ from __future__ import annotations
 
 import re
 
+import numpy as np
+
 from ..chips.lines import Lines
 from .i8085_ops import OPS
 
@@ -524,6 +526,7 @@ def _daa_table():
 
 DAA = _daa_table()
 MAX_BLOCK = 24
+_SERVED, _TAKEN, _HALTED = "served", "taken", "halted"      # I8085._between_blocks
 
 
 class Block:
@@ -543,9 +546,9 @@ class I8085(Lines):
     # routes the dual-port RAM's reads through its tap): a snapshot leaves
     # them out, the loading board sets its own and the core compiles again.
     SNAPSHOT_SKIP = ("_blocks", "_singles", "_code_pages", "code_map", "rk", "wk", "breakpoints", "on_break",
-                     "_bp_resume")
+                     "_bp_resume", "_nat", "native_mmio")
 
-    def __init__(self, mem=None, on_read=None, on_write=None, on_in=None, on_out=None):
+    def __init__(self, mem=None, on_read=None, on_write=None, on_in=None, on_out=None, native=None):
         self.name = "i8085"
         self.mem = mem if mem is not None else bytearray(0x10000)
         self.rk = bytearray(256)
@@ -572,6 +575,13 @@ class I8085(Lines):
         self.code_map = bytearray(0x10000)   # per byte: how many compiled blocks hold it (255: many)
         self.smc = False             # a store hit the bytes of the block being run
         self._run_lo = self._run_len = 0
+        # The native loop (i8085_native.py), unless the reference path is
+        # asked for (SCARA86_REFERENCE=1); `native_mmio`: (page, ServoIO)
+        # whose registers it may touch itself, set by the board.
+        from . import fasthook
+        self.native = fasthook.enabled() if native is None else bool(native and _N.available())
+        self.native_mmio = None
+        self._nat = None
         self.reset()
 
     # --- state ------------------------------------------------------------
@@ -739,24 +749,19 @@ class I8085(Lines):
         """Run until T-state `limit` (which a device may lower by setting
         `self.limit` while the core runs)."""
         self.limit = limit
+        if self.native and not self.breakpoints and self.on_block is None:
+            self._run_native()
+            return
         blocks = self._blocks
         observe = self.on_block
         while self.t < self.limit:
-            if self.ei_pending:
-                self.ei_pending = False
-                self._exec(self._single(self.pc))    # the instruction after EI is shielded
-                self.ie = True
-                if observe is not None:
+            between = self._between_blocks()
+            if between is not None:
+                if between is _HALTED:
+                    return
+                if between is _SERVED and observe is not None:
                     observe()
                 continue
-            which = self._pending()
-            if which is not None:
-                self._take(which)
-                continue
-            if self.halted:
-                self.halted_t += self.limit - self.t
-                self.t = self.limit                  # nothing to do until an interrupt
-                return
             blk = blocks.get(self.pc)
             if blk is None:
                 blk = self._compile(self.pc, MAX_BLOCK)
@@ -775,6 +780,100 @@ class I8085(Lines):
             self._exec(blk)
             if observe is not None:
                 observe()
+
+    def _between_blocks(self):
+        """What the core does before its next block: EI's shielded
+        instruction (_SERVED), an interrupt's acknowledge (_TAKEN), HLT's
+        wait to the limit (_HALTED), or nothing (None: run the block at pc)."""
+        if self.ei_pending:
+            self.ei_pending = False
+            self._exec(self._single(self.pc))        # the instruction after EI is shielded
+            self.ie = True
+            return _SERVED
+        which = self._pending()
+        if which is not None:
+            self._take(which)
+            return _TAKEN
+        if self.halted:
+            self.halted_t += self.limit - self.t
+            self.t = self.limit                      # nothing to do until an interrupt
+            return _HALTED
+        return None
+
+    _NATIVE_REGS = ("a", "f", "b", "c", "d", "e", "h", "l", "sp", "pc", "t", "icount", "limit", "ie",
+                    "halted", "ei_pending")
+
+    def _native_arrays(self):
+        """The native loop's state array and views of this core's memory and
+        marks (made again when a snapshot's load replaced a buffer)."""
+        mmio = self.native_mmio
+        io = mmio[1] if mmio is not None else None
+        nat = self._nat
+        if (nat is not None and nat[0] is self.mem and nat[1] is self.rk and nat[2] is self.wk
+                and nat[3] is self.code_map and nat[4] is io
+                and (io is None or (nat[5] is io.regs and nat[6] == (io.on_dac is None)))):
+            return nat[7], nat[8]
+        N = _N
+        assert N.REGS == self._NATIVE_REGS
+        st = np.zeros(N.NSTATE, np.int64)
+        if io is not None:
+            regs = io.regs
+            sio_r, sio_w = io.native_offsets()
+            st[N.MMIO] = mmio[0]
+        else:
+            regs = np.zeros((1, 1), np.int64)
+            sio_r = sio_w = np.zeros(256, np.uint8)
+            st[N.MMIO] = -1
+        u8 = np.uint8
+        arrays = (np.frombuffer(self.mem, u8), np.frombuffer(self.rk, u8), np.frombuffer(self.wk, u8),
+                  np.frombuffer(self.code_map, u8), regs, sio_r, sio_w)
+        self._nat = (self.mem, self.rk, self.wk, self.code_map, io, io.regs if io is not None else None,
+                     io is None or io.on_dac is None, st, arrays)
+        return st, arrays
+
+    def _run_native(self) -> None:
+        """run() through the native loop: the reference's checks at every
+        block boundary the loop hands back (interrupts, EI's shield, HLT),
+        the reference's own code for an instruction the loop leaves to it."""
+        BLEFT, BLO, BLEN, RECHECK, NEEDS_PYTHON, run = (_N.BLEFT, _N.BLO, _N.BLEN, _N.RECHECK,
+                                                         _N.NEEDS_PYTHON, _N.run)
+        st, arrays = self._native_arrays()
+        recheck = 0
+        st[BLEFT] = 0
+        while True:
+            if st[BLEFT] == 0:
+                if self.t >= self.limit:
+                    return
+                between = self._between_blocks()
+                if between is _HALTED:
+                    return
+                if between is not None:
+                    continue
+                recheck = 0
+            st[:BLEFT] = (self.a, self.f, self.b, self.c, self.d, self.e, self.h, self.l, self.sp, self.pc,
+                          self.t, self.icount, self.limit, self.ie, self.halted, self.ei_pending)
+            st[RECHECK] = recheck
+            why = run(st, *arrays)
+            (self.a, self.f, self.b, self.c, self.d, self.e, self.h, self.l, self.sp, self.pc, self.t,
+             self.icount, _, ie, halted, ei_pending) = st[:BLEFT].tolist()
+            self.ie, self.halted, self.ei_pending = ie != 0, halted != 0, ei_pending != 0
+            if why == NEEDS_PYTHON:
+                # This one instruction by the reference; the native block goes
+                # on after it (no interrupt looked at in between, as in the
+                # reference's block) unless it changed the block's own bytes.
+                lo, ln = int(st[BLO]), int(st[BLEN])
+                before = self._span(lo, ln)
+                self._exec(self._single(self.pc))
+                st[BLEFT] -= 1
+                if st[BLEFT] and self._span(lo, ln) != before:
+                    st[BLEFT] = 0
+                recheck = 1
+
+    def _span(self, lo: int, n: int) -> bytes:
+        end = lo + n
+        if end <= 0x10000:
+            return bytes(self.mem[lo:end])
+        return bytes(self.mem[lo:]) + bytes(self.mem[:end - 0x10000])
 
     def _exec(self, blk) -> None:
         """Run a compiled block; a store into its own bytes ends it after
@@ -880,3 +979,7 @@ class I8085(Lines):
             self._drop(self._singles, start)
         if self.wk[page] == 2:
             self.wk[page] = 0
+
+
+# (last: the native loop takes its tables from this module)
+from . import i8085_native as _N  # noqa: E402

@@ -1,4 +1,5 @@
-"""The native block hook (emulator/cpu/fasthook.py) against the Python one,
+"""The native paths -- the 8086's block hook (emulator/cpu/fasthook.py) and
+the 8085's loop (emulator/cpu/i8085_native.py) -- against the Python ones,
 the reference: the same firmware, the same inputs, the same run."""
 import hashlib
 
@@ -14,6 +15,7 @@ def run(reference: bool, seconds: float):
     with fasthook.path(reference):
         m = machine()
     assert (m.main.cpu._native is None) == reference
+    assert m.servo.core.native == (not reference)         # the 8085's native loop (i8085_native.py) likewise
     lines = script_lines((ROOT / "examples" / "palletize.txt").read_text())
     ConsoleSession(m).run_script(lines, int(seconds * MASTER_HZ))
     c86, c85 = m.main.cpu, m.servo.cpu

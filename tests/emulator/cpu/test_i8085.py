@@ -314,17 +314,19 @@ def test_ana_sets_ac_on_the_8085():
 
 
 # --- self-modifying code: a store into the block being run ----------------------
-def _run_source(src, limit):
+def _run_source(src, limit, native=False):
     from tools.asm85 import assemble
     mem = bytearray(0x10000)
     img = assemble(src).image(size=0x100, base=0)
     mem[:0x100] = img
-    cpu = I8085(mem)
+    cpu = I8085(mem, native=native)
+    assert cpu.native == native
     cpu.run(limit)
     return cpu
 
 
-def test_a_store_over_the_next_instruction_takes_effect_there():
+@pytest.mark.parametrize("native", (False, True), ids=("reference", "native"))
+def test_a_store_over_the_next_instruction_takes_effect_there(native):
     # STA over a NOP with 3Ch, INR A: silicon ends with A = 3Dh (the compiled
     # block used to run its old NOP and end with 3Ch)
     cpu = _run_source("""
@@ -332,13 +334,14 @@ def test_a_store_over_the_next_instruction_takes_effect_there():
         STA NEXT
 NEXT:   NOP
         HLT
-""", 200)
+""", 200, native)
     assert cpu.a == 0x3D and cpu.halted
     # ... in run(), cycle for cycle as the data sheet counts: MVI 7, STA 13, INR 4, HLT 5
     assert cpu.icount == 4 and cpu.t >= 7 + 13 + 4 + 5
 
 
-def test_a_loop_patches_its_own_immediate_operand_every_pass():
+@pytest.mark.parametrize("native", (False, True), ids=("reference", "native"))
+def test_a_loop_patches_its_own_immediate_operand_every_pass(native):
     # Each pass stores C into the MVI just ahead (the same block): D must be
     # the C of this pass, not of the pass before.
     cpu = _run_source("""
@@ -356,13 +359,13 @@ IMM     EQU $-1
         DCR B
         JNZ LOOP
         HLT
-""", 5000)
+""", 5000, native)
     assert cpu.halted and cpu.c == 6 and cpu.d == 6
     assert cpu.l == 1 + 2 + 3 + 4 + 5 + 6            # every pass saw its own patch
 
 
 def test_data_beside_a_loop_in_its_page_leaves_the_loop_compiled():
-    # The loop writes COUNT in its own page: only a write into a block's
+    # (the reference core's compiled blocks)  The loop writes COUNT in its own page: only a write into a block's
     # bytes drops it (and one that keeps the byte's value drops nothing).
     cpu = _run_source("""
 LOOP:   LDA COUNT
