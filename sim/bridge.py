@@ -10,6 +10,7 @@ as incremental encoders do) and as home and limit switches.
 from __future__ import annotations
 
 from emulator import board as B
+from emulator.chips.servo_io import code_volts
 from emulator.clock import MASTER_HZ
 
 from . import params as P
@@ -29,36 +30,44 @@ class ServoBridge:
         self._caught = [None] * len(drives)
         self._dyn = [False] * len(drives)            # the dynamic brake on (amplifier disabled)
         self.observers = []                      # called with the bridge after every physics step
+        # Per axis, what every step needs (computed once: the same floats).
+        self._sensing = [(i, d.kind == "slide", d.counts_per_unit, P.HOME_SWITCH[d.name],
+                          d.lower - P.LIMIT_MARGIN[d.kind], d.upper + P.LIMIT_MARGIN[d.kind])
+                         for i, d in enumerate(drives)]
         self._brake()
         self.tick = round(arm.dt * MASTER_HZ)
         self._publish()
         clock.schedule(clock.now + self.tick, self._step)
 
-    def efforts(self) -> list:
+    def efforts(self, q=None, outputs=None) -> list:
         out = []
-        q = self.arm.q()
+        if q is None:
+            q = self.arm.q()
+        dac, amp = outputs or self.io.outputs()
         for i, d in enumerate(self.drives):
-            amp = self.io.amp[i]
-            e = d.joint_effort(self.io.dac_volts(i)) if amp & B.AMP_ON else 0.0
+            e = d.joint_effort(code_volts(dac[i])) if amp[i] & B.AMP_ON else 0.0
             if d.kind == "slide" and self._caught[i] is not None:
                 e -= BRAKE_STIFFNESS * (q[i] - self._caught[i])      # the brake's grip
             out.append(e)
         return out
 
-    def _brake(self) -> None:
+    def _brake(self, q=None, amp=None) -> None:
         """The Z brake, applied whenever the amplifier byte does not release it:
         it catches the quill where it is and holds it there.  And on the arm's
         joints the amplifier's dynamic brake while it is disabled (the shorted
         windings' drag, `Drive.dynamic_brake`)."""
-        q = self.arm.q()
+        if q is None:
+            q = self.arm.q()
+        if amp is None:
+            amp = self.io.outputs()[1]
         for i, d in enumerate(self.drives):
             if d.kind == "hinge":
-                off = not self.io.amp[i] & B.AMP_ON
+                off = not amp[i] & B.AMP_ON
                 if off != self._dyn[i]:
                     self._dyn[i] = off
                     self.arm.set_damping(i, d.viscous + (d.dynamic_brake if off else 0.0))
             if d.kind == "slide":
-                braked = not self.io.amp[i] & B.AMP_BRAKE_OFF
+                braked = not amp[i] & B.AMP_BRAKE_OFF
                 if braked and self._caught[i] is None:
                     self._caught[i] = q[i]
                 elif not braked:
@@ -66,11 +75,14 @@ class ServoBridge:
                 self.arm.set_damping(i, BRAKE_DAMPING if braked else d.viscous)
 
     def _step(self) -> None:
-        self._brake()
-        closed = bool(self.io.amp[B.GRIP_SLOT] & B.AMP_ON)   # the valve, from the servo board
+        q = self.arm.q()
+        outputs = self.io.outputs()
+        amp = outputs[1]
+        self._brake(q, amp)
+        closed = bool(amp[B.GRIP_SLOT] & B.AMP_ON)   # the valve, from the servo board
         if closed != self.arm.gripper_closed:
             self.arm.set_gripper(closed)
-        self.arm.set_efforts(self.efforts())
+        self.arm.set_efforts(self.efforts(q, outputs))
         self.arm.step()
         self.steps += 1
         self._publish()
@@ -80,11 +92,12 @@ class ServoBridge:
 
     def _publish(self) -> None:
         q = self.arm.q()
-        for i, d in enumerate(self.drives):
-            self.io.set_encoder(i, round((q[i] - self.q0[i]) * d.counts_per_unit))
-            margin = P.LIMIT_MARGIN[d.kind]
-            home = q[i] <= P.HOME_SWITCH[d.name] if d.kind == "slide" else q[i] >= P.HOME_SWITCH[d.name]
-            self.io.set_switches(i, home=home, lower=q[i] < d.lower - margin, upper=q[i] > d.upper + margin)
+        q0 = self.q0
+        put = self.io.set_axis_inputs
+        for i, slide, counts_per_unit, home_at, lowest, highest in self._sensing:
+            qi = q[i]
+            put(i, round((qi - q0[i]) * counts_per_unit), qi <= home_at if slide else qi >= home_at,
+                qi < lowest, qi > highest)
 
     def state(self) -> dict:
         """The `robot` object of `scara86 boot --json`."""

@@ -117,6 +117,17 @@ class ServoIO(Lines):
     def set_switches(self, axis: int, home=False, lower=False, upper=False) -> None:
         self.regs[ROW_SWITCHES, axis] = (B.SW_HOME if home else 0) | (B.SW_LOWER if lower else 0) | (B.SW_UPPER if upper else 0)
 
+    def set_axis_inputs(self, axis: int, count: int, home: bool, lower: bool, upper: bool) -> None:
+        """set_encoder and set_switches at once (the bridge, every physics step)."""
+        regs = self.regs
+        regs[ROW_COUNT, axis] = count & 0xFFFF
+        regs[ROW_SWITCHES, axis] = (B.SW_HOME if home else 0) | (B.SW_LOWER if lower else 0) | (B.SW_UPPER if upper else 0)
+
+    def outputs(self) -> tuple:
+        """(DAC codes, amplifier bytes) of every slot, as lists: what the
+        bridge reads every physics step."""
+        return self.regs[ROW_DAC].tolist(), self.regs[ROW_AMP].tolist()
+
     def amplifier(self, axis: int) -> dict:
         return {"enabled": bool(self.amp[axis] & B.AMP_ON), "brake_released": bool(self.amp[axis] & B.AMP_BRAKE_OFF)}
 
