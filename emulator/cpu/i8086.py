@@ -243,7 +243,7 @@ class I8086(Lines):
             # shared state copied in, and copies it back out.
             self._native.register(uc, self)
             uc.hook_add(UC_HOOK_INTR, self._synced(self._on_interrupt))
-            uc.hook_add(UC_HOOK_INSN, self._synced(self._on_in), None, 1, 0, U.UC_X86_INS_IN)
+            uc.hook_add(UC_HOOK_INSN, self._on_in_native, None, 1, 0, U.UC_X86_INS_IN)
             uc.hook_add(UC_HOOK_INSN, self._synced(self._on_out), None, 1, 0, U.UC_X86_INS_OUT)
         self._py_error = None
         self._code_cb = self._on_code if self._native is None else self._synced(self._on_code)
@@ -1095,6 +1095,18 @@ class I8086(Lines):
         v = self.bus.read(port)
         if size == 2:
             v |= self.bus.read((port + 1) & 0xFFFF) << 8
+        return v
+
+    def _on_in_native(self, uc, port, size, _):
+        """IN beside the native hook, without copying the shared state: a
+        read changes nothing the hook keeps but the horizon (a device that
+        scheduled an event sooner), and a raised INTR/NMI or a debugger's
+        stop hand the next block to Python themselves (set_intr,
+        request_break).  The console's status poll runs thousands a second."""
+        v = self._on_in(uc, port, size, _)
+        a, hz = self._native.a, self.clock.horizon
+        a[HOR] = -(-hz // self.tpc)
+        a[HORF] = hz // self.tpc
         return v
 
     def _on_out(self, uc, port, size, value, _):
