@@ -40,7 +40,7 @@ except ImportError:          # pragma: no cover - numba is a dependency; the ref
 # The shared array: the state (slot 0: where uc_reg_read writes), then an
 # open-addressed table of block addresses, then per-block fields, then the
 # blocks' operand-dependent terms.
-SCRATCH, CYC, BUSY, INSNS, HOR, HORF, PFALL, PEXTRA, CUR, BSTART, PY, LASTPY, STOPREQ, NTERMS, REPACT = range(15)
+SCRATCH, CYC, BUSY, INSNS, HOR, HORF, PFALL, PEXTRA, CUR, BSTART, PY, LASTPY, STOPREQ, NTERMS, REPACT, HELD = range(16)
 VREG = 16                     # the registers read for this block's terms (8 slots)
 HEAD = 32
 CAP = 1 << 15                 # table slots (a power of two)
@@ -229,7 +229,11 @@ def _compile():
                 else:
                     c += a[TWEIGHT + k] * (v & 0xFF)
         if a[COUNT + i] > 1 and a[CYC] + c > a[HORF]:
-            to_python(uch, address, size)         # (it crosses the horizon: Python holds it)
+            # It would run past the horizon: held, the CPU stops before it
+            # (I8086._on_block's rule; run_until sees HELD).
+            a[HELD] = 1
+            a[STOPREQ] = 1
+            emu_stop(uch)
             return
         a[BSTART] = a[CYC]
         a[CUR] = i

@@ -40,7 +40,7 @@ from unicorn import x86_const as U
 
 from ..chips.lines import Lines
 from . import fasthook, isa8086, sem8086, timing8086
-from .fasthook import BSTART, BUSY, CUR, CYC, HOR, HORF, INSNS, LASTPY, PEXTRA, PFALL, PY, REPACT, STOPREQ
+from .fasthook import BSTART, BUSY, CUR, CYC, HELD, HOR, HORF, INSNS, LASTPY, PEXTRA, PFALL, PY, REPACT, STOPREQ
 
 try:    # the C entry point itself: the Python wrapper costs ~4 us per read
     from unicorn.unicorn_py3.unicorn import uclib as _uclib
@@ -325,6 +325,9 @@ class I8086(Lines):
         if a[STOPREQ]:
             a[STOPREQ] = 0
             self._stop_requested = True
+        if a[HELD]:
+            a[HELD] = 0
+            self._held = True
 
     def _sync_out(self) -> None:
         """The Python attributes into the shared array (the native hook goes on)."""
@@ -337,7 +340,7 @@ class I8086(Lines):
             self._pending = None
         a[HOR] = -(-self.clock.horizon // self.tpc)
         a[HORF] = self.clock.horizon // self.tpc
-        a[PY] = 1 if (self._pending is not None or self._stepping is not None
+        a[PY] = 1 if (self._pending is not None or self._stepping is not None or not self.exact_boundary
                       or self.intr or self.nmi or self._split is not None or self.breakpoints
                       or self.break_pending or self._io_raised or getattr(self, "paused", False)) else 0
 
