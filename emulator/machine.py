@@ -191,6 +191,7 @@ class Machine:
         # The pendant plugged into the second serial line (emulator/pendant.py).
         self.pendant = Pendant(self.clock, self.main.pendant, send=self.inputs.pendant)
         self.quantum = quantum or (LOCKSTEP_QUANTUM if self.servo else QUANTUM)
+        self.halted_quantum = max(self.quantum, QUANTUM)
         # A halted 8086 with nothing to take does nothing until an event
         # wakes it, so the 8085 may run first: an IRQ3 it raises then pulls
         # the horizon in, and the 8086 takes it at the 8085's time, not at
@@ -231,13 +232,18 @@ class Machine:
                 self._resume = None
             else:
                 nxt = clock.next_time()
-                horizon = min(until, clock.now + self.quantum)
+                cpus = self.cpus
+                quantum = self.quantum
+                if self.servo is not None and self.main.cpu.halted and not (self.main.cpu.intr or self.main.cpu.nmi):
+                    # The halted 8086 touches nothing until an event wakes it:
+                    # the 8085 runs first, to the next event (or a main-board
+                    # quantum), and no dual-port RAM order is at stake.
+                    cpus = self._servo_first
+                    quantum = self.halted_quantum
+                horizon = min(until, clock.now + quantum)
                 if nxt is not None and nxt < horizon:
                     horizon = nxt
                 start = clock.now
-                cpus = self.cpus
-                if self.servo is not None and self.main.cpu.halted and not self.main.cpu.intr:
-                    cpus = self._servo_first
                 pulled_in = horizon
             clock.horizon = pulled_in
             for k, cpu in enumerate(cpus):
