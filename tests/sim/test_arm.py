@@ -66,6 +66,20 @@ def test_volts_turn_the_joint_and_the_encoder_counts_it():
     assert io.read(0x00) | io.read(0x01) << 8 == round(q * P.DRIVES[0].counts_per_unit) & 0xFFFF
 
 
+@pytest.mark.parametrize("code", (0x000, 0x3A7, 0x800, 0x801, 0xC40, 0xFFF))
+def test_the_bridge_applies_each_drives_effort_for_its_dac_code_exactly(code):
+    # The bridge's kernel and Drive.joint_effort: the same floats, bit for bit
+    # (the kernel keeps the formula's order of operations).
+    from emulator.chips.servo_io import code_volts
+    clock, io, arm, br = bridged(blocks=0)
+    for axis in range(4):
+        io.write(16 * axis + 0x05, 0x03)          # amplifier on, brake released
+        io.write(16 * axis + 0x02, code & 0xFF)
+        io.write(16 * axis + 0x03, code >> 8)
+    br._step()
+    assert br.efforts() == [d.joint_effort(code_volts(code)) for d in P.DRIVES]
+
+
 def test_amplifier_off_means_no_torque():
     clock, io, arm, br = bridged(blocks=0)
     io.write(0x02, 0xFF)
