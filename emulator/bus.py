@@ -40,6 +40,15 @@ class PortBus:
         self.on_fault = None      # callback(kind, port, detail)
         self.watchers = []        # callback(direction "r"/"w", port, value)
 
+    def quiet(self, port: int) -> bool:
+        """A read of this port has no effect and its value changes only at
+        its device's events or by accesses to that device (the device's
+        QUIET_READS), and nothing watches the bus: the 8086's native IN hook
+        may answer it again without asking the device (cpu/fasthook.py)."""
+        entry = self.table.get(port)
+        return (entry is not None and entry[1] in getattr(entry[0], "QUIET_READS", ())
+                and not self.watchers and "read" not in vars(self))
+
     def read(self, port: int) -> int:
         entry = self.table.get(port)
         if entry is None:

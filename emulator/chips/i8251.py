@@ -21,6 +21,9 @@ CMD_RTS = 0x20            # command bit 5: the RTS pin (the far end's CTS)
 class I8251(Lines):
     PART = "8251A"
     OUTPUTS = {"rxrdy": "on_rxrdy"}
+    # The status register (offset 1): reading it changes nothing, and it
+    # changes only at this chip's own events or by writes and data reads.
+    QUIET_READS = frozenset({1})
 
     def __init__(self, clock, baud_source, name: str = "usart"):
         """`baud_source()` returns master ticks per TxC/RxC period, or None."""

@@ -86,6 +86,26 @@ def _to_python(uch, address, size):
 _TRAMPOLINE = _PY_BLOCK(_to_python)
 _hook = None
 
+# IN beside the native hook: a port whose read is *quiet* (no side effect;
+# the value changes only at the device's events or by accesses to it, as
+# the console's status register) keeps the value Python last read for it
+# until the generation moves on -- at every emu_start (events fire between
+# runs) and at every Python hook that may touch a device (OUT, interrupt
+# acknowledge, the Python block hook).  The ports array: [generation,
+# value per port, generation the value belongs to per port].
+PGEN_NOW, PVAL, PGEN = 0, 1, 1 + 256
+PORTS_LEN = PGEN + 256
+_PY_IN = ctypes.CFUNCTYPE(ctypes.c_uint32, ctypes.c_void_p, ctypes.c_uint32, ctypes.c_int)
+
+
+def _in_to_python(uch, port, size):
+    cpu = _CPUS.get(uch)
+    return cpu._in_from_native(port, size) if cpu is not None else 0xFFFF
+
+
+_IN_TRAMPOLINE = _PY_IN(_in_to_python)
+_in_hook = None
+
 
 def enabled() -> bool:
     return numba is not None and os.environ.get("SCARA86_REFERENCE", "") in ("", "0")
@@ -247,11 +267,30 @@ def _compile():
 
 
 def native_hook():
-    """The compiled hook (once per process; numba caches it on disk)."""
+    """The compiled hook (once per process)."""
     global _hook
     if _hook is None:
         _hook = _compile()
     return _hook
+
+
+def _compile_in():
+    to_python = _IN_TRAMPOLINE
+
+    @numba.cfunc(types.uint32(types.voidptr, types.uint32, types.int32, types.CPointer(types.int64)), nopython=True)
+    def hook(uch, port, size, user):
+        p = carray(user, (PORTS_LEN,))
+        if size == 1 and port < 256 and p[PGEN + port] == p[PGEN_NOW]:
+            return p[PVAL + port]
+        return to_python(uch, port, size)
+    return hook
+
+
+def native_in_hook():
+    global _in_hook
+    if _in_hook is None:
+        _in_hook = _compile_in()
+    return _in_hook
 
 
 class Table:
@@ -265,6 +304,8 @@ class Table:
         self.a[LASTPY] = 1
         self.a[REPACT] = -1
         self.blocks = []          # index -> the _Block
+        self.ports = np.zeros(PORTS_LEN, dtype=np.int64)
+        self.ports[PGEN_NOW] = 1
 
     def add(self, addr: int, blk, branch) -> None:
         """Enter a plain block (its Unicorn address, its _Block)."""
@@ -313,4 +354,11 @@ class Table:
                                 ctypes.c_uint64(1), ctypes.c_uint64(0))
         if err:
             raise RuntimeError(f"uc_hook_add of the native block hook failed ({err})")
+        from unicorn import UC_HOOK_INSN
+        from unicorn.x86_const import UC_X86_INS_IN
+        err = uclib.uc_hook_add(uc._uch, ctypes.byref(handle), UC_HOOK_INSN,
+                                ctypes.c_void_p(native_in_hook().address), ctypes.c_void_p(self.ports.ctypes.data),
+                                ctypes.c_uint64(1), ctypes.c_uint64(0), ctypes.c_int(UC_X86_INS_IN))
+        if err:
+            raise RuntimeError(f"uc_hook_add of the native IN hook failed ({err})")
         _CPUS[ctypes.cast(uc._uch, ctypes.c_void_p).value] = cpu

@@ -38,9 +38,11 @@ from unicorn import (UC_ARCH_X86, UC_HOOK_BLOCK, UC_HOOK_CODE, UC_HOOK_INSN, UC_
                      UC_PROT_ALL, UC_PROT_EXEC, UC_PROT_READ, Uc, UcError)
 from unicorn import x86_const as U
 
+from ..bus import PortBus
 from ..chips.lines import Lines
 from . import fasthook, isa8086, sem8086, timing8086
-from .fasthook import BSTART, BUSY, CUR, CYC, HELD, HOR, HORF, INSNS, LASTPY, PEXTRA, PFALL, PY, REPACT, STOPREQ
+from .fasthook import (BSTART, BUSY, CUR, CYC, HELD, HOR, HORF, INSNS, LASTPY, PEXTRA, PFALL, PGEN, PGEN_NOW, PVAL, PY,
+                       REPACT, STOPREQ)
 
 try:    # the C entry point itself: the Python wrapper costs ~4 us per read
     from unicorn.unicorn_py3.unicorn import uclib as _uclib
@@ -241,9 +243,8 @@ class I8086(Lines):
         else:
             # The native hook does the plain blocks; every Python hook sees the
             # shared state copied in, and copies it back out.
-            self._native.register(uc, self)
+            self._native.register(uc, self)          # (the block hook and the IN hook)
             uc.hook_add(UC_HOOK_INTR, self._synced(self._on_interrupt))
-            uc.hook_add(UC_HOOK_INSN, self._on_in_native, None, 1, 0, U.UC_X86_INS_IN)
             uc.hook_add(UC_HOOK_INSN, self._synced(self._on_out), None, 1, 0, U.UC_X86_INS_OUT)
         self._py_error = None
         self._code_cb = self._on_code if self._native is None else self._synced(self._on_code)
@@ -345,8 +346,10 @@ class I8086(Lines):
                       or self.break_pending or self._io_raised or getattr(self, "paused", False)) else 0
 
     def _synced(self, hook):
-        """A Python hook that sees (and leaves) the shared state in the attributes."""
+        """A Python hook that sees (and leaves) the shared state in the attributes
+        (and may touch a device: the IN hook's quiet values are dropped)."""
         def synced(*args):
+            self._native.ports[PGEN_NOW] += 1
             self._sync_in()
             try:
                 return hook(*args)
@@ -357,6 +360,7 @@ class I8086(Lines):
     def _native_to_python(self, address: int, size: int) -> None:
         """The native hook hands this block to the Python one."""
         try:
+            self._native.ports[PGEN_NOW] += 1
             self._sync_in()
             self._on_block(self.uc, address, size, None)
             self._sync_out()
@@ -419,6 +423,7 @@ class I8086(Lines):
             self._running = True
             native = self._native
             if native is not None:
+                native.ports[PGEN_NOW] += 1          # (events have fired since the last run)
                 self._sync_out()
             try:
                 # Unicorn takes the linear address and derives IP from CS.
@@ -1100,17 +1105,31 @@ class I8086(Lines):
             v |= self.bus.read((port + 1) & 0xFFFF) << 8
         return v
 
-    def _on_in_native(self, uc, port, size, _):
-        """IN beside the native hook, without copying the shared state: a
-        read changes nothing the hook keeps but the horizon (a device that
-        scheduled an event sooner), and a raised INTR/NMI or a debugger's
-        stop hand the next block to Python themselves (set_intr,
-        request_break).  The console's status poll runs thousands a second."""
-        v = self._on_in(uc, port, size, _)
-        a, hz = self._native.a, self.clock.horizon
-        a[HOR] = -(-hz // self.tpc)
-        a[HORF] = hz // self.tpc
-        return v
+    def _in_from_native(self, port: int, size: int) -> int:
+        """IN beside the native hook (its IN hook answers a quiet port it
+        holds a value for; this is every other), without copying the shared
+        state: a read changes nothing the block hook keeps but the horizon
+        (a device that scheduled an event sooner), and a raised INTR/NMI or
+        a debugger's stop hand the next block to Python themselves
+        (set_intr, request_break).  A quiet port's value is kept for the
+        IN hook (fasthook.PVAL); any other read may change a device."""
+        try:
+            v = self._on_in(self.uc, port, size, None)
+            a, hz = self._native.a, self.clock.horizon
+            a[HOR] = -(-hz // self.tpc)
+            a[HORF] = hz // self.tpc
+            p = self._native.ports
+            if size == 1 and type(self.bus) is PortBus and self.bus.quiet(port):
+                p[PVAL + port] = v
+                p[PGEN + port] = p[PGEN_NOW]
+            else:
+                p[PGEN_NOW] += 1
+            return v
+        except BaseException as e:              # (ctypes would print it and go on: stop, raise after)
+            self._py_error = e
+            self._stop_requested = True
+            self.uc.emu_stop()
+            return 0xFFFF
 
     def _on_out(self, uc, port, size, value, _):
         self._sync_clock()

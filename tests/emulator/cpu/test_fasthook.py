@@ -16,6 +16,16 @@ def run(reference: bool, seconds: float):
         m = machine()
     assert (m.main.cpu._native is None) == reference
     assert m.servo.core.native == (not reference)         # the 8085's native loop (i8085_native.py) likewise
+    polls = []                                 # the 8086's console status reads that reached the chip
+    usart = m.main.console
+    read_status = usart.read_status
+
+    def counted():
+        if m.main.cpu._running:                # (not the host's wait-for-input check)
+            polls.append(1)
+        return read_status()
+    usart.read_status = counted
+    m.polls = polls
     lines = script_lines((ROOT / "examples" / "palletize.txt").read_text())
     ConsoleSession(m).run_script(lines, int(seconds * MASTER_HZ))
     c86, c85 = m.main.cpu, m.servo.cpu
@@ -27,8 +37,12 @@ def test_the_native_hook_runs_the_firmware_cycle_for_cycle_as_the_python_one():
     # Homing, then the palletizing program's first blocks: the planner's C,
     # the console, the servo ring, interrupts held and cut, REP string moves.
     native, a = run(False, 22)
-    _, b = run(True, 22)
+    reference, b = run(True, 22)
     assert a == b
+    # The console's status polls: the native IN hook answered most of them
+    # from the value Python last read (a quiet port), the same run all the same.
+    assert len(reference.polls) > 20_000
+    assert len(native.polls) < len(reference.polls) / 5
     cpu = native.main.cpu
     plain = len(cpu._native.blocks)
     assert plain > 0.8 * len(cpu._blocks)        # most blocks are the native hook's
