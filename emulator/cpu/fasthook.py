@@ -286,6 +286,55 @@ def _compile_in():
     return hook
 
 
+# The dual-port RAM's page on the 8086 (I8086._map_small): MMIO callbacks
+# in native code over the buffer, bytes lo..hi of the page; an access
+# outside them (the rest of the page: a hole of the map) goes to Python,
+# which reports it.
+_PY_MMIO = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_uint64, ctypes.c_uint32, ctypes.c_uint64,
+                            ctypes.c_int)
+
+
+def _mmio_to_python(uch, offset, size, value, write):
+    cpu = _CPUS.get(uch)
+    if cpu is not None:
+        cpu._mmio_hole(offset, size, value, bool(write))
+
+
+_MMIO_TRAMPOLINE = _PY_MMIO(_mmio_to_python)
+_mmio = {}
+
+
+def native_mmio(lo: int, hi: int) -> tuple:
+    """(read, write) cfuncs for a buffer at bytes lo..hi of a page."""
+    if (lo, hi) not in _mmio:
+        hole = _MMIO_TRAMPOLINE
+        n = hi - lo
+
+        @numba.cfunc(types.uint64(types.voidptr, types.uint64, types.uint32, types.CPointer(types.uint8)),
+                     nopython=True)
+        def read(uch, offset, size, user):
+            if offset < lo or offset + size > hi:
+                hole(uch, offset, size, 0, 0)
+                return (1 << (8 * size)) - 1
+            buf = carray(user, (n,))
+            v = 0
+            for k in range(size):
+                v |= np.uint64(buf[offset - lo + k]) << np.uint64(8 * k)
+            return v
+
+        @numba.cfunc(types.void(types.voidptr, types.uint64, types.uint32, types.uint64, types.CPointer(types.uint8)),
+                     nopython=True)
+        def write(uch, offset, size, value, user):
+            if offset < lo or offset + size > hi:
+                hole(uch, offset, size, value, 1)
+                return
+            buf = carray(user, (n,))
+            for k in range(size):
+                buf[offset - lo + k] = (value >> np.uint64(8 * k)) & np.uint64(0xFF)
+        _mmio[lo, hi] = (read, write)
+    return _mmio[lo, hi]
+
+
 def native_in_hook():
     global _in_hook
     if _in_hook is None:

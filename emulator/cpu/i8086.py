@@ -146,7 +146,7 @@ class I8086(Lines):
     # hooks its addresses again as it decodes its blocks.
     SNAPSHOT_SKIP = ("_blocks", "regions", "buffers", "_keep", "_special", "_code_hooks", "_after_out",
                      "_split_hook", "breakpoints", "break_pending", "on_break", "_resume_at", "_native",
-                     "_code_cb", "_py_error")
+                     "_code_cb", "_py_error", "_small", "_small_native", "_on_mmio")
 
     def __init__(self, clock, domain, regions, buffers, bus, name="i8086"):
         """`regions`: the board's memory map; `buffers`: region name ->
@@ -276,7 +276,50 @@ class I8086(Lines):
                 self._fault_at("unmapped-memory", page + off, f"write of {size} byte(s); nothing is mapped here")
 
         self._keep.append((read, write))
-        self.uc.mmio_map(page, 0x1000, read, None, write, None)
+        self._small = (page, r, buf, read, write)
+        self._small_native = False
+        if fasthook.enabled():
+            self._map_small_native()
+        else:
+            self.uc.mmio_map(page, 0x1000, read, None, write, None)
+
+    def _map_small_native(self) -> None:
+        """The small region's page with the native callbacks (fasthook.native_mmio)."""
+        from unicorn.unicorn_py3.unicorn import uclib
+        page, r, buf, _, _ = self._small
+        lo = r.base - page
+        rd, wr = fasthook.native_mmio(lo, lo + r.size)
+        cbuf = (ctypes.c_ubyte * r.size).from_buffer(buf)
+        self._keep.append(cbuf)
+        err = uclib.uc_mmio_map(self.uc._uch, ctypes.c_uint64(page), ctypes.c_size_t(0x1000),
+                                ctypes.c_void_p(rd.address), ctypes.c_void_p(ctypes.addressof(cbuf)),
+                                ctypes.c_void_p(wr.address), ctypes.c_void_p(ctypes.addressof(cbuf)))
+        if err:
+            raise RuntimeError(f"uc_mmio_map of the native dual-port RAM callbacks failed ({err})")
+        self._small_native = True
+
+    @property
+    def on_mmio(self):
+        return self._on_mmio
+
+    @on_mmio.setter
+    def on_mmio(self, callback) -> None:
+        """callback(direction, linear, size, value) at every access of the
+        small region (the probe's tap): its page goes back to the Python
+        callbacks, which call it."""
+        self._on_mmio = callback
+        if callback is not None and getattr(self, "_small_native", False):
+            page, _, _, read, write = self._small
+            self.uc.mem_unmap(page, 0x1000)
+            self.uc.mmio_map(page, 0x1000, read, None, write, None)
+            self.uc.ctl_remove_cache(0, 0x110000)
+            self._small_native = False
+
+    def _mmio_hole(self, offset: int, size: int, value: int, write: bool) -> None:
+        """An access of the small region's page outside the region (native callbacks)."""
+        page = self._small[0]
+        what = f"write of {size} byte(s)" if write else f"read of {size} byte(s)"
+        self._fault_at("unmapped-memory", page + offset, f"{what}; nothing is mapped here")
 
     def _fault_at(self, kind, where, detail) -> None:
         if self.on_fault:

@@ -1,3 +1,4 @@
+import pytest
 """The 8086 core on the main board: interrupts, HLT, memory map, ports and
 clock counting, each shown by a small hand-assembled ROM."""
 import time
@@ -123,14 +124,25 @@ def test_unmapped_memory_is_reported_and_reads_open_bus():
     assert f.kind == "unmapped-memory" and f.where == 0x20000 and (f.cs, f.ip) == (0xF000, 5)
 
 
-def test_dual_port_ram_window_and_its_unmapped_rest():
-    # MOV AX,E000; MOV DS,AX; MOV BYTE [07FFh],3Ch; MOV BYTE [0800h],1; HLT
+@pytest.mark.parametrize("reference", (False, True), ids=("native", "reference"))
+def test_dual_port_ram_window_and_its_unmapped_rest(reference):
+    # MOV AX,E000; MOV DS,AX; MOV BYTE [07FFh],3Ch; MOV BYTE [0800h],1;
+    # MOV AX,[07FEh]; MOV [0010h],AX (a word read and written in the window);
+    # MOV BL,[0900h] (the hole reads open bus); HLT
     code = bytes([0xB8, 0x00, 0xE0, 0x8E, 0xD8, 0xC6, 0x06, 0xFF, 0x07, 0x3C,
-                  0xC6, 0x06, 0x00, 0x08, 0x01, 0xF4])
-    m = machine(code)
+                  0xC6, 0x06, 0x00, 0x08, 0x01, 0xA1, 0xFE, 0x07, 0xA3, 0x10, 0x00,
+                  0x8A, 0x1E, 0x00, 0x09, 0xF4])
+    from emulator.cpu import fasthook
+    with fasthook.path(reference):
+        m = machine(code)
+    assert m.main.cpu._small_native == (not reference)      # (native: the page's callbacks in numba)
+    m.main.dpram[0x7FE] = 0x5A
     run_ms(m, 1)
     assert m.main.dpram[0x7FF] == 0x3C
-    assert [f.where for f in m.faults] == [0xE0800]
+    assert m.main.dpram[0x10:0x12] == bytes([0x5A, 0x3C])
+    assert m.main.cpu.reg("bx") & 0xFF == 0xFF
+    assert [(f.kind, f.where) for f in m.faults] == [("unmapped-memory", 0xE0800), ("unmapped-memory", 0xE0900)]
+    assert "write of 1 byte(s)" in m.faults[0].detail and "read of 1 byte(s)" in m.faults[1].detail
 
 
 def test_unknown_port_is_reported_with_cs_ip_and_cycle():
