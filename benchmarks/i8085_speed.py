@@ -8,7 +8,9 @@ and write the 12-bit DAC -- for 5 axes, forever, on the real servo board
 
 Prints 8085 instructions per wall second (the target is at least 3
 million, about 10x a real 3.072 MHz 8085) and T-states per second against
-the real chip's 3.072 million.
+the real chip's 3.072 million, for the reference (Python) core and the
+native loop (emulator/cpu/i8085_native.py), which reads the encoders and
+writes the DACs of this loop without leaving it.
 
     python benchmarks/i8085_speed.py
 """
@@ -22,6 +24,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from emulator.clock import Clock  # noqa: E402
+from emulator.cpu import fasthook  # noqa: E402
 from emulator.servoboard import ServoBoard  # noqa: E402
 from tools.asm85 import assemble  # noqa: E402
 
@@ -68,24 +71,31 @@ AXIS:   MOV A,M               ; encoder low: latches the count
 """
 
 
-def measure(seconds: float = 3.0):
-    """Run the loop for `seconds` of 8085 time: (board, instructions, T-states, wall s)."""
+def measure(seconds: float = 3.0, native: bool = False):
+    """Run the loop for `seconds` of 8085 time on the reference core (or the
+    native loop): (board, instructions, T-states, wall s)."""
     src_file = os.path.join(ROOT, "firmware", "servo", "bench.asm")
     rom = assemble(LOOP, src_file).image(size=0x2000, base=0)
-    board = ServoBoard(Clock(), rom)
+    with fasthook.path(not native):
+        board = ServoBoard(Clock(), rom)
+    assert board.core.native == native
     board.io.set_encoder(2, 1234)
     core = board.core
+    if native:
+        core.run(1000)                    # (the compiled loop loaded: not timed)
     t0 = time.perf_counter()
     core.run(int(seconds * 3_072_000))
     return board, core.icount, core.t, time.perf_counter() - t0
 
 
 def main() -> int:
-    board, icount, t, wall = measure()
-    print(f"servo-like loop: {icount} instructions, {t} T-states in {wall:.2f} s wall")
-    print(f"  {icount / wall / 1e6:.2f} million 8085 instructions per second (target >= 3)")
-    print(f"  {t / wall / 3.072e6:.1f} x a real 3.072 MHz 8085")
-    print(f"  DAC of axis 2 at the end: {board.io.dac_volts(2):+.3f} V; faults: {len(board.faults)}")
+    for native in (False, True):
+        board, icount, t, wall = measure(30.0 if native else 3.0, native)
+        print(f"servo-like loop, {'native loop' if native else 'reference core'}: "
+              f"{icount} instructions, {t} T-states in {wall:.2f} s wall")
+        print(f"  {icount / wall / 1e6:.2f} million 8085 instructions per second (target >= 3)")
+        print(f"  {t / wall / 3.072e6:.1f} x a real 3.072 MHz 8085")
+        print(f"  DAC of axis 2 at the end: {board.io.dac_volts(2):+.3f} V; faults: {len(board.faults)}")
     return 0
 
 

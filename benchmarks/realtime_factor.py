@@ -18,8 +18,11 @@ the wrappers' own cost stays out of the factor above).
 Ceilings: the 8086 -- Unicorn with no hook at all on a C-shaped loop
 (bcc-like frames, [BP+disp] operands, a CALL), its instructions per second
 times the clocks per instruction our model charges for the same loop; the
-8085 -- the reference Python core alone on benchmarks/i8085_speed.py's
-servo-like loop.
+8085 -- the reference Python core alone, and the native loop alone, on
+benchmarks/i8085_speed.py's servo-like loop.
+
+"Reference" is SCARA86_REFERENCE=1: both CPUs through their Python
+paths (the 8086's block hook, the 8085's core); "native" the default.
 
     python benchmarks/realtime_factor.py [--idle-seconds S]
 """
@@ -121,9 +124,9 @@ def ceiling_8086() -> tuple:
     return bare * busy / insns / 1e6, busy / wall / 1e6
 
 
-def ceiling_8085() -> float:
+def ceiling_8085(native: bool = False) -> float:
     from benchmarks.i8085_speed import measure
-    _, _, t, wall = measure()
+    _, _, t, wall = measure(30.0 if native else 3.0, native)
     return t / wall / 1e6
 
 
@@ -141,7 +144,7 @@ def main() -> int:
         m, wall, _ = demo(False, reference)
         emulated = m.clock.now / MASTER_HZ
         c = m.main.cpu
-        print(f"the demo (homing + palletizing 9 blocks), {'reference Python block hook (before)' if reference else 'native block hook'}: "
+        print(f"the demo (homing + palletizing 9 blocks), {'reference (Python) paths' if reference else 'native paths'}: "
               f"{emulated:.2f} emulated s in {wall:.2f} wall s: real-time factor {emulated / wall:.2f}; "
               f"signature 8086 {c.cycles}/{c.busy_cycles}/{c.instructions}, 8085 {m.servo.cpu.cycles}/{m.servo.cpu.instructions}")
     m2, wall2, parts = demo(True)
@@ -163,7 +166,8 @@ def main() -> int:
     bare, ours = ceiling_8086()
     print(f"ceilings: the 8086 under Unicorn with no hook {bare:.0f} emulated MHz "
           f"(with our clock model, on the same loop: {ours:.1f}); "
-          f"the reference 8085 core alone {ceiling_8085():.1f} emulated MHz")
+          f"the 8085 alone: the reference core {ceiling_8085():.1f} emulated MHz, "
+          f"the native loop {ceiling_8085(True):.0f}")
     return 0
 
 

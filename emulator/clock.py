@@ -43,7 +43,8 @@ class Event:
         self.cancelled = False
 
     def __lt__(self, other):
-        return (self.time, self.seq) < (other.time, other.seq)
+        # (the heap's comparison, thousands of times a second: no tuples)
+        return self.time < other.time or (self.time == other.time and self.seq < other.seq)
 
 
 class Clock:
