@@ -42,6 +42,12 @@ except ImportError:          # pragma: no cover - numba is a dependency; the ref
 # blocks' operand-dependent terms.
 SCRATCH, CYC, BUSY, INSNS, HOR, HORF, PFALL, PEXTRA, CUR, BSTART, PY, LASTPY, STOPREQ, NTERMS, REPACT, HELD = range(16)
 VREG = 16                     # the registers read for this block's terms (8 slots)
+# A REP ending a longer block: its first iteration is charged at the next
+# block's start (I8086._resolve_pending's "rep-first"): the REP's address
+# (-1: none pending), CX where known (-1: not known, decided by CX then),
+# its data-sheet base and per-iteration clocks and word flags (as RFLAGS).
+PREP, PREPCX, PRSTATIC, PRPER, PRFLAGS = range(24, 29)
+SHADOW = 29                   # the hold-off the last native block left (BSHADOW's codes)
 HEAD = 32
 CAP = 1 << 15                 # table slots (a power of two)
 NB = 1 << 14                  # blocks the native side can hold (more are Python's)
@@ -59,7 +65,10 @@ NEED = TCOUNT + NB            # the registers its terms read (a mask over REGS)
 RFLAGS = NEED + NB            # a REP string instruction alone: 1, +2 word from SI, +4 word to DI
 RSTATIC = RFLAGS + NB         # ... its data-sheet base and per-iteration clocks
 RPER = RSTATIC + NB
-TMASK = RPER + NB             # a term: the registers summed (mask), a constant, a weight, a kind
+RFIRST = RPER + NB            # a REP ending the block: CX at it (-2: CX at the block's start), else -3
+RADDR = RFIRST + NB           # ... and its address
+BSHADOW = RADDR + NB          # the hold-off after the block: 0 none, 1 STI's, 2 a segment load's
+TMASK = BSHADOW + NB             # a term: the registers summed (mask), a constant, a weight, a kind
 TCONST = TMASK + NT
 TWEIGHT = TCONST + NT
 TKIND = TWEIGHT + NT
@@ -198,13 +207,41 @@ def _compile():
                 a[CYC] += a[PEXTRA]
                 a[BUSY] += a[PEXTRA]
             a[PFALL] = -1
+        pr = a[PREP]
+        if pr >= 0:
+            # The first iteration of the REP that ended the last block: it ran
+            # if we are back at it, if CX was known non-zero, or else if CX
+            # is not 0 now (a REPE/REPNE stopped early by ZF); charged with
+            # SI/DI as they stand now (I8086._resolve_pending).
+            a[PREP] = -1
+            a[SCRATCH] = 0
+            reg_read(uch, regid[1], user)
+            cx = a[SCRATCH] & 0xFFFF
+            cxk = a[PREPCX]
+            did = address == pr or (cxk > 0 if cxk >= 0 else cx != 0)
+            if did:
+                rf = a[PRFLAGS]
+                odd = 0
+                if rf & 2:
+                    a[SCRATCH] = 0
+                    reg_read(uch, regid[6], user)
+                    if a[SCRATCH] & 1:
+                        odd += 4
+                if rf & 4:
+                    a[SCRATCH] = 0
+                    reg_read(uch, regid[7], user)
+                    if a[SCRATCH] & 1:
+                        odd += 4
+                extra = a[PRSTATIC] - 9 + a[PRPER] + odd
+                a[CYC] += extra
+                a[BUSY] += extra
         if a[CYC] >= a[HOR]:
             a[STOPREQ] = 1
             emu_stop(uch)
             return
         c = a[STATIC + i]
         rf = a[RFLAGS + i]
-        if rf:
+        if rf & 1:
             # One iteration of a REP string instruction (Unicorn runs one a
             # block): its set-up once, then each iteration while CX is not 0
             # (I8086._rep_block's rule).
@@ -255,6 +292,19 @@ def _compile():
             a[STOPREQ] = 1
             emu_stop(uch)
             return
+        first = a[RFIRST + i]
+        if first != -3:
+            # A REP ends this block: its first iteration waits for the next block.
+            if first == -2:
+                a[SCRATCH] = 0
+                reg_read(uch, regid[1], user)
+                first = a[SCRATCH] & 0xFFFF
+            a[PREP] = a[RADDR + i]
+            a[PREPCX] = first
+            a[PRSTATIC] = a[RSTATIC + i]
+            a[PRPER] = a[RPER + i]
+            a[PRFLAGS] = a[RFLAGS + i]
+            a[REPACT] = a[RADDR + i]
         a[BSTART] = a[CYC]
         a[CUR] = i
         a[CYC] += c
@@ -262,6 +312,7 @@ def _compile():
         a[INSNS] += a[COUNT + i]
         a[PFALL] = a[BRFALL + i]
         a[PEXTRA] = a[BREXTRA + i]
+        a[SHADOW] = a[BSHADOW + i]
         a[LASTPY] = 0
     return hook
 
@@ -352,12 +403,15 @@ class Table:
         self.a[CUR] = -1
         self.a[LASTPY] = 1
         self.a[REPACT] = -1
+        self.a[PREP] = -1
         self.blocks = []          # index -> the _Block
+        self.rep_timing = {}      # a REP's address -> its timing (for a rep-first handed to Python)
         self.ports = np.zeros(PORTS_LEN, dtype=np.int64)
         self.ports[PGEN_NOW] = 1
 
-    def add(self, addr: int, blk, branch) -> None:
-        """Enter a plain block (its Unicorn address, its _Block)."""
+    def add(self, addr: int, blk, branch, shadow: int = 0) -> None:
+        """Enter a plain block (its Unicorn address, its _Block, the hold-off
+        it leaves: BSHADOW's code)."""
         a = self.a
         h = (addr * 2654435761) & (CAP - 1)
         while a[KEYS + h] not in (-1, addr):
@@ -381,11 +435,21 @@ class Table:
         a[BRFALL + i], a[BREXTRA + i] = branch if branch is not None else (-1, 0)
         a[TSTART + i], a[TCOUNT + i] = a[NTERMS], len(ts)
         a[RFLAGS + i] = a[RSTATIC + i] = a[RPER + i] = 0
-        if blk.rep is not None:                   # (a REP string instruction alone: blk.rep_at_start)
-            t = blk.rep[1]
+        a[RFIRST + i], a[RADDR + i] = -3, -1
+        a[BSHADOW + i] = shadow
+        if blk.rep is not None:
+            rep_addr, t = blk.rep
             per, which = t.string
-            a[RFLAGS + i] = 1 | (2 if t.word and "s" in which else 0) | (4 if t.word and "d" in which else 0)
+            flags = (2 if t.word and "s" in which else 0) | (4 if t.word and "d" in which else 0)
             a[RSTATIC + i], a[RPER + i] = t.static, per
+            if blk.rep_at_start:                  # a REP alone in its block: one iteration a block
+                a[RFLAGS + i] = 1 | flags
+            else:                                 # a REP ending the block (blk.rep_first)
+                cx_known = blk.rep_first[0]
+                a[RFIRST + i] = -2 if cx_known == "start" else (-1 if cx_known is None else cx_known)
+                a[RADDR + i] = rep_addr
+                a[RFLAGS + i] = flags             # (bit 0 clear: no iteration in this block)
+                self.rep_timing[rep_addr] = t
         need = 0
         for mask, const, weight, kind in ts:
             k = a[NTERMS]

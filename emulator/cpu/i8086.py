@@ -41,8 +41,8 @@ from unicorn import x86_const as U
 from ..bus import PortBus
 from ..chips.lines import Lines
 from . import fasthook, isa8086, sem8086, timing8086
-from .fasthook import (BSTART, BUSY, CUR, CYC, HELD, HOR, HORF, INSNS, LASTPY, PEXTRA, PFALL, PGEN, PGEN_NOW, PVAL, PY,
-                       REPACT, STOPREQ)
+from .fasthook import (BSTART, BUSY, CUR, CYC, HELD, HOR, HORF, INSNS, LASTPY, PEXTRA, PFALL, PGEN, PGEN_NOW, PREP,
+                       PREPCX, PRFLAGS, PRPER, PRSTATIC, PVAL, PY, REPACT, SHADOW, STOPREQ, VREG)
 
 try:    # the C entry point itself: the Python wrapper costs ~4 us per read
     from unicorn.unicorn_py3.unicorn import uclib as _uclib
@@ -66,6 +66,8 @@ FLAG_IF, FLAG_TF = 0x0200, 0x0100
 # interrupt for one instruction; OUT can raise INTR (an unmasked request at
 # the 8259A).  Source: 8086 data sheet (Intel 231455), "Interrupts".
 MARK_STI, MARK_CLI, MARK_SEG, MARK_OUT = "S", "C", "G", "O"
+_SHADOW_CODES = {MARK_STI: 1, MARK_SEG: 2}      # the native hook's codes for a block's hold-off (fasthook.BSHADOW)
+_SHADOWS = ("", MARK_STI, MARK_SEG)
 
 
 def _mark(raw: bytes) -> str:
@@ -356,16 +358,25 @@ class I8086(Lines):
         self.cycles, self.busy_cycles, self.instructions = int(a[CYC]), int(a[BUSY]), int(a[INSNS])
         self._rep_active = int(a[REPACT]) if a[REPACT] >= 0 else None
         if not a[LASTPY]:
-            # The native hook ran the last block: no hold-off carries over it,
-            # and it is the block now running.
-            self._shadow = ""
+            # The native hook ran the last block: the hold-off it left (STI's,
+            # a segment load's), and it is the block now running -- with the
+            # registers its operand-dependent costs were taken from (a cut
+            # after a mid-block OUT recounts them: I8086._starts).
+            self._shadow = _SHADOWS[a[SHADOW]]
             if a[CUR] >= 0:
-                self._blk = self._native.blocks[a[CUR]]
+                blk = self._blk = self._native.blocks[a[CUR]]
                 self._blk_start = int(a[BSTART])
+                if blk.need:
+                    self._blk_regs = {r: int(a[VREG + fasthook.REGS.index(r)]) for r in blk.need}
             a[LASTPY] = 1
         if a[PFALL] >= 0:
             self._pending = ("branch", int(a[PFALL]), int(a[PEXTRA]))
             a[PFALL] = -1
+        if a[PREP] >= 0:
+            rep = int(a[PREP])
+            cx_known = int(a[PREPCX])
+            self._pending = ("rep-first", rep, self._native.rep_timing[rep], (None if cx_known < 0 else cx_known, None))
+            a[PREP] = -1
         if a[STOPREQ]:
             a[STOPREQ] = 0
             self._stop_requested = True
@@ -381,6 +392,15 @@ class I8086(Lines):
         p = self._pending
         if p is not None and p[0] == "branch":
             a[PFALL], a[PEXTRA] = p[1], p[2]
+            self._pending = None
+        elif p is not None and p[0] == "rep-first":
+            # (the native hook settles it at the next block: fasthook.PREP)
+            _, rep, t, (cx_known, _) = p
+            per, which = t.string
+            self._native.rep_timing[rep] = t
+            a[PREP], a[PREPCX] = rep, -1 if cx_known is None else cx_known
+            a[PRSTATIC], a[PRPER] = t.static, per
+            a[PRFLAGS] = (2 if t.word and "s" in which else 0) | (4 if t.word and "d" in which else 0)
             self._pending = None
         a[HOR] = -(-self.clock.horizon // self.tpc)
         a[HORF] = self.clock.horizon // self.tpc
@@ -777,9 +797,12 @@ class I8086(Lines):
         if blk is None or blk.size != size or (addr < self._rom_base and blk.code != uc.mem_read(addr, size)):
             blk = self._decode_block(addr, size)
             if blk.rehook:
-                # An 8086 form Unicorn lacks is hooked now: this translation
-                # has no call to it, so the block is translated again.
+                # An 8086 form Unicorn lacks (or the instruction after a
+                # mid-block OUT) is hooked now: this translation has no call
+                # to it, so the block is translated again -- and is plain now.
                 blk.rehook = False
+                if self._native is not None and self._plain(addr, blk):
+                    self._native.add(addr, blk, blk.branch, _SHADOW_CODES.get(blk.marks[-1], 0))
                 uc.ctl_remove_cache(addr, addr + size)
                 uc.reg_write(U.UC_X86_REG_EIP, (addr - (self._rd(U.UC_X86_REG_CS) << 4)) & 0xFFFF)
                 return
@@ -1072,14 +1095,14 @@ class I8086(Lines):
         blk.need = tuple(sorted(need))
         self._blocks[addr] = blk
         if self._native is not None and self._plain(addr, blk):
-            self._native.add(addr, blk, blk.branch)
+            self._native.add(addr, blk, blk.branch, _SHADOW_CODES.get(blk.marks[-1], 0))
         return blk
 
     def _plain(self, addr, blk) -> bool:
         """A block the native hook can charge as it is (fasthook.py)."""
-        return (addr >= self._rom_base and blk.count > 0 and (blk.rep is None or blk.rep_at_start)
-                and blk.first is None and not blk.rehook and MARK_OUT not in blk.marks[:-1]
-                and blk.marks[-1] not in (MARK_STI, MARK_SEG) and blk.addrs[-1] not in self._special)
+        return (addr >= self._rom_base and blk.count > 0
+                and (blk.rep is None or blk.rep_at_start or blk.rep_first is not None)
+                and blk.first is None and not blk.rehook and blk.addrs[-1] not in self._special)
 
     @staticmethod
     def _keeps_sp_parity(ins, t) -> bool:

@@ -4,7 +4,21 @@ block they fall in), not after STI or a segment-register load, and the
 single-step trap follows every instruction while TF is set."""
 import pytest
 
+from emulator.cpu import fasthook
 from tests.emulator.cpu.test_i8086 import bare_cpu
+
+PATH = "reference"
+
+
+@pytest.fixture(autouse=True, params=("reference", "native"))
+def _path(request):
+    """Every test on both block hooks: the Python one, and the native one
+    with the test's code taken as EPROM (so its blocks are plain: charged,
+    held, cut and shadowed by fasthook's rule)."""
+    global PATH
+    PATH = request.param
+    yield
+    PATH = "reference"
 
 HANDLER, TRAP_HANDLER, NMI_HANDLER = 0x2000, 0x2100, 0x2200
 SEEN, TRAPS = 0x500, 0x600
@@ -25,7 +39,11 @@ class Controller:
 
 
 def cpu_with(code: bytes):
-    cpu, mem = bare_cpu()
+    with fasthook.path(PATH == "reference"):
+        cpu, mem = bare_cpu()
+    assert (cpu._native is None) == (PATH == "reference")
+    if PATH == "native":
+        cpu._rom_base = 0                   # (no code here changes: every block may be the native hook's)
     cpu.intr_source = Controller(cpu)
     # INTR handler: MOV [SEEN], AX; IRET.   Trap: INC WORD [TRAPS]; IRET.
     # NMI: MOV [SEEN], AX; MOV WORD [SEEN+2], 2; IRET.
@@ -174,3 +192,40 @@ def test_rep_is_interrupted_between_iterations_and_resumes_from_its_last_prefix(
     assert cpu.intr_source.acks == 1 and cpu.halted
     assert mem[0x3100:0x3106] == bytes(range(1, 7)) and mem[0x3106] == 0
     assert cpu.reg("cx") == 20 - 5          # (the lone MOVSB after IRET does not count CX)
+
+
+def again(cpu, mem):
+    """Run the test's code to its HLT once more, from the top, with AX = 0:
+    every block already decoded (on the native path, the native hook's)."""
+    run(cpu, cpu.cycles + 5000)
+    assert cpu.halted
+    cpu.halted = False
+    cpu.set_reg("ip", 0x1000)
+    cpu.set_reg("ax", 0)
+    mem[SEEN:SEEN + 2] = b"\xff\xff"
+    return cpu.cycles, cpu.busy_cycles
+
+
+def test_sti_ending_a_block_shields_the_next_instruction_from_an_interrupt_raised_there():
+    # MOV SP; CLI; STI -- a translated block ends after STI -- then INCs.
+    # INTR rises exactly on the boundary after STI, between two blocks: the
+    # hold-off the STI block left (the native hook's too) defers it past one INC.
+    code = bytes([0xBC, 0x00, 0x10, 0xFA, 0xFB]) + bytes([INC_AX]) * 10 + bytes([0xF4])
+    cpu, mem = cpu_with(code)
+    start, _ = again(cpu, mem)
+    cpu.clock.schedule((start + 4 + 2 + 2) * cpu.tpc, cpu.set_intr, True)
+    run(cpu, start + 2000)
+    assert word(mem, SEEN) == 1 and cpu.reg("ax") == 10
+
+
+@pytest.mark.parametrize("cx", (0, 1, 3))
+def test_a_rep_ending_a_block_is_charged_its_first_iteration_by_cx(cx):
+    # MOV SP; MOV CX,n; MOV SI; MOV DI; REP MOVSB (ending the block: its first
+    # iteration is charged at the next block, by the CX the block set); HLT.
+    code = bytes([0xBC, 0x00, 0x10, 0xB9, cx, 0, 0xBE, 0x00, 0x30, 0xBF, 0x00, 0x31, 0xF3, 0xA4, 0xF4])
+    cpu, mem = cpu_with(code)
+    start, busy = again(cpu, mem)
+    run(cpu, start + 2000)
+    assert cpu.reg("cx") == 0 and cpu.halted
+    # Data sheet: MOV reg,imm 4 each; REP MOVSB 9 + 17 per iteration; HLT 2.
+    assert cpu.busy_cycles - busy == 4 * 4 + 9 + 17 * cx + 2
