@@ -169,6 +169,7 @@ class I8086(Lines):
         self.busy_cycles = 0           # of which spent executing
         self.instructions = 0
         self.halted = False
+        self.paused = False            # pause(): held until resume()
         self.stopped = None            # CPUHalt reason, once the CPU cannot go on
         self._blocks = {}
         self._special = {}             # linear address -> sem8086 handler, hooked there alone
@@ -355,39 +356,40 @@ class I8086(Lines):
     def _sync_in(self) -> None:
         """The shared array into the Python attributes (Python takes over)."""
         a = self._native.a
-        self.cycles, self.busy_cycles, self.instructions = int(a[CYC]), int(a[BUSY]), int(a[INSNS])
-        self._rep_active = int(a[REPACT]) if a[REPACT] >= 0 else None
-        if not a[LASTPY]:
+        head = a[:VREG].tolist()                    # (the state's slots at once: one conversion)
+        self.cycles, self.busy_cycles, self.instructions = head[CYC], head[BUSY], head[INSNS]
+        self._rep_active = head[REPACT] if head[REPACT] >= 0 else None
+        if not head[LASTPY]:
             # The native hook ran the last block: the hold-off it left (STI's,
             # a segment load's), and it is the block now running -- with the
             # registers its operand-dependent costs were taken from (a cut
             # after a mid-block OUT recounts them: I8086._starts).
-            self._shadow = _SHADOWS[a[SHADOW]]
-            if a[CUR] >= 0:
-                blk = self._blk = self._native.blocks[a[CUR]]
-                self._blk_start = int(a[BSTART])
+            self._shadow = _SHADOWS[int(a[SHADOW])]
+            if head[CUR] >= 0:
+                blk = self._blk = self._native.blocks[head[CUR]]
+                self._blk_start = head[BSTART]
                 if blk.need:
                     self._blk_regs = {r: int(a[VREG + fasthook.REGS.index(r)]) for r in blk.need}
             a[LASTPY] = 1
-        if a[PFALL] >= 0:
-            self._pending = ("branch", int(a[PFALL]), int(a[PEXTRA]))
+        if head[PFALL] >= 0:
+            self._pending = ("branch", head[PFALL], head[PEXTRA])
             a[PFALL] = -1
         if a[PREP] >= 0:
             rep = int(a[PREP])
             cx_known = int(a[PREPCX])
             self._pending = ("rep-first", rep, self._native.rep_timing[rep], (None if cx_known < 0 else cx_known, None))
             a[PREP] = -1
-        if a[STOPREQ]:
+        if head[STOPREQ]:
             a[STOPREQ] = 0
             self._stop_requested = True
-        if a[HELD]:
+        if head[HELD]:
             a[HELD] = 0
             self._held = True
 
     def _sync_out(self) -> None:
         """The Python attributes into the shared array (the native hook goes on)."""
         a = self._native.a
-        a[CYC], a[BUSY], a[INSNS] = self.cycles, self.busy_cycles, self.instructions
+        a[CYC:INSNS + 1] = (self.cycles, self.busy_cycles, self.instructions)
         a[REPACT] = -1 if self._rep_active is None else self._rep_active
         p = self._pending
         if p is not None and p[0] == "branch":
@@ -402,11 +404,11 @@ class I8086(Lines):
             a[PRSTATIC], a[PRPER] = t.static, per
             a[PRFLAGS] = (2 if t.word and "s" in which else 0) | (4 if t.word and "d" in which else 0)
             self._pending = None
-        a[HOR] = -(-self.clock.horizon // self.tpc)
-        a[HORF] = self.clock.horizon // self.tpc
+        hz, tpc = self.clock.horizon, self.tpc
+        a[HOR:HORF + 1] = (-(-hz // tpc), hz // tpc)
         a[PY] = 1 if (self._pending is not None or self._stepping is not None or not self.exact_boundary
                       or self.intr or self.nmi or self._split is not None or self.breakpoints
-                      or self.break_pending or self._io_raised or getattr(self, "paused", False)) else 0
+                      or self.break_pending or self._io_raised or self.paused) else 0
 
     def _synced(self, hook):
         """A Python hook that sees (and leaves) the shared state in the attributes
@@ -469,7 +471,7 @@ class I8086(Lines):
     def run_until(self, horizon: int) -> None:
         """Run until the CPU's time reaches the clock's horizon (the horizon
         may move closer while running, when a device schedules an event)."""
-        if getattr(self, "paused", False):
+        if self.paused:
             return
         if self.stopped:
             self._idle_to(horizon)
@@ -507,7 +509,7 @@ class I8086(Lines):
             if self._split is not None:
                 self._end_split()
             self._unmap_voids()
-            if self.stopped or getattr(self, "paused", False) or self._held:
+            if self.stopped or self.paused or self._held:
                 return
             if not self._stop_requested:
                 if self._last_was_hlt():
