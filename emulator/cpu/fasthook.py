@@ -181,6 +181,23 @@ def _compile():
     to_python = _TRAMPOLINE
     regid = np.array([getattr(U, f"UC_X86_REG_{r.upper()}") for r in REGS], dtype=np.int32)
 
+    @numba.njit(inline="always")
+    def odd_words(uch, user, a, rf):
+        """A REP iteration's odd-address word penalties: +4 from SI, +4 to DI
+        (rf: RFLAGS' bits 1 and 2), the registers as they stand."""
+        odd = 0
+        if rf & 2:
+            a[SCRATCH] = 0
+            reg_read(uch, regid[6], user)
+            if a[SCRATCH] & 1:
+                odd += 4
+        if rf & 4:
+            a[SCRATCH] = 0
+            reg_read(uch, regid[7], user)
+            if a[SCRATCH] & 1:
+                odd += 4
+        return odd
+
     @numba.cfunc(types.void(types.voidptr, types.uint64, types.uint32, types.CPointer(types.int64)),
                  nopython=True)           # (no cache: it holds two ctypes function pointers)
     def hook(uch, address, size, user):
@@ -220,19 +237,7 @@ def _compile():
             cxk = a[PREPCX]
             did = address == pr or (cxk > 0 if cxk >= 0 else cx != 0)
             if did:
-                rf = a[PRFLAGS]
-                odd = 0
-                if rf & 2:
-                    a[SCRATCH] = 0
-                    reg_read(uch, regid[6], user)
-                    if a[SCRATCH] & 1:
-                        odd += 4
-                if rf & 4:
-                    a[SCRATCH] = 0
-                    reg_read(uch, regid[7], user)
-                    if a[SCRATCH] & 1:
-                        odd += 4
-                extra = a[PRSTATIC] - 9 + a[PRPER] + odd
+                extra = a[PRSTATIC] - 9 + a[PRPER] + odd_words(uch, user, a, a[PRFLAGS])
                 a[CYC] += extra
                 a[BUSY] += extra
         if a[CYC] >= a[HOR]:
@@ -251,18 +256,7 @@ def _compile():
             a[SCRATCH] = 0
             reg_read(uch, regid[1], user)
             if a[SCRATCH] & 0xFFFF:
-                odd = 0
-                if rf & 2:
-                    a[SCRATCH] = 0
-                    reg_read(uch, regid[6], user)
-                    if a[SCRATCH] & 1:
-                        odd += 4
-                if rf & 4:
-                    a[SCRATCH] = 0
-                    reg_read(uch, regid[7], user)
-                    if a[SCRATCH] & 1:
-                        odd += 4
-                c += a[RSTATIC + i] - 9 + a[RPER + i] + odd
+                c += a[RSTATIC + i] - 9 + a[RPER + i] + odd_words(uch, user, a, rf)
         else:
             a[REPACT] = -1
         n = a[TCOUNT + i]

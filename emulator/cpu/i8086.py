@@ -477,6 +477,9 @@ class I8086(Lines):
             self._idle_to(horizon)
             return
         self._held = False
+        if self.halted and not (self.intr or self.nmi):
+            self._idle_to(self.clock.horizon)      # (the loop below would do just this: HLT, nothing to take)
+            return
         while self.time < self.clock.horizon:
             if self._take_interrupt():
                 self.halted = False
