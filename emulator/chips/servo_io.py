@@ -16,8 +16,9 @@ Five axis slots of 16 bytes (axis n at C000h + 16n: 0 J1, 1 J2, 2 Z,
     C0F0h  R  doorbell latch (bit 0); W  any value clears it (RST 6.5 drops)
     C0F1h  W  pulse the main board's IRQ3 (motion done / fault)
 
-The plain Python side -- `set_encoder`, `dac_volts`, `set_switches`,
-`amplifier` -- is what the physics bridge (sim/bridge.py) drives.
+The physics side: `set_encoder`, `dac_volts`, `set_switches`,
+`amplifier` for Python; the bridge's kernels (sim/bridge.py) read and write
+the same registers in `regs` every physics step.
 Anything else in the page reads FFh and is reported.
 """
 from __future__ import annotations
@@ -116,17 +117,6 @@ class ServoIO(Lines):
 
     def set_switches(self, axis: int, home=False, lower=False, upper=False) -> None:
         self.regs[ROW_SWITCHES, axis] = (B.SW_HOME if home else 0) | (B.SW_LOWER if lower else 0) | (B.SW_UPPER if upper else 0)
-
-    def set_axis_inputs(self, axis: int, count: int, home: bool, lower: bool, upper: bool) -> None:
-        """set_encoder and set_switches at once (the bridge, every physics step)."""
-        regs = self.regs
-        regs[ROW_COUNT, axis] = count & 0xFFFF
-        regs[ROW_SWITCHES, axis] = (B.SW_HOME if home else 0) | (B.SW_LOWER if lower else 0) | (B.SW_UPPER if upper else 0)
-
-    def outputs(self) -> tuple:
-        """(DAC codes, amplifier bytes) of every slot, as lists: what the
-        bridge reads every physics step."""
-        return self.regs[ROW_DAC].tolist(), self.regs[ROW_AMP].tolist()
 
     def amplifier(self, axis: int) -> dict:
         return {"enabled": bool(self.amp[axis] & B.AMP_ON), "brake_released": bool(self.amp[axis] & B.AMP_BRAKE_OFF)}
