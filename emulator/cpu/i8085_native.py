@@ -18,9 +18,10 @@ What it leaves to Python -- the loop stops *before* the instruction, with
 nothing of it done, and the Python core runs that one instruction
 (`I8085._run_native`): IN, OUT, RIM, SIM; a read or write of a page the
 board marks slow (`rk` / `wk`) unless it is a register of the servo I/O
-block that the native side holds (`servo_io.NATIVE_*`: the encoder
-latches, switches, DAC and amplifier bytes, living in the ServoIO's
-`regs` array); a write into RAM holding the reference's compiled code.
+block that the loop may touch itself (`ServoIO.native_offsets`: the
+encoder latches, switches, DAC and amplifier bytes, living in the
+ServoIO's `regs` array); a write into RAM holding the reference's
+compiled code.
 Interrupt acknowledges, EI's shielded instruction, HLT's wait, breakpoints
 and instruments (`on_block`) stay with the Python core, which runs alone
 whenever any of those is set.
