@@ -47,3 +47,21 @@ def test_port_map_has_no_overlaps():
         for port in range(p.base, p.base + p.count):
             assert port not in owners
             owners[port] = p.device
+
+
+def test_a_quiet_port_is_a_declared_register_of_an_unwatched_bus():
+    # (the 8086's native IN hook answers these again without asking the chip)
+    from emulator.clock import Clock
+    from emulator.chips.i8251 import I8251
+    devs = {p.device: Reg() for p in B.MAIN_PORTS}
+    devs["console"] = I8251(Clock(), lambda: None, "console")
+    bus = PortBus(B.MAIN_PORTS, devs)
+    assert bus.quiet(0x81)                  # the 8251's status (I8251.QUIET_READS)
+    assert not bus.quiet(0x80)              # its data register: reading takes the character
+    assert not bus.quiet(0x40) and not bus.quiet(0x99)     # undeclared, unknown
+    bus.watchers.append(lambda *a: None)
+    assert not bus.quiet(0x81)              # watched: every read must reach the watcher
+    bus.watchers.clear()
+    read = bus.read
+    bus.read = lambda port: read(port)      # tapped (the probe replaces read)
+    assert not bus.quiet(0x81)

@@ -78,3 +78,32 @@ def test_register_names_are_the_slot_table():
     assert ServoIO.register_name(0xF1) == ("servo I/O", "IRQ3 to the main board")
     assert ServoIO.register_name(0x0E)[1].endswith("(no register)")
     assert [ServoIO.register_name(k)[1] for k in range(len(SLOT_REGS))] == list(SLOT_REGS)
+
+
+def test_the_native_loop_may_touch_only_registers_without_effects_beyond_the_block():
+    # (cpu/i8085_native.py reads and writes these in `regs` itself)
+    from emulator.chips import servo_io as S
+    io = ServoIO()
+    reads, writes = io.native_offsets()
+    slot = [(a * S.SLOT) for a in range(len(S.AXES))]
+    assert {o for o in range(256) if reads[o]} == \
+        {b + r for b in slot for r in (S.ENC_LO, S.ENC_HI, S.SWITCHES, S.AMP)} | {S.DOORBELL_LATCH}
+    assert {o for o in range(256) if writes[o]} == \
+        {b + r for b in slot for r in (S.DAC_LO, S.DAC_HI, S.AMP, S.CLEAR)}
+    # The doorbell's clear and the IRQ pulse drive other devices' pins: never native.
+    assert not writes[S.DOORBELL_LATCH] and not writes[S.IRQ_TO_MAIN]
+    # A DAC someone observes (on_dac) converts through write(), which tells it.
+    io.on_dac = lambda axis, code: None
+    _, observed = io.native_offsets()
+    assert not any(observed[b + S.DAC_HI] for b in slot) and all(observed[b + S.DAC_LO] for b in slot)
+
+
+def test_the_registers_are_one_array_that_the_named_rows_view():
+    from emulator.chips import servo_io as S
+    io = ServoIO()
+    io.write(0x25, 0x03)                    # Z (slot 2): amplifier on, brake released
+    io.set_encoder(3, 0x4321)
+    assert io.amp[2] == 3 and io.count[3] == 0x4321
+    assert io.regs[S.ROW_AMP, 2] == 3 and io.regs[S.ROW_COUNT, 3] == 0x4321
+    io.ring_in(True)
+    assert io.doorbell and io.read(0xF0) == 1
