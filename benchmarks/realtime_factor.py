@@ -7,8 +7,9 @@ Both boards and the arm in MuJoCo, the committed ROMs:
    physics all the way);
 2. an idle console: booted to the prompt, then 20 s with nothing typed
    (the servo loop holding the arm, the 8086 in HLT between its ticks).
-The demo runs twice, the 8086's reference (Python) block hook first and
-then the native one, with the run's signature (the same both ways).
+The demo runs twice, through the reference (Python) paths of both CPUs
+first (the "before") and then the native ones, with the run's signature
+(the same both ways).
 For each: emulated seconds per wall second, each CPU's emulated MHz (its
 clocks per wall second spent running it, busy clocks only) beside its
 ceiling, MuJoCo steps per second, and the wall time split by part (timed
