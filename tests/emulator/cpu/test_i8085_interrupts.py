@@ -1,11 +1,25 @@
-"""8085A interrupts: priorities, masks, the RST 7.5 latch, TRAP, EI, HLT."""
+"""8085A interrupts: priorities, masks, the RST 7.5 latch, TRAP, EI, HLT --
+on the native loop and on the reference core alike (run(); step() is the
+reference's on both)."""
+import pytest
+
 from emulator.cpu.i8085 import I8085
 
 VECTORS = {0x24: "trap", 0x3C: "rst75", 0x34: "rst65", 0x2C: "rst55", 0x38: "intr"}
+NATIVE = True
+
+
+@pytest.fixture(autouse=True, params=(True, False), ids=("native", "reference"))
+def _path(request):
+    global NATIVE
+    NATIVE = request.param
+    yield
+    NATIVE = True
 
 
 def cpu(program=b"\x00" * 64, ie=True, masks=0):
-    c = I8085()
+    c = I8085(native=NATIVE)
+    assert c.native == NATIVE
     c.write_memory(0x1000, program)
     # Each vector: HLT, so where the core went is plain to see.
     for v in VECTORS:
