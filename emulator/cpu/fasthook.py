@@ -68,7 +68,7 @@ RPER = RSTATIC + NB
 RFIRST = RPER + NB            # a REP ending the block: CX at it (-2: CX at the block's start), else -3
 RADDR = RFIRST + NB           # ... and its address
 BSHADOW = RADDR + NB          # the hold-off after the block: 0 none, 1 STI's, 2 a segment load's
-TMASK = BSHADOW + NB             # a term: the registers summed (mask), a constant, a weight, a kind
+TMASK = BSHADOW + NB          # a term: the registers summed (mask), a constant, a weight, a kind
 TCONST = TMASK + NT
 TWEIGHT = TCONST + NT
 TKIND = TWEIGHT + NT
@@ -331,6 +331,14 @@ def _compile_in():
     return hook
 
 
+def native_in_hook():
+    """The compiled IN hook (once per process)."""
+    global _in_hook
+    if _in_hook is None:
+        _in_hook = _compile_in()
+    return _in_hook
+
+
 # The dual-port RAM's page on the 8086 (I8086._map_small): MMIO callbacks
 # in native code over the buffer, bytes lo..hi of the page; an access
 # outside them (the rest of the page: a hole of the map) goes to Python,
@@ -380,11 +388,11 @@ def native_mmio(lo: int, hi: int) -> tuple:
     return _mmio[lo, hi]
 
 
-def native_in_hook():
-    global _in_hook
-    if _in_hook is None:
-        _in_hook = _compile_in()
-    return _in_hook
+def rep_word_flags(t) -> int:
+    """RFLAGS' bits for a REP string instruction's timing `t`: 2 a word from
+    SI, 4 a word to DI (each +4 clocks at an odd address)."""
+    which = t.string[1]
+    return (2 if t.word and "s" in which else 0) | (4 if t.word and "d" in which else 0)
 
 
 class Table:
@@ -433,9 +441,8 @@ class Table:
         a[BSHADOW + i] = shadow
         if blk.rep is not None:
             rep_addr, t = blk.rep
-            per, which = t.string
-            flags = (2 if t.word and "s" in which else 0) | (4 if t.word and "d" in which else 0)
-            a[RSTATIC + i], a[RPER + i] = t.static, per
+            flags = rep_word_flags(t)
+            a[RSTATIC + i], a[RPER + i] = t.static, t.string[0]
             if blk.rep_at_start:                  # a REP alone in its block: one iteration a block
                 a[RFLAGS + i] = 1 | flags
             else:                                 # a REP ending the block (blk.rep_first)

@@ -800,9 +800,6 @@ class I8085(Lines):
             return _HALTED
         return None
 
-    _NATIVE_REGS = ("a", "f", "b", "c", "d", "e", "h", "l", "sp", "pc", "t", "icount", "limit", "ie",
-                    "halted", "ei_pending")
-
     def _native_arrays(self):
         """The native loop's state array and views of this core's memory and
         marks (made again when a snapshot's load replaced a buffer)."""
@@ -814,7 +811,6 @@ class I8085(Lines):
                 and (io is None or (nat[5] is io.regs and nat[6] == (io.on_dac is None)))):
             return nat[7], nat[8]
         N = _N
-        assert N.REGS == self._NATIVE_REGS
         st = np.zeros(N.NSTATE, np.int64)
         if io is not None:
             regs = io.regs
@@ -850,6 +846,7 @@ class I8085(Lines):
                 if between is not None:
                     continue
                 recheck = 0
+            # (in the order of the state array's slots: i8085_native.REGS)
             st[:BLEFT] = (self.a, self.f, self.b, self.c, self.d, self.e, self.h, self.l, self.sp, self.pc,
                           self.t, self.icount, self.limit, self.ie, self.halted, self.ei_pending)
             st[RECHECK] = recheck

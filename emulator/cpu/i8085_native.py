@@ -185,7 +185,7 @@ def _sio_write(regs, off, v):
     if reg == _DAC_LO:
         regs[_R_DAC_LOW, axis] = v
     elif reg == _DAC_HI:
-        regs[_R_DAC, axis] = (v & 0x0F) << 8 | regs[_R_DAC_LOW, axis]
+        regs[_R_DAC, axis] = (v & 0x0F) << 8 | regs[_R_DAC_LOW, axis]       # (servo_io.dac_code)
     elif reg == _AMP:
         regs[_R_AMP, axis] = v & _AMP_BITS
     else:

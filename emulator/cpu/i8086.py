@@ -267,7 +267,7 @@ class I8086(Lines):
                 if self.on_mmio is not None:
                     self.on_mmio("r", page + off, size, value)
                 return value
-            self._fault_at("unmapped-memory", page + off, f"read of {size} byte(s); nothing is mapped here")
+            self._mmio_hole(off, size, 0, False)
             return (1 << (8 * size)) - 1
 
         def write(uc, off, size, value, _):
@@ -276,7 +276,7 @@ class I8086(Lines):
                     self.on_mmio("w", page + off, size, value)
                 buf[off - lo: off - lo + size] = value.to_bytes(size, "little")
             else:
-                self._fault_at("unmapped-memory", page + off, f"write of {size} byte(s); nothing is mapped here")
+                self._mmio_hole(off, size, value, True)
 
         self._keep.append((read, write))
         self._small = (page, r, buf, read, write)
@@ -319,7 +319,8 @@ class I8086(Lines):
             self._small_native = False
 
     def _mmio_hole(self, offset: int, size: int, value: int, write: bool) -> None:
-        """An access of the small region's page outside the region (native callbacks)."""
+        """An access of the small region's page outside the region (from the
+        Python callbacks or the native ones): reported as a hole of the map."""
         page = self._small[0]
         what = f"write of {size} byte(s)" if write else f"read of {size} byte(s)"
         self._fault_at("unmapped-memory", page + offset, f"{what}; nothing is mapped here")
@@ -398,17 +399,21 @@ class I8086(Lines):
         elif p is not None and p[0] == "rep-first":
             # (the native hook settles it at the next block: fasthook.PREP)
             _, rep, t, (cx_known, _) = p
-            per, which = t.string
             self._native.rep_timing[rep] = t
             a[PREP], a[PREPCX] = rep, -1 if cx_known is None else cx_known
-            a[PRSTATIC], a[PRPER] = t.static, per
-            a[PRFLAGS] = (2 if t.word and "s" in which else 0) | (4 if t.word and "d" in which else 0)
+            a[PRSTATIC], a[PRPER], a[PRFLAGS] = t.static, t.string[0], fasthook.rep_word_flags(t)
             self._pending = None
-        hz, tpc = self.clock.horizon, self.tpc
-        a[HOR:HORF + 1] = (-(-hz // tpc), hz // tpc)
+        self._horizon_out(a)
         a[PY] = 1 if (self._pending is not None or self._stepping is not None or not self.exact_boundary
                       or self.intr or self.nmi or self._split is not None or self.breakpoints
                       or self.break_pending or self._io_raised or self.paused) else 0
+
+    def _horizon_out(self, a) -> None:
+        """The clock's horizon into the shared array, in clocks rounded up
+        (HOR: stop at a block start there) and down (HORF: a block that
+        would end past it is held)."""
+        hz, tpc = self.clock.horizon, self.tpc
+        a[HOR:HORF + 1] = (-(-hz // tpc), hz // tpc)
 
     def _synced(self, hook):
         """A Python hook that sees (and leaves) the shared state in the attributes
@@ -806,8 +811,7 @@ class I8086(Lines):
                 # mid-block OUT) is hooked now: this translation has no call
                 # to it, so the block is translated again -- and is plain now.
                 blk.rehook = False
-                if self._native is not None and self._plain(addr, blk):
-                    self._native.add(addr, blk, blk.branch, _SHADOW_CODES.get(blk.marks[-1], 0))
+                self._enter_native(addr, blk)
                 uc.ctl_remove_cache(addr, addr + size)
                 uc.reg_write(U.UC_X86_REG_EIP, (addr - (self._rd(U.UC_X86_REG_CS) << 4)) & 0xFFFF)
                 return
@@ -1099,9 +1103,13 @@ class I8086(Lines):
         blk.static = static
         blk.need = tuple(sorted(need))
         self._blocks[addr] = blk
+        self._enter_native(addr, blk)
+        return blk
+
+    def _enter_native(self, addr, blk) -> None:
+        """A plain block into the native hook's table (with the hold-off it leaves)."""
         if self._native is not None and self._plain(addr, blk):
             self._native.add(addr, blk, blk.branch, _SHADOW_CODES.get(blk.marks[-1], 0))
-        return blk
 
     def _plain(self, addr, blk) -> bool:
         """A block the native hook can charge as it is (fasthook.py)."""
@@ -1186,9 +1194,7 @@ class I8086(Lines):
         IN hook (fasthook.PVAL); any other read may change a device."""
         try:
             v = self._on_in(self.uc, port, size, None)
-            a, hz = self._native.a, self.clock.horizon
-            a[HOR] = -(-hz // self.tpc)
-            a[HORF] = hz // self.tpc
+            self._horizon_out(self._native.a)
             p = self._native.ports
             if size == 1 and type(self.bus) is PortBus and self.bus.quiet(port):
                 p[PVAL + port] = v
