@@ -79,7 +79,9 @@ def _rows():
     row((0x90,), None, "nop", 3, None, modrm=False)
     row(tuple(range(0x91, 0x98)), None, "xchg", 3, None, modrm=False, flags="W")
     row((0x98,), None, "cbw", 2, None, modrm=False)
-    row((0x99,), None, "cwd", 5, None, modrm=False)
+    # CWD: 5, one more when AX is negative (the microcode's extra step to
+    # fill DX; every vector of testdata/sst8086)
+    row((0x99,), None, "cwd", 5, None, modrm=False, extra={"by_data": "ax_negative"})
     # CALL far 29, INT n 52: silicon's least (every vector; the data sheet: 28, 51)
     row((0x9A,), None, "call", 29, None, 0, 2, "W", modrm=False, extra={"far": True})
     row((0x9B,), None, "wait", 3, None, modrm=False)
@@ -124,8 +126,9 @@ def _rows():
     # follow the immediate and AL/AH (`muldiv_clocks`: CORD / CORX).
     row((0xD4,), None, "aam", 83, None, modrm=False, flags="B", extra={"imm8": True, "bcdmul": 8})
     row((0xD5,), None, "aad", 60, None, modrm=False, flags="B", extra={"imm8": True, "bcdmul": 9})
-    # D6: undocumented SALC; not in the data sheet, charged like LAHF.
-    row((0xD6,), None, "salc", 4, None, modrm=False, flags="B")
+    # D6: undocumented SALC (AL = CF ? FFh : 0): not in the data sheet; 4
+    # with CF set, 3 with it clear (every vector of testdata/sst8086).
+    row((0xD6,), None, "salc", 4, None, modrm=False, flags="B", extra={"by_data": "carry_clear"})
     row((0xD7,), None, "xlat", 11, None, modrm=False, flags="B")
     row(tuple(range(0xD8, 0xE0)), None, "esc", 2, 8, 1, flags="W")
     # LOOPNZ: as LOOPZ on silicon, 6 and 18 (the data sheet: 5 and 19)
@@ -224,8 +227,10 @@ class Timing:
     port_imm: int | None = None
     muldiv: tuple | None = None      # (kind, bits, source register, its high byte, REP, immediate)
     ascii_adjust: bool = False       # AAA/AAS: one more clock when no adjustment is made
+    by_data: str | None = None       # CWD "ax_negative": +1; SALC "carry_clear": -1
     muldiv_est: int = 0              # the loop's clocks charged in `static` while the operands are unknown
     known: bool = True               # False: not an 8086 instruction we know
+    memory: bool = False             # a ModRM memory operand (whether or not it is transferred)
 
     @property
     def dynamic(self) -> bool:
@@ -552,7 +557,9 @@ def decode(code: bytes) -> Timing:
         t.ea_xfers = 1
     if t.word and t.ea_xfers and not t.ea_regs and t.ea_disp & 1:
         clocks += 4 * t.ea_xfers               # a fixed odd address: its penalty is static
+    t.memory = mem
     t.ascii_adjust = bool(x.get("ascii_adjust"))
+    t.by_data = x.get("by_data")
     if "bcdmul" in x:
         imm = code[i - 1] if i - 1 < len(code) else 0
         # (the estimate: the data sheet's figure, less the fixed part)
@@ -614,12 +621,18 @@ def clocks(t: Timing, regs, taken: bool = False, reps: int | None = None,
     string instructions the number of iterations executed (`flag_stop`: a
     REPZ/REPNZ ended by its flag, CX not 0); `operand`: a
     multiply's or divide's memory operand, where known; `regs["flags"]`,
-    where given, settles AAA/AAS (else: as adjusting).  A divide error's
-    trap is not included (`divide_error_clocks`)."""
+    where given (the whole register file), settles AAA/AAS (else: as
+    adjusting), CWD by AX's sign and SALC by CF (else: 5 and 4).  A divide
+    error's trap is not included (`divide_error_clocks`)."""
     c = t.static
     if t.ascii_adjust and "flags" in regs:
         if not ((regs["ax"] & 0x0F) > 9 or regs["flags"] & 0x10):
             c += 1
+    if t.by_data and "flags" in regs:
+        if t.by_data == "ax_negative" and regs["ax"] & 0x8000:
+            c += 1
+        elif t.by_data == "carry_clear" and not regs["flags"] & 1:
+            c -= 1
     if t.muldiv is not None:
         ops = muldiv_operands(t, regs, operand)
         if ops is not None:

@@ -3,15 +3,17 @@
 Every vector runs through `timing8086`; each opcode is held to the
 tolerance below (clocks, either way), and the model's exact share overall.
 """
+from emulator.cpu import biu8086, eu8086
 from emulator.cpu import timing8086 as T
 
-# Every opcode, one tolerance: what is left is the prefetch queue's
-# interplay (not modelled), a few clocks either way.
+# Every opcode, one tolerance: what is left is the queue's interplay in the
+# families without an EU program (eu8086), a few clocks either way.
 TOLERANCE = 5
 
 # The vectors are scored on the whole model and per class
 # (benchmarks/sst8086_spread.py prints them): it must stay this close.
-MIN_EXACT_SHARE = 0.80
+MIN_EXACT_SHARE = 0.92
+MIN_WITHIN_2 = 0.996
 CLASSES = [
     ("ALU / MOV / XCHG / LEA", lambda m: m in T.ALU or m in ("mov", "xchg", "lea", "test", "lds", "les", "nop",
                                                              "cbw", "cwd", "sahf", "lahf", "xlat", "salc")),
@@ -27,9 +29,10 @@ CLASSES = [
     ("flags, HLT, WAIT, ESC, LOCK", lambda m: True),
 ]
 # The exact share each class holds today (the issue's goal: 95 % in each).
-CLASS_FLOOR = {"MUL / DIV": 0.85, "BCD adjust": 1.0, "CALL / RET / INT / IRET": 0.85,
-               "string (incl. REP)": 0.71, "I/O": 0.9, "ALU / MOV / XCHG / LEA": 0.845,
-               "INC / DEC / NEG / NOT": 0.925}
+CLASS_FLOOR = {"MUL / DIV": 0.89, "BCD adjust": 1.0, "CALL / RET / INT / IRET": 0.89,
+               "string (incl. REP)": 0.93, "I/O": 0.9, "ALU / MOV / XCHG / LEA": 0.905,
+               "INC / DEC / NEG / NOT": 0.95, "stack (PUSH / POP)": 0.97, "jumps and loops": 0.975,
+               "shifts and rotates": 0.86, "flags, HLT, WAIT, ESC, LOCK": 0.915}
 
 
 def class_of(test) -> str:
@@ -75,6 +78,25 @@ def memory_operand(test, t):
 
 
 def model_clocks(test):
+    """The model's clocks for one vector: the timing model's figure run
+    through the bus interface unit from the vector's full queue, for the
+    families that have an EU program (eu8086), else the figure itself."""
+    code = bytes(test["bytes"])
+    t = T.decode(code)
+    total = timing_clocks(test)
+    ri = test["initial"]["regs"]
+    rf = dict(ri, **test["final"]["regs"])
+    odd_word = bool(t.word and t.memory and (t.ea_disp + sum(ri[r] for r in t.ea_regs)) & 1)
+    prog = eu8086.program(code, t, total, taken=_taken(t, ri), target_odd=bool(rf["ip"] & 1),
+                          sp_odd=bool(ri["sp"] & 1), odd_word=odd_word)
+    if prog is None:
+        return total
+    return biu8086.BIU.full(bool(ri["ip"] & 1)).execute(prog)
+
+
+def timing_clocks(test):
+    """The timing model's clocks for one vector (timing8086: the data
+    sheet's and silicon's constants, the operands' loops, odd words)."""
     t = T.decode(bytes(test["bytes"]))
     ri = test["initial"]["regs"]
     rf = dict(ri, **test["final"]["regs"])
@@ -114,13 +136,16 @@ def test_each_class_keeps_its_exact_share(sst_vectors):
 
 
 def test_model_is_mostly_exact(sst_vectors):
-    n = exact = 0
+    n = exact = near = 0
     for tests in sst_vectors.values():
         for test in tests:
             n += 1
-            exact += model_clocks(test) == test["cycles"]
+            d = abs(model_clocks(test) - test["cycles"])
+            exact += d == 0
+            near += d <= 2
     assert n == 16050
     assert exact / n >= MIN_EXACT_SHARE, f"only {exact} of {n} vectors exact"
+    assert near / n >= MIN_WITHIN_2, f"only {near} of {n} vectors within 2 clocks"
 
 
 def test_static_decode_lengths_match_the_vectors(sst_vectors):

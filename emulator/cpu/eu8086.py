@@ -1,0 +1,194 @@
+"""The 8086 execution unit's programs, as the bus interface unit sees them.
+
+`program` turns one instruction into the sequence `biu8086.BIU` runs: its
+queue reads (prefixes, opcode, ModRM, displacement, immediates), its own
+clocks, its bus cycles, and for a transfer of control the suspend and the
+flush.  The clocks between them keep the instruction's total at the
+timing model's figure (`timing8086.clocks`) when nothing waits; what the
+queue and the bus add on top is the BIU's.
+
+Each family's placement -- where in the instruction the bus cycle, the
+suspend or the flush falls -- is a constant measured on testdata/sst8086
+(the placement that makes the most vectors of the family exact; several
+placements often tie, and the one nearest the microcode's order in
+MartyPC's `cpu_808x` is kept).  The effective address's microcode is
+MartyPC's `cpu_808x/modrm.rs` (github.com/dbalsom/martypc): a jump, then
+the base/index clocks before the displacement's bytes are read, then the
+clocks after.
+
+A family not listed here (strings, I/O, interrupts, far calls, indirect
+transfers, memory writes without a read, ...) has no program: `program`
+returns None and the caller keeps the timing model's clocks.
+"""
+from __future__ import annotations
+
+from emulator.cpu import timing8086 as T
+from emulator.cpu.biu8086 import CLOCKS, FIRST, FLUSH, NEXT, READ, SUSPEND, WRITE_LAST
+
+PREFIXES = frozenset(T.SEG_PREFIX) | frozenset(T.REP_PREFIX) | {0xF0}
+
+# The EA microcode before and after the displacement's bytes, by ModRM r/m
+# (MartyPC cpu_808x/modrm.rs: BX+SI 4, BX+DI 5, BP+SI 5, BP+DI 4, one
+# register 2; after a disp8 3, a disp16 2; [disp16] alone: 0 and 1), each
+# after the one clock of its jump.
+EA_BEFORE = (4, 5, 5, 4, 2, 2, 2, 2)
+EA_AFTER = {1: 3, 2: 2}
+
+# Transfers of control: (clocks before the suspend, clocks from it to the
+# flush) for jumps; Jcc: (clocks not taken, then taken: before the suspend,
+# suspend to flush).
+JUMP = {0xEB: (1, 4), 0xE9: (0, 4), 0xEA: (0, 2)}
+JCC = {**{op: (2, 0, 4) for op in range(0x60, 0x80)},
+       0xE0: (4, 1, 3), 0xE1: (4, 1, 3), 0xE2: (1, 4, 2), 0xE3: (4, 1, 3)}
+CALL_NEAR = (3, 0)          # clocks to the flush, flush to the push
+RET = (0, 2)                # clocks to the pop, pop to the flush
+RET_IMM = (0, 5)            # RET n: clocks to the pop; after the immediate, to the flush
+RETF = (0, 4, 2)            # to the first pop, between the pops, to the flush
+PUSH = 3                    # clocks before the push
+POP = (0, 1)                # before the pop, after it
+# A memory operand that is read (and, for a read-modify-write, written back
+# as part of the clocks after): the read this many clocks after the EA
+# (ALU m,imm16: at once); the instruction's total is then its timing model's.
+READ_AFTER_EA = 2
+READ_AFTER_EA_IMM16 = 0     # (81 /r)
+READ_TAIL = 6               # the read's own clocks as the total counts them (4 + the EU's 2)
+# Indirect JMP / CALL through FF: (clocks to the suspend, suspend to the
+# flush) after the operand (a register, or the EA and its read 2 clocks
+# after); CALL then pushes 3 clocks after the flush with a register
+# operand, 1 with a memory one.
+JUMP_INDIRECT = {False: (0, 1), True: (0, 0)}
+CALL_INDIRECT = {False: (0, 1, 3), True: (0, 0, 1)}
+# Strings without REP: (clocks before the bus cycle, clocks counted after
+# it beyond its 4): LODS, SCAS read; STOS writes last.  XLAT reads like LODS.
+LODS = (5, 1)
+SCAS = (3, 2)
+STOS_AFTER = 5              # clocks of the total after STOS's write begins
+XLAT = (3, 2)
+
+PUSH_OPS = frozenset(range(0x50, 0x58)) | {0x06, 0x0E, 0x16, 0x1E, 0x9C}
+POP_OPS = frozenset(range(0x58, 0x60)) | {0x07, 0x0F, 0x17, 0x1F, 0x9D}
+# Memory operands read, with ModRM: plain reads and read-modify-writes.
+_ALU_READ = {b + d for b in range(0, 0x40, 8) for d in (2, 3)} | {0x38, 0x39}
+_ALU_RMW = {b + d for b in range(0, 0x38, 8) for d in (0, 1)}
+READ_OPS = frozenset(_ALU_READ | {0x84, 0x85, 0x8A, 0x8B, 0x8E} | set(range(0xD8, 0xE0)))
+RMW_OPS = frozenset(_ALU_RMW | {0x86, 0x87, 0xD0, 0xD1, 0xD2, 0xD3})
+GROUP_READS = {(op, reg) for op in (0x80, 0x81, 0x82, 0x83) for reg in range(8)} | \
+    {(op, reg) for op in (0xF6, 0xF7) for reg in range(8)} | \
+    {(op, reg) for op in (0xFE, 0xFF) for reg in (0, 1)}
+# Register-only instructions are the timing model's clocks as queue reads
+# and work -- except these, whose work is bus cycles.
+NOT_PLAIN = frozenset({0xA0, 0xA1, 0xA2, 0xA3, 0xD7, 0x8D, 0xC4, 0xC5, 0xF4, 0x9B, 0x9A,
+                       0xCC, 0xCD, 0xCE, 0xCF, 0xC8, 0xCA} | set(range(0xD8, 0xE0)))
+
+
+def _clocks(n: int) -> list:
+    return [(CLOCKS, n)] if n > 0 else []
+
+
+def _ea(modrm: int) -> tuple[list, int]:
+    """The EA microcode's operations and its clocks."""
+    mod, rm = modrm >> 6, modrm & 7
+    if mod == 0 and rm == 6:
+        return [(CLOCKS, 1), (NEXT, None), (NEXT, None), (CLOCKS, 1)], 4
+    ops = [(CLOCKS, 1 + EA_BEFORE[rm])] + [(NEXT, None)] * mod
+    after = EA_AFTER.get(mod, 0)
+    ops += _clocks(after)
+    return ops, 1 + EA_BEFORE[rm] + mod + after
+
+
+def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
+            target_odd: bool = False, sp_odd: bool = False, odd_word: bool = False):
+    """The EU program of one instruction (`code`, decoded as `t`) whose
+    timing-model clocks are `total`; None where its family has none.
+    `taken`: a conditional transfer goes; `target_odd`: the transfer's
+    target's parity; `sp_odd` / `odd_word`: the stack / memory word is at
+    an odd address (two bus cycles)."""
+    n = 0
+    while n < len(code) and code[n] in PREFIXES:
+        n += 1
+    if n >= len(code) or not t.known:
+        return None
+    ops = []
+    for _ in range(n):
+        ops += [(CLOCKS, 1), (FIRST, None)]
+    head = 2 * n + 1                       # the clocks so far, the opcode's read included
+    op = code[n]
+    length = t.length - n
+    stack = 2 if sp_odd else 1
+    rest = [(NEXT, None)] * (length - 1)
+    if op in JUMP:
+        a, b = JUMP[op]
+        return ops + rest + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(FLUSH, target_odd), (CLOCKS, 1)]
+    if op in JCC:
+        a, b, d = JCC[op]
+        ops += rest + _clocks(a)
+        if taken:
+            ops += _clocks(b) + [(SUSPEND, None)] + _clocks(d) + [(FLUSH, target_odd), (CLOCKS, 1)]
+        return ops
+    if op == 0xE8:
+        a, b = CALL_NEAR
+        return ops + rest + _clocks(a) + [(FLUSH, target_odd)] + _clocks(b) + [(WRITE_LAST, stack)]
+    if op in (0xC3, 0xC1):
+        a, b = RET
+        return ops + _clocks(a) + [(READ, stack)] + _clocks(b) + [(FLUSH, target_odd)]
+    if op in (0xC2, 0xC0):
+        a, b = RET_IMM
+        return ops + _clocks(a) + [(READ, stack)] + rest + _clocks(b) + [(FLUSH, target_odd)]
+    if op in (0xCB, 0xC9):
+        a, b, c = RETF
+        return ops + _clocks(a) + [(READ, stack)] + _clocks(b) + [(READ, stack)] + _clocks(c) + \
+            [(FLUSH, target_odd)]
+    if op in PUSH_OPS:
+        return ops + _clocks(PUSH) + [(WRITE_LAST, stack)]
+    if op in POP_OPS:
+        a, b = POP
+        return ops + _clocks(a) + [(READ, stack)] + _clocks(b)
+    if t.string and not t.rep and op in (0xAC, 0xAD, 0xAE, 0xAF, 0xAA, 0xAB):
+        cycles = 2 if odd_word else 1
+        if op in (0xAA, 0xAB):
+            x = total - head - STOS_AFTER - 4 * (cycles - 1)
+            return None if x < 0 else ops + _clocks(x) + [(WRITE_LAST, cycles)]
+        a, b = LODS if op in (0xAC, 0xAD) else SCAS
+        tail = total - head - a - 4 * cycles - b
+        return None if tail < 0 else ops + _clocks(a) + [(READ, cycles)] + _clocks(tail)
+    if op == 0xD7:
+        a, b = XLAT
+        tail = total - head - a - 4 - b
+        return None if tail < 0 else ops + _clocks(a) + [(READ, 1)] + _clocks(tail)
+    modrm = code[n + 1] if t.length > n + 1 else None
+    memory = t.memory
+    reg = (modrm >> 3) & 7 if modrm is not None else None
+    operand = []
+    if memory:
+        ea_ops, ea_clocks = _ea(modrm)
+        operand = [(NEXT, None)] + ea_ops
+    if op == 0xFF and reg in (2, 4):
+        cycles = 2 if odd_word else 1
+        if memory:
+            operand += _clocks(READ_AFTER_EA) + [(READ, cycles)]
+        else:
+            operand = [(NEXT, None)]
+        if reg == 4:
+            a, b = JUMP_INDIRECT[memory]
+            return ops + operand + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(FLUSH, target_odd), (CLOCKS, 1)]
+        a, b, d = CALL_INDIRECT[memory]
+        return ops + operand + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(FLUSH, target_odd)] + \
+            _clocks(d) + [(WRITE_LAST, stack)]
+    if memory and (op in READ_OPS or op in RMW_OPS or (op, reg) in GROUP_READS):
+        disp = sum(1 for k, _ in ea_ops if k == NEXT)
+        imm = length - 2 - disp
+        cycles = 2 if odd_word else 1
+        after = READ_AFTER_EA_IMM16 if op == 0x81 else READ_AFTER_EA
+        tail = total - head - 1 - ea_clocks - after - READ_TAIL - 4 * (cycles - 1) - imm
+        if tail < 0:
+            return None
+        return ops + operand + _clocks(after) + [(READ, cycles)] + [(NEXT, None)] * imm + _clocks(tail)
+    if memory or t.ea_xfers or t.stack_xfers or t.branch or t.string or t.port_dx \
+            or t.port_imm is not None or op in NOT_PLAIN:
+        return None
+    if op in (0xFE, 0xFF) and modrm is not None and (modrm >> 3) & 7 >= 2:
+        return None                            # (indirect transfers and pushes)
+    work = total - head - (length - 1)
+    if work < 0:
+        return None
+    return ops + rest + _clocks(work)
