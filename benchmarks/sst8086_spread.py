@@ -1,14 +1,16 @@
 """How close the 8086 cycle model comes to silicon, per instruction class.
 
-Runs every SingleStepTests/8086 vector (testdata/sst8086) through
-emulator.cpu.timing8086 and prints, per class and in total, how many
+Runs every SingleStepTests/8086 vector (testdata/sst8086) through the
+model (emulator.cpu.timing8086's clocks through the bus interface unit,
+biu8086, from the vector's full queue: test_timing8086.model_clocks) and
+prints, per class and in total, how many
 vectors the model gets exact, within 1, within 2, within 5, and worse
 (cumulative shares per class), then the opcodes it misses most.  With
 --shape, for the opcodes named (the vectors' keys: 8B, F7.4, ...) the
 silicon - model differences by the instruction's shape as the vector
 starts it -- IP's parity (the queue holds 6 bytes at an even IP, 5 at an
 odd one), prefixes, length without them, the EA's clocks, an odd word:
-what the prefetch queue's model (not built yet) must explain.
+where the fetches fall against the EU's bus cycles.
 
     python benchmarks/sst8086_spread.py [--shape KEY ...]
 """

@@ -121,6 +121,13 @@ class BIU:
         b.t = t
         return b
 
+    def copy(self) -> "BIU":
+        b = BIU.__new__(BIU)
+        for k in self.__slots__:
+            v = getattr(self, k)
+            setattr(b, k, list(v) if isinstance(v, list) else v)
+        return b
+
     def _room(self) -> bool:
         return self.q <= (QUEUE_BYTES - 1 if self.odd_fetch else QUEUE_BYTES - 2)
 

@@ -192,3 +192,34 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
     if work < 0:
         return None
     return ops + rest + _clocks(work)
+
+
+def stand_in(code: bytes, t: T.Timing, total: int) -> list:
+    """A program that only reads the instruction's bytes and spends its
+    clocks: what moves the BIU on across an instruction without a program
+    of its own (its bus cycles are not the BIU's to see)."""
+    n = 0
+    while n < len(code) and code[n] in PREFIXES:
+        n += 1
+    ops = []
+    for _ in range(min(n, max(t.length - 1, 0))):
+        ops += [(CLOCKS, 1), (FIRST, None)]
+    reads = max(t.length - n - 1, 0)
+    return ops + [(NEXT, None)] * reads + _clocks(total - 2 * n - 1 - reads)
+
+
+def direct_target(code: bytes, t: T.Timing, address: int):
+    """The IP a direct transfer goes to (rel8, rel16, far), or None."""
+    n = 0
+    while n < len(code) and code[n] in PREFIXES:
+        n += 1
+    op = code[n] if n < len(code) else None
+    end = address + t.length
+    if op in JCC or op == 0xEB:
+        d = code[n + 1]
+        return (end + (d - 256 if d & 0x80 else d)) & 0xFFFF
+    if op in (0xE8, 0xE9):
+        return (end + int.from_bytes(code[n + 1:n + 3], "little")) & 0xFFFF
+    if op in (0xEA, 0x9A):
+        return int.from_bytes(code[n + 1:n + 3], "little")
+    return None

@@ -40,7 +40,7 @@ from unicorn import x86_const as U
 
 from ..bus import PortBus
 from ..chips.lines import Lines
-from . import fasthook, isa8086, sem8086, timing8086
+from . import biu8086, eu8086, fasthook, isa8086, sem8086, timing8086
 from .fasthook import (BSTART, BUSY, CUR, CYC, HELD, HOR, HORF, INSNS, LASTPY, LOOPAT, LOOPD, LOOPSUM, PEXTRA,
                        PFALL, PGEN, PGEN_NOW, PREP, PREPCX, PRFLAGS, PRPER, PVAL, PY, REPACT, SHADOW, STOPREQ, VREG)
 
@@ -140,6 +140,11 @@ class I8086(Lines):
     # model before the instruction boundary; benchmarks/interrupt_boundary.py
     # runs both to show what the exact one costs).
     exact_boundary = True
+    # False: each instruction costs its timing-model clocks alone, as if the
+    # next one were always queued (the data sheet's picture); True: blocks
+    # run through the bus interface unit (`_queue_costs`).  The clock
+    # accounting's tests use False to keep their sums the data sheet's.
+    prefetch_queue = True
     # Decoded blocks are a cache; the memory map and its buffers are the
     # board's (emulator/snapshot.py saves the buffers through their owners).
     # The code hooks live in this Unicorn instance alone: a loaded machine
@@ -1078,6 +1083,7 @@ class I8086(Lines):
                 self._hook_code(lin, "special")
                 blk.rehook = True
         blk.count = len(insns)
+        costs, taken_extra = self._queue_costs(insns)
         static = 0
         marks = []
         need = set()
@@ -1108,7 +1114,7 @@ class I8086(Lines):
                         blk.rep_first = (consts.get("cx"), fall)
                 blk.rep = (ins.address, t)
             else:
-                static += t.static
+                static += costs[k]
                 inputs = self._dynamic_inputs(t)
                 if inputs:
                     known = {r: consts[r] for r in inputs if r in consts}
@@ -1121,7 +1127,7 @@ class I8086(Lines):
             if fasthook.loop_at_run(t) and self._hook_loop(ins.address, t):
                 blk.rehook = True               # (this translation has no call to the hook yet)
             if last and t.branch:
-                blk.branch = (ins.address + ins.size, t.taken_extra)
+                blk.branch = (ins.address + ins.size, taken_extra)
             # Track what the block has changed, and constants loaded by MOV r, imm.
             try:
                 _, w = ins.regs_access()
@@ -1159,6 +1165,43 @@ class I8086(Lines):
         self._blocks[addr] = blk
         self._enter_native(addr, blk)
         return blk
+
+    def _queue_costs(self, insns):
+        """Each instruction's static clocks with the prefetch queue: the
+        block runs through the bus interface unit (biu8086) from the state
+        a jump to its start leaves (a block begins at a jump's target; one
+        entered by falling through is taken as the same), with what its
+        operands decide at their static guess (even addresses; a branch not
+        taken).  The block's last conditional transfer: its extra when
+        taken, from the same unit.  Instructions without an EU program
+        (eu8086) cost their timing-model clocks and move the unit on as
+        plain work.  Returns (costs, the taken branch's extra or None)."""
+        costs, taken_extra = [], None
+        if not self.prefetch_queue:
+            last = timing8086.decode(bytes(insns[-1].bytes)) if insns else None
+            return ([timing8086.decode(bytes(i.bytes)).static for i in insns],
+                    last.taken_extra if last is not None else None)
+        if not insns:
+            return costs, taken_extra
+        biu = biu8086.BIU.flushed(bool(insns[0].address & 1))
+        for k, ins in enumerate(insns):
+            raw = bytes(ins.bytes)
+            t = timing8086.decode(raw)
+            target = eu8086.direct_target(raw, t, ins.address)
+            odd = bool(target & 1) if target is not None else False
+            prog = eu8086.program(raw, t, t.static, target_odd=odd)
+            if k == len(insns) - 1 and t.branch:
+                taken = eu8086.program(raw, t, t.static + t.taken_extra, taken=True, target_odd=odd)
+                if prog is not None and taken is not None:
+                    taken_extra = biu.copy().execute(taken) - biu.copy().execute(prog)
+                else:
+                    taken_extra = t.taken_extra
+            if prog is None:
+                biu.execute(eu8086.stand_in(raw, t, t.static))
+                costs.append(t.static)
+            else:
+                costs.append(biu.execute(prog))
+        return costs, taken_extra
 
     def _enter_native(self, addr, blk) -> None:
         """A plain block into the native hook's table (with the hold-off it leaves)."""

@@ -13,8 +13,9 @@ One instruction costs: base + EA + override + (taken-branch extra) +
 range) + (shift by CL: 4 per bit) + 4 x (word transfers at odd addresses).
 The table below is built once from declarations; `decode` turns the bytes
 of one instruction into a `Timing` whose static part is precomputed, and
-`clocks` adds what depends on registers.  `docs/timing.md` explains where
-this differs from silicon (the prefetch queue is not modelled).
+`clocks` adds what depends on registers.  These are the clocks with the
+next instruction already queued; the prefetch queue's own effects are
+biu8086's (`docs/timing.md`).
 """
 from __future__ import annotations
 

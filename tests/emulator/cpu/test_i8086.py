@@ -11,6 +11,9 @@ from tests.conftest import make_rom
 PROLOGUE = bytes([0xB8, 0x00, 0x00, 0x8E, 0xD8, 0x8E, 0xD0, 0xBC, 0x00, 0x10])
 FAR_JMP_CLOCKS = 15          # the reset vector's JMP FAR
 
+# Clock sums by the data sheet: the accounting, without the queue (conftest).
+pytestmark = pytest.mark.usefixtures("data_sheet_timing")
+
 
 def machine(code: bytes, extra=None) -> Machine:
     rom = bytearray(make_rom(code))

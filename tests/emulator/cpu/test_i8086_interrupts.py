@@ -11,6 +11,9 @@ from tests.emulator.cpu.test_i8086 import bare_cpu
 
 PATH = "reference"
 
+# Clock sums by the data sheet: the accounting, without the queue (conftest).
+pytestmark = pytest.mark.usefixtures("data_sheet_timing")
+
 
 @pytest.fixture(autouse=True, params=("reference", "native"))
 def _path(request):
