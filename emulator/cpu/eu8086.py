@@ -58,6 +58,18 @@ READ_TAIL = 6               # the read's own clocks as the total counts them (4 
 # operand, 1 with a memory one.
 JUMP_INDIRECT = {False: (0, 1), True: (0, 0)}
 CALL_INDIRECT = {False: (0, 1, 3), True: (0, 0, 1)}
+# CALL far (9A): clocks before the suspend, suspend to pushing CS, then to
+# the flush; IP's push 3 clocks after the flush.
+CALL_FAR = (1, 2, 1)
+# Through memory (FF /3, /5; LDS/LES): the EA, the offset's read this many
+# clocks after, the segment's this many after that; then JMP far: to the
+# suspend, to the flush; CALL far: to the suspend, to pushing CS, to the
+# flush (IP's push 3 after).
+FAR_READS = {3: (3, 0), 5: (2, 0), None: (2, 0)}
+JUMP_FAR_MEMORY = (0, 1)
+CALL_FAR_MEMORY = (0, 2, 1)
+LOAD_POINTER_AFTER = 2      # LDS/LES: clocks after the segment's read
+PUSH_MEMORY = (2, 2)        # FF /6: the operand's read after the EA, then the push
 # Strings without REP: (clocks before the bus cycle, clocks counted after
 # it beyond its 4): LODS, SCAS read; STOS writes last.  XLAT reads like LODS.
 LODS = (5, 1)
@@ -77,7 +89,7 @@ GROUP_READS = {(op, reg) for op in (0x80, 0x81, 0x82, 0x83) for reg in range(8)}
     {(op, reg) for op in (0xFE, 0xFF) for reg in (0, 1)}
 # Register-only instructions are the timing model's clocks as queue reads
 # and work -- except these, whose work is bus cycles.
-NOT_PLAIN = frozenset({0xA0, 0xA1, 0xA2, 0xA3, 0xD7, 0x8D, 0xC4, 0xC5, 0xF4, 0x9B, 0x9A,
+NOT_PLAIN = frozenset({0xA0, 0xA1, 0xA2, 0xA3, 0xD7, 0x8D, 0xC4, 0xC5, 0xF4, 0x9B,
                        0xCC, 0xCD, 0xCE, 0xCF, 0xC8, 0xCA} | set(range(0xD8, 0xE0)))
 
 
@@ -138,6 +150,10 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         a, b, c = RETF
         return ops + _clocks(a) + [(READ, stack)] + _clocks(b) + [(READ, stack)] + _clocks(c) + \
             [(FLUSH, target_odd)]
+    if op == 0x9A:
+        a, b, d = CALL_FAR
+        return ops + rest + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(READ, stack)] + _clocks(d) + \
+            [(FLUSH, target_odd)] + _clocks(3) + [(WRITE_LAST, stack)]
     if op in PUSH_OPS:
         return ops + _clocks(PUSH) + [(WRITE_LAST, stack)]
     if op in POP_OPS:
@@ -162,6 +178,21 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
     if memory:
         ea_ops, ea_clocks = _ea(modrm)
         operand = [(NEXT, None)] + ea_ops
+    if memory and (op == 0xFF and reg in (3, 5, 6, 7) or op in (0xC4, 0xC5)):
+        cycles = 2 if odd_word else 1
+        if op == 0xFF and reg >= 6:
+            s_, a = PUSH_MEMORY
+            return ops + operand + _clocks(s_) + [(READ, cycles)] + _clocks(a) + [(WRITE_LAST, stack)]
+        s_, g = FAR_READS[reg if op == 0xFF else None]
+        ops += operand + _clocks(s_) + [(READ, cycles)] + _clocks(g) + [(READ, cycles)]
+        if op in (0xC4, 0xC5):
+            return ops + _clocks(LOAD_POINTER_AFTER)
+        if reg == 5:
+            a, b = JUMP_FAR_MEMORY
+            return ops + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(FLUSH, target_odd), (CLOCKS, 1)]
+        a, b, d = CALL_FAR_MEMORY
+        return ops + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(READ, stack)] + _clocks(d) + \
+            [(FLUSH, target_odd)] + _clocks(3) + [(WRITE_LAST, stack)]
     if op == 0xFF and reg in (2, 4):
         cycles = 2 if odd_word else 1
         if memory:
