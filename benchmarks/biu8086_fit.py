@@ -59,6 +59,15 @@ PLACEMENTS = (
     + [("READ_AFTER_EA", (), range(0, 4), lambda k: True), ("READ_TAIL", (), range(4, 9), lambda k: True),
        ("READ_AFTER_EA_IMM16", (), range(0, 4), _ops(0x81))]
     + [("CALL_FAR", (i,), range(0, 4), _ops(0x9A)) for i in range(3)]
+    + [("JUMP_INDIRECT", (m, i), range(0, 5), lambda k: k == "FF.4") for m in (False, True) for i in range(2)]
+    + [("CALL_INDIRECT", (m, i), range(0, 5), lambda k: k == "FF.2") for m in (False, True) for i in range(3)]
+    + [("FAR_READS", (r, i), range(0, 5), (lambda r: lambda k: k == f"FF.{r}")(r)) for r in (3, 5) for i in range(2)]
+    + [("FAR_READS", (None, i), range(0, 5), _ops(0xC4, 0xC5)) for i in range(2)]
+    + [("JUMP_FAR_MEMORY", (i,), range(0, 5), lambda k: k == "FF.5") for i in range(2)]
+    + [("CALL_FAR_MEMORY", (i,), range(0, 5), lambda k: k == "FF.3") for i in range(3)]
+    + [("LOAD_POINTER_AFTER", (), range(0, 5), _ops(0xC4, 0xC5))]
+    + [("PUSH_MEMORY", (i,), range(0, 5), lambda k: k in ("FF.6", "FF.7")) for i in range(2)]
+    + [("READ_AFTER_EA_DIRECT", (), range(0, 4), lambda k: True)]
     + [("LODS", (0,), range(0, 7), _ops(0xAC, 0xAD)), ("SCAS", (0,), range(0, 6), _ops(0xAE, 0xAF)),
        ("STOS_AFTER", (), range(2, 8), _ops(0xAA, 0xAB)), ("XLAT", (0,), range(0, 6), _ops(0xD7))]
 )

@@ -29,8 +29,9 @@ PREFIXES = frozenset(T.SEG_PREFIX) | frozenset(T.REP_PREFIX) | {0xF0}
 
 # The EA microcode before and after the displacement's bytes, by ModRM r/m
 # (MartyPC cpu_808x/modrm.rs: BX+SI 4, BX+DI 5, BP+SI 5, BP+DI 4, one
-# register 2; after a disp8 3, a disp16 2; [disp16] alone: 0 and 1), each
-# after the one clock of its jump.
+# register 2; after a disp8 3, a disp16 2), each after the one clock of
+# its jump; [disp16] alone: its two bytes at once, then 1 (the vectors:
+# with the jump first every [disp16] read came out 2-3 clocks long).
 EA_BEFORE = (4, 5, 5, 4, 2, 2, 2, 2)
 EA_AFTER = {1: 3, 2: 2}
 
@@ -51,6 +52,7 @@ POP = (0, 1)                # before the pop, after it
 # (ALU m,imm16: at once); the instruction's total is then its timing model's.
 READ_AFTER_EA = 2
 READ_AFTER_EA_IMM16 = 0     # (81 /r)
+READ_AFTER_EA_DIRECT = 0    # ([disp16]: at once, and one clock more of the total after it)
 READ_TAIL = 6               # the read's own clocks as the total counts them (4 + the EU's 2)
 # Indirect JMP / CALL through FF: (clocks to the suspend, suspend to the
 # flush) after the operand (a register, or the EA and its read 2 clocks
@@ -101,7 +103,7 @@ def _ea(modrm: int) -> tuple[list, int]:
     """The EA microcode's operations and its clocks."""
     mod, rm = modrm >> 6, modrm & 7
     if mod == 0 and rm == 6:
-        return [(CLOCKS, 1), (NEXT, None), (NEXT, None), (CLOCKS, 1)], 4
+        return [(NEXT, None), (NEXT, None), (CLOCKS, 1)], 3
     ops = [(CLOCKS, 1 + EA_BEFORE[rm])] + [(NEXT, None)] * mod
     after = EA_AFTER.get(mod, 0)
     ops += _clocks(after)
@@ -209,8 +211,9 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         disp = sum(1 for k, _ in ea_ops if k == NEXT)
         imm = length - 2 - disp
         cycles = 2 if odd_word else 1
-        after = READ_AFTER_EA_IMM16 if op == 0x81 else READ_AFTER_EA
-        tail = total - head - 1 - ea_clocks - after - READ_TAIL - 4 * (cycles - 1) - imm
+        direct = modrm >> 6 == 0 and modrm & 7 == 6
+        after = READ_AFTER_EA_DIRECT if direct else READ_AFTER_EA_IMM16 if op == 0x81 else READ_AFTER_EA
+        tail = total - head - 1 - ea_clocks - after - READ_TAIL - (1 if direct else 0) - 4 * (cycles - 1) - imm
         if tail < 0:
             return None
         return ops + operand + _clocks(after) + [(READ, cycles)] + [(NEXT, None)] * imm + _clocks(tail)

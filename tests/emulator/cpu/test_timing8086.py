@@ -12,8 +12,8 @@ TOLERANCE = 5
 
 # The vectors are scored on the whole model and per class
 # (benchmarks/sst8086_spread.py prints them): it must stay this close.
-MIN_EXACT_SHARE = 0.925
-MIN_WITHIN_2 = 0.996
+MIN_EXACT_SHARE = 0.93
+MIN_WITHIN_2 = 0.998
 CLASSES = [
     ("ALU / MOV / XCHG / LEA", lambda m: m in T.ALU or m in ("mov", "xchg", "lea", "test", "lds", "les", "nop",
                                                              "cbw", "cwd", "sahf", "lahf", "xlat", "salc")),
@@ -29,10 +29,10 @@ CLASSES = [
     ("flags, HLT, WAIT, ESC, LOCK", lambda m: True),
 ]
 # The exact share each class holds today (the goal: 95 % in each).
-CLASS_FLOOR = {"MUL / DIV": 0.89, "BCD adjust": 1.0, "CALL / RET / INT / IRET": 0.935,
-               "string (incl. REP)": 0.93, "I/O": 0.9, "ALU / MOV / XCHG / LEA": 0.905,
-               "INC / DEC / NEG / NOT": 0.95, "stack (PUSH / POP)": 0.975, "jumps and loops": 0.98,
-               "shifts and rotates": 0.86, "flags, HLT, WAIT, ESC, LOCK": 0.915}
+CLASS_FLOOR = {"MUL / DIV": 0.915, "BCD adjust": 1.0, "CALL / RET / INT / IRET": 0.935,
+               "string (incl. REP)": 0.93, "I/O": 0.9, "ALU / MOV / XCHG / LEA": 0.92,
+               "INC / DEC / NEG / NOT": 0.96, "stack (PUSH / POP)": 0.975, "jumps and loops": 0.98,
+               "shifts and rotates": 0.88, "flags, HLT, WAIT, ESC, LOCK": 0.93}
 
 
 def class_of(test) -> str:
