@@ -133,15 +133,20 @@ def test_observing_does_not_change_the_run(run):
 
 
 def test_the_doorbell_reaches_the_8085_within_one_instruction(run):
-    """RST 6.5 rises at the OUT's time, and the 8085 has not run past it by
-    more than the instruction it is in (18 T-states at most, a CALL)."""
-    _, recs = run
+    """RST 6.5 rises at the OUT's time -- or, when the OUT ran in a block the
+    8086 had held behind the clock (it stops before a block that would run
+    past the horizon, and the servo board has run on to there), as the next
+    quantum starts: late by less than that block -- and the 8085 has not
+    run past the rise by more than the instruction it is in (18 T-states
+    at most, a CALL)."""
+    m, recs = run
     outs = [r for r in recs if r["kind"] == "io" and r["dev"] == "doorbell"]
     pins = [r for r in recs if r["kind"] == "irq" and r["line"] == "RST6.5" and r["level"]]
     assert outs and len(pins) == len(outs)
+    longest = max(blk.static for blk in m.main.cpu._blocks.values()) * B.CPU8086.ticks
     for out, pin in zip(outs, pins):
-        assert pin["tick"] == out["tick"]
-        assert 0 <= pin["cycle"] * B.CPU8085.ticks - out["tick"] < 18 * B.CPU8085.ticks
+        assert 0 <= pin["tick"] - out["tick"] < longest
+        assert 0 <= pin["cycle"] * B.CPU8085.ticks - pin["tick"] < 18 * B.CPU8085.ticks
 
 
 def test_every_port_and_dual_port_byte_has_a_name():
