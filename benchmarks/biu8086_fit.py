@@ -50,15 +50,15 @@ PLACEMENTS = (
     [("JUMP", (op, i), range(0, 7), _ops(op)) for op in (0xEB, 0xE9, 0xEA) for i in (0, 1)]
     + [("JCC", ("Jcc", i), range(0, 7), _jcc) for i in range(3)]
     + [("JCC", (op, i), range(0, 7), _ops(op)) for op in (0xE0, 0xE1, 0xE2, 0xE3) for i in range(3)]
-    + [("CALL_NEAR", (i,), range(0, 6), _ops(0xE8)) for i in range(2)]
-    + [("RET", (i,), range(0, 6), _ops(0xC3, 0xC1)) for i in range(2)]
+    + [("CALL_NEAR", (i,), range(0, 7), _ops(0xE8)) for i in range(3)]
+    + [("RET", (i,), range(0, 6), _ops(0xC3, 0xC1)) for i in range(3)]
     + [("RET_IMM", (i,), range(0, 7), _ops(0xC2, 0xC0)) for i in range(2)]
     + [("RETF", (i,), range(0, 7), _ops(0xCB, 0xC9)) for i in range(3)]
     + [("PUSH", (), range(0, 6), lambda k: _op(k) in E.PUSH_OPS)]
     + [("POP", (i,), range(0, 4), lambda k: _op(k) in E.POP_OPS) for i in range(2)]
     + [("READ_AFTER_EA", (), range(0, 4), lambda k: True), ("READ_TAIL", (), range(4, 9), lambda k: True),
        ("READ_AFTER_EA_IMM16", (), range(0, 4), _ops(0x81))]
-    + [("CALL_FAR", (i,), range(0, 4), _ops(0x9A)) for i in range(3)]
+    + [("CALL_FAR", (i,), range(0, 5), _ops(0x9A)) for i in range(4)]
     + [("JUMP_INDIRECT", (m, i), range(0, 5), lambda k: k == "FF.4") for m in (False, True) for i in range(2)]
     + [("CALL_INDIRECT", (m, i), range(0, 5), lambda k: k == "FF.2") for m in (False, True) for i in range(3)]
     + [("FAR_READS", (r, i), range(0, 5), (lambda r: lambda k: k == f"FF.{r}")(r)) for r in (3, 5) for i in range(2)]
@@ -71,10 +71,7 @@ PLACEMENTS = (
     + [("LODS", (0,), range(0, 7), _ops(0xAC, 0xAD)), ("SCAS", (0,), range(0, 6), _ops(0xAE, 0xAF)),
        ("STOS_AFTER", (), range(2, 8), _ops(0xAA, 0xAB)), ("XLAT", (0,), range(0, 6), _ops(0xD7))]
 )
-RULES = dict(after_first=range(1, 4), after_prefix=range(1, 4), after_next=range(2, 5), chain_at=range(1, 4),
-             chain_limit=range(1, 5), policy_at=range(1, 4), policy_length=range(2, 6), policy_clocks=range(0, 5),
-             eu_after_fetch=range(0, 3), eu_abort=range(0, 4), eu_cancel=range(1, 4), eu_idle=range(1, 4),
-             write_end=range(2, 4), read_end=range(2, 4), suspend_wait=range(2, 5), flush_fetch=range(2, 5))
+RULES = dict(delay=range(1, 5), room=range(3, 6))
 
 
 def _get(table, path):

@@ -39,18 +39,18 @@ EA_AFTER = {1: 3, 2: 2}
 # flush) for jumps; Jcc: (clocks not taken, then taken: before the suspend,
 # suspend to flush).
 JUMP = {0xEB: (1, 4), 0xE9: (0, 4), 0xEA: (0, 2)}
-JCC = {**{op: (2, 0, 4) for op in range(0x60, 0x80)},
-       0xE0: (4, 1, 3), 0xE1: (4, 1, 3), 0xE2: (1, 4, 2), 0xE3: (4, 1, 3)}
-CALL_NEAR = (3, 0)          # clocks to the flush, flush to the push
-RET = (0, 2)                # clocks to the pop, pop to the flush
-RET_IMM = (0, 5)            # RET n: clocks to the pop; after the immediate, to the flush
-RETF = (0, 4, 2)            # to the first pop, between the pops, to the flush
+JCC = {**{op: (1, 1, 4) for op in range(0x60, 0x80)},
+       0xE0: (3, 2, 3), 0xE1: (3, 2, 3), 0xE2: (1, 4, 2), 0xE3: (3, 2, 3)}
+CALL_NEAR = (0, 4, 3)       # clocks to the suspend, to the flush, to the push
+RET = (0, 0, 1)             # clocks to the pop, to the suspend, to the flush
+RET_IMM = (0, 4)            # RET n: clocks to the pop; after the immediate, to the flush
+RETF = (0, 4, 1)            # to the first pop, between the pops, to the flush
 PUSH = 3                    # clocks before the push
-POP = (0, 1)                # before the pop, after it
+POP = (0, 0)                # before the pop, after it
 # A memory operand that is read (and, for a read-modify-write, written back
 # as part of the clocks after): the read this many clocks after the EA
 # (ALU m,imm16: at once); the instruction's total is then its timing model's.
-READ_AFTER_EA = 2
+READ_AFTER_EA = 0
 READ_AFTER_EA_IMM16 = 0     # (81 /r)
 READ_AFTER_EA_DIRECT = 0    # ([disp16]: at once, and one clock more of the total after it)
 READ_TAIL = 6               # the read's own clocks as the total counts them (4 + the EU's 2)
@@ -58,25 +58,25 @@ READ_TAIL = 6               # the read's own clocks as the total counts them (4 
 # flush) after the operand (a register, or the EA and its read 2 clocks
 # after); CALL then pushes 3 clocks after the flush with a register
 # operand, 1 with a memory one.
-JUMP_INDIRECT = {False: (0, 1), True: (0, 0)}
-CALL_INDIRECT = {False: (0, 1, 3), True: (0, 0, 1)}
+JUMP_INDIRECT = {False: (1, 1), True: (3, 0)}
+CALL_INDIRECT = {False: (0, 4, 2), True: (3, 0, 1)}
 # CALL far (9A): clocks before the suspend, suspend to pushing CS, then to
 # the flush; IP's push 3 clocks after the flush.
-CALL_FAR = (1, 2, 1)
+CALL_FAR = (1, 2, 0, 0)
 # Through memory (FF /3, /5; LDS/LES): the EA, the offset's read this many
 # clocks after, the segment's this many after that; then JMP far: to the
 # suspend, to the flush; CALL far: to the suspend, to pushing CS, to the
 # flush (IP's push 3 after).
-FAR_READS = {3: (3, 0), 5: (2, 0), None: (2, 0)}
-JUMP_FAR_MEMORY = (0, 1)
+FAR_READS = {3: (3, 4), 5: (4, 0), None: (4, 0)}
+JUMP_FAR_MEMORY = (1, 1)
 CALL_FAR_MEMORY = (0, 2, 1)
 LOAD_POINTER_AFTER = 2      # LDS/LES: clocks after the segment's read
-PUSH_MEMORY = (2, 2)        # FF /6: the operand's read after the EA, then the push
+PUSH_MEMORY = (3, 2)        # FF /6: the operand's read after the EA, then the push
 # Strings without REP: (clocks before the bus cycle, clocks counted after
 # it beyond its 4): LODS, SCAS read; STOS writes last.  XLAT reads like LODS.
-LODS = (5, 1)
+LODS = (1, 2)
 SCAS = (3, 2)
-STOS_AFTER = 5              # clocks of the total after STOS's write begins
+STOS_AFTER = 4              # clocks of the total after STOS's write begins
 XLAT = (3, 2)
 
 PUSH_OPS = frozenset(range(0x50, 0x58)) | {0x06, 0x0E, 0x16, 0x1E, 0x9C}
@@ -93,6 +93,11 @@ GROUP_READS = {(op, reg) for op in (0x80, 0x81, 0x82, 0x83) for reg in range(8)}
 # and work -- except these, whose work is bus cycles.
 NOT_PLAIN = frozenset({0xA0, 0xA1, 0xA2, 0xA3, 0xD7, 0x8D, 0xC4, 0xC5, 0xF4, 0x9B,
                        0xCC, 0xCD, 0xCE, 0xCF, 0xC8, 0xCA} | set(range(0xD8, 0xE0)))
+
+
+def has_modrm(op: int) -> bool:
+    row = T.PLAIN.get(op)
+    return op in T.GROUP_OPS or (row is not None and row["modrm"])
 
 
 def _clocks(n: int) -> list:
@@ -127,6 +132,12 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         ops += [(CLOCKS, 1), (FIRST, None)]
     head = 2 * n + 1                       # the clocks so far, the opcode's read included
     op = code[n]
+    if not has_modrm(op):
+        # An instruction without a ModRM spends a clock after its first byte
+        # before it reads its operand (MartyPC's execute_instruction: "if the
+        # last queue operation was a first byte, cycle").
+        ops.append((CLOCKS, 1))
+        head += 1
     length = t.length - n
     stack = 2 if sp_odd else 1
     rest = [(NEXT, None)] * (length - 1)
@@ -140,11 +151,12 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
             ops += _clocks(b) + [(SUSPEND, None)] + _clocks(d) + [(FLUSH, target_odd), (CLOCKS, 1)]
         return ops
     if op == 0xE8:
-        a, b = CALL_NEAR
-        return ops + rest + _clocks(a) + [(FLUSH, target_odd)] + _clocks(b) + [(WRITE_LAST, stack)]
+        a, b, d = CALL_NEAR
+        return ops + rest + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(FLUSH, target_odd)] + _clocks(d) + \
+            [(WRITE_LAST, stack)]
     if op in (0xC3, 0xC1):
-        a, b = RET
-        return ops + _clocks(a) + [(READ, stack)] + _clocks(b) + [(FLUSH, target_odd)]
+        a, b, d = RET
+        return ops + _clocks(a) + [(READ, stack)] + _clocks(b) + [(SUSPEND, None)] + _clocks(d) + [(FLUSH, target_odd)]
     if op in (0xC2, 0xC0):
         a, b = RET_IMM
         return ops + _clocks(a) + [(READ, stack)] + rest + _clocks(b) + [(FLUSH, target_odd)]
@@ -153,9 +165,9 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         return ops + _clocks(a) + [(READ, stack)] + _clocks(b) + [(READ, stack)] + _clocks(c) + \
             [(FLUSH, target_odd)]
     if op == 0x9A:
-        a, b, d = CALL_FAR
+        a, b, d, e = CALL_FAR
         return ops + rest + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(READ, stack)] + _clocks(d) + \
-            [(FLUSH, target_odd)] + _clocks(3) + [(WRITE_LAST, stack)]
+            [(FLUSH, target_odd)] + _clocks(e) + [(WRITE_LAST, stack)]
     if op in PUSH_OPS:
         return ops + _clocks(PUSH) + [(WRITE_LAST, stack)]
     if op in POP_OPS:

@@ -1,7 +1,7 @@
 """The bus interface unit on its own: the queue, the fetches and the EU's
 bus cycles competing for the bus (the figures against silicon are
 test_timing8086's)."""
-from emulator.cpu.biu8086 import BIU, CLOCKS, FIRST, FLUSH, NEXT, QUEUE_BYTES, READ, SUSPEND, WRITE_LAST, RULES
+from emulator.cpu.biu8086 import BIU, CLOCKS, FIRST, FLUSH, NEXT, QUEUE_BYTES, READ, SUSPEND, WRITE_LAST
 
 
 def plain(length, work):
@@ -20,7 +20,7 @@ def test_the_queue_never_holds_more_than_six_bytes():
     b = BIU.full(False)
     for _ in range(20):
         b.execute(plain(1, 20))              # long instructions: the BIU fills up
-        assert b.q + (b.fetch[1] if b.fetch else 0) <= QUEUE_BYTES
+        assert b.q + (2 if b.bus == "code" else 0) <= QUEUE_BYTES
 
 
 def test_a_run_of_long_instructions_waits_for_the_bus():
@@ -51,10 +51,11 @@ def test_a_word_at_an_odd_address_is_two_bus_cycles():
 def test_a_jump_waits_for_its_targets_first_byte():
     jump = [(NEXT, None), (SUSPEND, None), (FLUSH, False), (CLOCKS, 1)]
     clocks = BIU.full(False).execute(jump)
-    # flush, then the target's fetch T1..T4 and its bytes the clock after
-    assert clocks >= 2 + 1 + RULES.flush_fetch + 4
+    # its two bytes, then the target's address cycle (3 clocks) and fetch
+    # (T1..T4): its first byte is read the clock after T4
+    assert clocks >= 2 + 3 + 4
     after = BIU.flushed(False)
-    assert 0 < after.q <= 2 and after.fetch is not None or after.sched is not None
+    assert 0 < after.q <= 2
 
 
 def test_an_odd_target_is_fetched_a_byte_first():

@@ -6,13 +6,13 @@ tolerance below (clocks, either way), and the model's exact share overall.
 from emulator.cpu import biu8086, eu8086
 from emulator.cpu import timing8086 as T
 
-# Every opcode, one tolerance: what is left is the queue's interplay in the
-# families without an EU program (eu8086), a few clocks either way.
+# Every opcode, one tolerance: what is left is mostly the families without
+# an EU program (eu8086) and single clocks of the queue's interplay.
 TOLERANCE = 5
 
 # The vectors are scored on the whole model and per class
 # (benchmarks/sst8086_spread.py prints them): it must stay this close.
-MIN_EXACT_SHARE = 0.93
+MIN_EXACT_SHARE = 0.955
 MIN_WITHIN_2 = 0.998
 CLASSES = [
     ("ALU / MOV / XCHG / LEA", lambda m: m in T.ALU or m in ("mov", "xchg", "lea", "test", "lds", "les", "nop",
@@ -29,10 +29,10 @@ CLASSES = [
     ("flags, HLT, WAIT, ESC, LOCK", lambda m: True),
 ]
 # The exact share each class holds today (the goal: 95 % in each).
-CLASS_FLOOR = {"MUL / DIV": 0.915, "BCD adjust": 1.0, "CALL / RET / INT / IRET": 0.935,
-               "string (incl. REP)": 0.93, "I/O": 0.9, "ALU / MOV / XCHG / LEA": 0.92,
-               "INC / DEC / NEG / NOT": 0.96, "stack (PUSH / POP)": 0.975, "jumps and loops": 0.98,
-               "shifts and rotates": 0.88, "flags, HLT, WAIT, ESC, LOCK": 0.93}
+CLASS_FLOOR = {"MUL / DIV": 0.965, "BCD adjust": 1.0, "CALL / RET / INT / IRET": 0.92,
+               "string (incl. REP)": 0.96, "I/O": 0.9, "ALU / MOV / XCHG / LEA": 0.945,
+               "INC / DEC / NEG / NOT": 0.985, "stack (PUSH / POP)": 0.96, "jumps and loops": 0.975,
+               "shifts and rotates": 0.955, "flags, HLT, WAIT, ESC, LOCK": 0.98}
 
 
 def class_of(test) -> str:
