@@ -68,6 +68,8 @@ PLACEMENTS = (
     + [("LOAD_POINTER_AFTER", (), range(0, 5), _ops(0xC4, 0xC5))]
     + [("PUSH_MEMORY", (i,), range(0, 5), lambda k: k in ("FF.6", "FF.7")) for i in range(2)]
     + [("READ_AFTER_EA_DIRECT", (), range(0, 4), lambda k: True)]
+    + [("IN", (op, i), range(0, 5), _ops(op)) for op in (0xE4, 0xE5, 0xEC, 0xED) for i in range(2)]
+    + [("OUT", (op,), range(0, 6), _ops(op)) for op in (0xE6, 0xE7, 0xEE, 0xEF)]
     + [("LODS", (0,), range(0, 7), _ops(0xAC, 0xAD)), ("SCAS", (0,), range(0, 6), _ops(0xAE, 0xAF)),
        ("STOS_AFTER", (), range(2, 8), _ops(0xAA, 0xAB)), ("XLAT", (0,), range(0, 6), _ops(0xD7))]
 )
@@ -80,13 +82,18 @@ def _get(table, path):
         return v
     if table == "JCC" and path[0] == "Jcc":
         return v[0x75][path[1]]
-    return v[path[0]][path[1]] if isinstance(v, dict) else v[path[0]]
+    if isinstance(v, dict):
+        return v[path[0]] if len(path) == 1 else v[path[0]][path[1]]
+    return v[path[0]]
 
 
 def _put(table, path, value):
     v = getattr(E, table)
     if not path:
         setattr(E, table, value)
+        return
+    if isinstance(v, dict) and len(path) == 1:
+        v[path[0]] = value
         return
     if isinstance(v, dict):
         for op in (range(0x60, 0x80) if path[0] == "Jcc" else (path[0],)):

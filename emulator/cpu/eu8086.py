@@ -72,6 +72,10 @@ JUMP_FAR_MEMORY = (1, 1)
 CALL_FAR_MEMORY = (0, 2, 1)
 LOAD_POINTER_AFTER = 2      # LDS/LES: clocks after the segment's read
 PUSH_MEMORY = (3, 2)        # FF /6: the operand's read after the EA, then the push
+# IN / OUT: IN's (clocks before its read, after it); OUT's clocks before its
+# closing write (every vector of these exact with them).
+IN = {0xE4: (1, 0), 0xE5: (1, 0), 0xEC: (0, 0), 0xED: (0, 0)}
+OUT = {0xE6: 2, 0xE7: 2, 0xEE: 1, 0xEF: 1}
 # Strings without REP: (clocks before the bus cycle, clocks counted after
 # it beyond its 4): LODS, SCAS read; STOS writes last.  XLAT reads like LODS.
 LODS = (1, 2)
@@ -116,12 +120,12 @@ def _ea(modrm: int) -> tuple[list, int]:
 
 
 def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
-            target_odd: bool = False, sp_odd: bool = False, odd_word: bool = False):
+            target_odd: bool = False, sp_odd: bool = False, odd_word: bool = False, odd_port: bool = False):
     """The EU program of one instruction (`code`, decoded as `t`) whose
     timing-model clocks are `total`; None where its family has none.
     `taken`: a conditional transfer goes; `target_odd`: the transfer's
-    target's parity; `sp_odd` / `odd_word`: the stack / memory word is at
-    an odd address (two bus cycles)."""
+    target's parity; `sp_odd` / `odd_word` / `odd_port`: the stack / memory
+    / port word is at an odd address (two bus cycles)."""
     n = 0
     while n < len(code) and code[n] in PREFIXES:
         n += 1
@@ -168,6 +172,12 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         a, b, d, e = CALL_FAR
         return ops + rest + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(READ, stack)] + _clocks(d) + \
             [(FLUSH, target_odd)] + _clocks(e) + [(WRITE_LAST, stack)]
+    if op in IN or op in OUT:
+        cycles = 2 if odd_port else 1
+        if op in OUT:
+            return ops + rest + _clocks(OUT[op]) + [(WRITE_LAST, cycles)]
+        a, b = IN[op]
+        return ops + rest + _clocks(a) + [(READ, cycles)] + _clocks(b)
     if op in PUSH_OPS:
         return ops + _clocks(PUSH) + [(WRITE_LAST, stack)]
     if op in POP_OPS:

@@ -30,7 +30,7 @@ CLASSES = [
 ]
 # The exact share each class holds today (the goal: 95 % in each).
 CLASS_FLOOR = {"MUL / DIV": 0.965, "BCD adjust": 1.0, "CALL / RET / INT / IRET": 0.92,
-               "string (incl. REP)": 0.96, "I/O": 0.9, "ALU / MOV / XCHG / LEA": 0.945,
+               "string (incl. REP)": 0.96, "I/O": 1.0, "ALU / MOV / XCHG / LEA": 0.945,
                "INC / DEC / NEG / NOT": 0.985, "stack (PUSH / POP)": 0.96, "jumps and loops": 0.975,
                "shifts and rotates": 0.955, "flags, HLT, WAIT, ESC, LOCK": 0.98}
 
@@ -87,8 +87,10 @@ def model_clocks(test):
     ri = test["initial"]["regs"]
     rf = dict(ri, **test["final"]["regs"])
     odd_word = bool(t.word and t.memory and (t.ea_disp + sum(ri[r] for r in t.ea_regs)) & 1)
+    port = ri["dx"] if t.port_dx else t.port_imm
     prog = eu8086.program(code, t, total, taken=_taken(t, ri), target_odd=bool(rf["ip"] & 1),
-                          sp_odd=bool(ri["sp"] & 1), odd_word=odd_word)
+                          sp_odd=bool(ri["sp"] & 1), odd_word=odd_word,
+                          odd_port=bool(t.word and port is not None and port & 1))
     if prog is None:
         return total
     return biu8086.BIU.full(bool(ri["ip"] & 1)).execute(prog)
