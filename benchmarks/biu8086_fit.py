@@ -68,6 +68,7 @@ PLACEMENTS = (
     + [("LOAD_POINTER_AFTER", (), range(0, 5), _ops(0xC4, 0xC5))]
     + [("PUSH_MEMORY", (i,), range(0, 5), lambda k: k in ("FF.6", "FF.7")) for i in range(2)]
     + [("READ_AFTER_EA_DIRECT", (), range(0, 4), lambda k: True)]
+    + [("WRITE_OPS", (op,), range(3, 9), _ops(op)) for op in (0x88, 0x89, 0xC6, 0xC7, 0x8C)]
     + [("IN", (op, i), range(0, 5), _ops(op)) for op in (0xE4, 0xE5, 0xEC, 0xED) for i in range(2)]
     + [("OUT", (op,), range(0, 6), _ops(op)) for op in (0xE6, 0xE7, 0xEE, 0xEF)]
     + [("LODS", (0,), range(0, 7), _ops(0xAC, 0xAD)), ("SCAS", (0,), range(0, 6), _ops(0xAE, 0xAF)),

@@ -16,9 +16,9 @@ MartyPC's `cpu_808x/modrm.rs` (github.com/dbalsom/martypc): a jump, then
 the base/index clocks before the displacement's bytes are read, then the
 clocks after.
 
-A family not listed here (strings, I/O, interrupts, far calls, indirect
-transfers, memory writes without a read, ...) has no program: `program`
-returns None and the caller keeps the timing model's clocks.
+A family not listed here (INT/INTO, IRET, RETF n, POP m, CMPS, REP
+strings, MOV moffs, LEA, HLT, WAIT) has no program: `program` returns None
+and the caller keeps the timing model's clocks.
 """
 from __future__ import annotations
 
@@ -72,6 +72,9 @@ JUMP_FAR_MEMORY = (1, 1)
 CALL_FAR_MEMORY = (0, 2, 1)
 LOAD_POINTER_AFTER = 2      # LDS/LES: clocks after the segment's read
 PUSH_MEMORY = (3, 2)        # FF /6: the operand's read after the EA, then the push
+# A memory operand only written (MOV m,r / m,imm / m,sreg): the EA, its
+# immediate, then the write, these many clocks of the total counted from it.
+WRITE_OPS = {0x88: 5, 0x89: 5, 0xC6: 5, 0xC7: 5, 0x8C: 6}
 # IN / OUT: IN's (clocks before its read, after it); OUT's clocks before its
 # closing write (every vector of these exact with them).
 IN = {0xE4: (1, 0), 0xE5: (1, 0), 0xEC: (0, 0), 0xED: (0, 0)}
@@ -229,6 +232,14 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         a, b, d = CALL_INDIRECT[memory]
         return ops + operand + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(FLUSH, target_odd)] + \
             _clocks(d) + [(WRITE_LAST, stack)]
+    if memory and op in WRITE_OPS:
+        disp = sum(1 for k, _ in ea_ops if k == NEXT)
+        imm = length - 2 - disp
+        cycles = 2 if odd_word else 1
+        x = total - head - 1 - ea_clocks - imm - WRITE_OPS[op] - 4 * (cycles - 1)
+        if x < 0:
+            return None
+        return ops + operand + [(NEXT, None)] * imm + _clocks(x) + [(WRITE_LAST, cycles)]
     if memory and (op in READ_OPS or op in RMW_OPS or (op, reg) in GROUP_READS):
         disp = sum(1 for k, _ in ea_ops if k == NEXT)
         imm = length - 2 - disp

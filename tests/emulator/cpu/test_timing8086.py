@@ -12,7 +12,7 @@ TOLERANCE = 5
 
 # The vectors are scored on the whole model and per class
 # (benchmarks/sst8086_spread.py prints them): it must stay this close.
-MIN_EXACT_SHARE = 0.955
+MIN_EXACT_SHARE = 0.96
 MIN_WITHIN_2 = 0.998
 CLASSES = [
     ("ALU / MOV / XCHG / LEA", lambda m: m in T.ALU or m in ("mov", "xchg", "lea", "test", "lds", "les", "nop",
@@ -30,7 +30,7 @@ CLASSES = [
 ]
 # The exact share each class holds today (the goal: 95 % in each).
 CLASS_FLOOR = {"MUL / DIV": 0.965, "BCD adjust": 1.0, "CALL / RET / INT / IRET": 0.92,
-               "string (incl. REP)": 0.96, "I/O": 1.0, "ALU / MOV / XCHG / LEA": 0.945,
+               "string (incl. REP)": 0.96, "I/O": 1.0, "ALU / MOV / XCHG / LEA": 0.955,
                "INC / DEC / NEG / NOT": 0.985, "stack (PUSH / POP)": 0.96, "jumps and loops": 0.975,
                "shifts and rotates": 0.955, "flags, HLT, WAIT, ESC, LOCK": 0.98}
 
