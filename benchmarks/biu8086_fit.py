@@ -56,8 +56,7 @@ PLACEMENTS = (
     + [("RETF", (i,), range(0, 7), _ops(0xCB, 0xC9)) for i in range(3)]
     + [("PUSH", (), range(0, 6), lambda k: _op(k) in E.PUSH_OPS)]
     + [("POP", (i,), range(0, 4), lambda k: _op(k) in E.POP_OPS) for i in range(2)]
-    + [("READ_AFTER_EA", (), range(0, 4), lambda k: True), ("READ_TAIL", (), range(4, 9), lambda k: True),
-       ("READ_AFTER_EA_IMM16", (), range(0, 4), _ops(0x81))]
+    + [("READ_AFTER_EA", (), range(0, 4), lambda k: True), ("READ_TAIL", (), range(4, 9), lambda k: True)]
     + [("CALL_FAR", (i,), range(0, 5), _ops(0x9A)) for i in range(4)]
     + [("JUMP_INDIRECT", (m, i), range(0, 5), lambda k: k == "FF.4") for m in (False, True) for i in range(2)]
     + [("CALL_INDIRECT", (m, i), range(0, 5), lambda k: k == "FF.2") for m in (False, True) for i in range(3)]
@@ -67,7 +66,6 @@ PLACEMENTS = (
     + [("CALL_FAR_MEMORY", (i,), range(0, 5), lambda k: k == "FF.3") for i in range(3)]
     + [("LOAD_POINTER_AFTER", (), range(0, 5), _ops(0xC4, 0xC5))]
     + [("PUSH_MEMORY", (i,), range(0, 5), lambda k: k in ("FF.6", "FF.7")) for i in range(2)]
-    + [("READ_AFTER_EA_DIRECT", (), range(0, 4), lambda k: True)]
     + [("WRITE_OPS", (op,), range(3, 9), _ops(op)) for op in (0x88, 0x89, 0xC6, 0xC7, 0x8C)]
     + [("IN", (op, i), range(0, 5), _ops(op)) for op in (0xE4, 0xE5, 0xEC, 0xED) for i in range(2)]
     + [("OUT", (op,), range(0, 6), _ops(op)) for op in (0xE6, 0xE7, 0xEE, 0xEF)]

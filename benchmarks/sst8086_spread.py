@@ -42,17 +42,13 @@ def bucket(diff: int) -> str:
 WORST = 12
 
 
-PREFIXES = {*T.SEG_PREFIX, *T.REP_PREFIX, 0xF0}          # (0xF0: LOCK)
-
 
 def shape(test) -> tuple:
     """(IP odd, prefixes, length after them, EA clocks or None, odd word)."""
     code = bytes(test["bytes"])
     regs = test["initial"]["regs"]
-    n = 0
-    while n < len(code) and code[n] in PREFIXES:
-        n += 1
     t = T.decode(code)
+    n = t.prefixes
     ea = odd = None
     if t.ea_xfers or t.ea_regs or (t.muldiv is not None and t.muldiv[2] is None and t.muldiv[5] is None):
         ea = T.decode(bytes([0x8A]) + code[n + 1:]).static - 8     # (MOV r8,m: 8 + EA)

@@ -25,8 +25,6 @@ from __future__ import annotations
 from emulator.cpu import timing8086 as T
 from emulator.cpu.biu8086 import CLOCKS, FIRST, FLUSH, NEXT, READ, SUSPEND, WRITE_LAST
 
-PREFIXES = frozenset(T.SEG_PREFIX) | frozenset(T.REP_PREFIX) | {0xF0}
-
 # The EA microcode before and after the displacement's bytes, by ModRM r/m
 # (MartyPC cpu_808x/modrm.rs: BX+SI 4, BX+DI 5, BP+SI 5, BP+DI 4, one
 # register 2; after a disp8 3, a disp16 2), each after the one clock of
@@ -48,20 +46,17 @@ RETF = (0, 4, 1)            # to the first pop, between the pops, to the flush
 PUSH = 3                    # clocks before the push
 POP = (0, 0)                # before the pop, after it
 # A memory operand that is read (and, for a read-modify-write, written back
-# as part of the clocks after): the read this many clocks after the EA
-# (ALU m,imm16: at once); the instruction's total is then its timing model's.
+# as part of the clocks after): the read this many clocks after the EA;
+# the instruction's total is then its timing model's.
 READ_AFTER_EA = 0
-READ_AFTER_EA_IMM16 = 0     # (81 /r)
-READ_AFTER_EA_DIRECT = 0    # ([disp16]: at once, and one clock more of the total after it)
 READ_TAIL = 6               # the read's own clocks as the total counts them (4 + the EU's 2)
-# Indirect JMP / CALL through FF: (clocks to the suspend, suspend to the
-# flush) after the operand (a register, or the EA and its read 2 clocks
-# after); CALL then pushes 3 clocks after the flush with a register
-# operand, 1 with a memory one.
+# Indirect JMP / CALL through FF, by a memory operand or not: (clocks to
+# the suspend, suspend to the flush) after the operand (a register, or the
+# EA and its read); CALL: then to the push.
 JUMP_INDIRECT = {False: (1, 1), True: (3, 0)}
 CALL_INDIRECT = {False: (0, 4, 2), True: (3, 0, 1)}
 # CALL far (9A): clocks before the suspend, suspend to pushing CS, then to
-# the flush; IP's push 3 clocks after the flush.
+# the flush, then to IP's push.
 CALL_FAR = (1, 2, 0, 0)
 # Through memory (FF /3, /5; LDS/LES): the EA, the offset's read this many
 # clocks after, the segment's this many after that; then JMP far: to the
@@ -129,11 +124,9 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
     `taken`: a conditional transfer goes; `target_odd`: the transfer's
     target's parity; `sp_odd` / `odd_word` / `odd_port`: the stack / memory
     / port word is at an odd address (two bus cycles)."""
-    n = 0
-    while n < len(code) and code[n] in PREFIXES:
-        n += 1
-    if n >= len(code) or not t.known:
+    if not t.known:
         return None
+    n = t.prefixes
     ops = []
     for _ in range(n):
         ops += [(CLOCKS, 1), (FIRST, None)]
@@ -147,6 +140,7 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         head += 1
     length = t.length - n
     stack = 2 if sp_odd else 1
+    word_cycles = 2 if odd_word else 1     # (a memory or string word at an odd address)
     rest = [(NEXT, None)] * (length - 1)
     if op in JUMP:
         a, b = JUMP[op]
@@ -187,13 +181,12 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         a, b = POP
         return ops + _clocks(a) + [(READ, stack)] + _clocks(b)
     if t.string and not t.rep and op in (0xAC, 0xAD, 0xAE, 0xAF, 0xAA, 0xAB):
-        cycles = 2 if odd_word else 1
         if op in (0xAA, 0xAB):
-            x = total - head - STOS_AFTER - 4 * (cycles - 1)
-            return None if x < 0 else ops + _clocks(x) + [(WRITE_LAST, cycles)]
+            x = total - head - STOS_AFTER - 4 * (word_cycles - 1)
+            return None if x < 0 else ops + _clocks(x) + [(WRITE_LAST, word_cycles)]
         a, b = LODS if op in (0xAC, 0xAD) else SCAS
-        tail = total - head - a - 4 * cycles - b
-        return None if tail < 0 else ops + _clocks(a) + [(READ, cycles)] + _clocks(tail)
+        tail = total - head - a - 4 * word_cycles - b
+        return None if tail < 0 else ops + _clocks(a) + [(READ, word_cycles)] + _clocks(tail)
     if op == 0xD7:
         a, b = XLAT
         tail = total - head - a - 4 - b
@@ -205,13 +198,13 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
     if memory:
         ea_ops, ea_clocks = _ea(modrm)
         operand = [(NEXT, None)] + ea_ops
+        imm = length - 2 - sum(1 for k, _ in ea_ops if k == NEXT)      # (after ModRM and displacement)
     if memory and (op == 0xFF and reg in (3, 5, 6, 7) or op in (0xC4, 0xC5)):
-        cycles = 2 if odd_word else 1
         if op == 0xFF and reg >= 6:
             s_, a = PUSH_MEMORY
-            return ops + operand + _clocks(s_) + [(READ, cycles)] + _clocks(a) + [(WRITE_LAST, stack)]
+            return ops + operand + _clocks(s_) + [(READ, word_cycles)] + _clocks(a) + [(WRITE_LAST, stack)]
         s_, g = FAR_READS[reg if op == 0xFF else None]
-        ops += operand + _clocks(s_) + [(READ, cycles)] + _clocks(g) + [(READ, cycles)]
+        ops += operand + _clocks(s_) + [(READ, word_cycles)] + _clocks(g) + [(READ, word_cycles)]
         if op in (0xC4, 0xC5):
             return ops + _clocks(LOAD_POINTER_AFTER)
         if reg == 5:
@@ -221,9 +214,8 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         return ops + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(READ, stack)] + _clocks(d) + \
             [(FLUSH, target_odd)] + _clocks(3) + [(WRITE_LAST, stack)]
     if op == 0xFF and reg in (2, 4):
-        cycles = 2 if odd_word else 1
         if memory:
-            operand += _clocks(READ_AFTER_EA) + [(READ, cycles)]
+            operand += _clocks(READ_AFTER_EA) + [(READ, word_cycles)]
         else:
             operand = [(NEXT, None)]
         if reg == 4:
@@ -233,23 +225,17 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         return ops + operand + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(FLUSH, target_odd)] + \
             _clocks(d) + [(WRITE_LAST, stack)]
     if memory and op in WRITE_OPS:
-        disp = sum(1 for k, _ in ea_ops if k == NEXT)
-        imm = length - 2 - disp
-        cycles = 2 if odd_word else 1
-        x = total - head - 1 - ea_clocks - imm - WRITE_OPS[op] - 4 * (cycles - 1)
+        x = total - head - 1 - ea_clocks - imm - WRITE_OPS[op] - 4 * (word_cycles - 1)
         if x < 0:
             return None
-        return ops + operand + [(NEXT, None)] * imm + _clocks(x) + [(WRITE_LAST, cycles)]
+        return ops + operand + [(NEXT, None)] * imm + _clocks(x) + [(WRITE_LAST, word_cycles)]
     if memory and (op in READ_OPS or op in RMW_OPS or (op, reg) in GROUP_READS):
-        disp = sum(1 for k, _ in ea_ops if k == NEXT)
-        imm = length - 2 - disp
-        cycles = 2 if odd_word else 1
-        direct = modrm >> 6 == 0 and modrm & 7 == 6
-        after = READ_AFTER_EA_DIRECT if direct else READ_AFTER_EA_IMM16 if op == 0x81 else READ_AFTER_EA
-        tail = total - head - 1 - ea_clocks - after - READ_TAIL - (1 if direct else 0) - 4 * (cycles - 1) - imm
+        direct = modrm >> 6 == 0 and modrm & 7 == 6        # ([disp16]: one clock more of the total after the read)
+        tail = total - head - 1 - ea_clocks - READ_AFTER_EA - READ_TAIL - direct - 4 * (word_cycles - 1) - imm
         if tail < 0:
             return None
-        return ops + operand + _clocks(after) + [(READ, cycles)] + [(NEXT, None)] * imm + _clocks(tail)
+        return ops + operand + _clocks(READ_AFTER_EA) + [(READ, word_cycles)] + [(NEXT, None)] * imm + \
+            _clocks(tail)
     if memory or t.ea_xfers or t.stack_xfers or t.branch or t.string or t.port_dx \
             or t.port_imm is not None or op in NOT_PLAIN:
         return None
@@ -265,9 +251,7 @@ def stand_in(code: bytes, t: T.Timing, total: int) -> list:
     """A program that only reads the instruction's bytes and spends its
     clocks: what moves the BIU on across an instruction without a program
     of its own (its bus cycles are not the BIU's to see)."""
-    n = 0
-    while n < len(code) and code[n] in PREFIXES:
-        n += 1
+    n = t.prefixes
     ops = []
     for _ in range(min(n, max(t.length - 1, 0))):
         ops += [(CLOCKS, 1), (FIRST, None)]
@@ -277,9 +261,7 @@ def stand_in(code: bytes, t: T.Timing, total: int) -> list:
 
 def direct_target(code: bytes, t: T.Timing, address: int):
     """The IP a direct transfer goes to (rel8, rel16, far), or None."""
-    n = 0
-    while n < len(code) and code[n] in PREFIXES:
-        n += 1
+    n = t.prefixes
     op = code[n] if n < len(code) else None
     end = address + t.length
     if op in JCC or op == 0xEB:

@@ -1083,14 +1083,15 @@ class I8086(Lines):
                 self._hook_code(lin, "special")
                 blk.rehook = True
         blk.count = len(insns)
-        costs, taken_extra = self._queue_costs(insns)
+        timings = [timing8086.decode(bytes(ins.bytes)) for ins in insns]
+        costs, taken_extra = self._queue_costs(insns, timings)
         static = 0
         marks = []
         need = set()
         written = set()
         consts = {}
         for k, ins in enumerate(insns):
-            t = timing8086.decode(ins.bytes)
+            t = timings[k]
             last = k == len(insns) - 1
             lacks = isa8086.lacks(bytes(ins.bytes))
             if lacks:
@@ -1166,7 +1167,7 @@ class I8086(Lines):
         self._enter_native(addr, blk)
         return blk
 
-    def _queue_costs(self, insns):
+    def _queue_costs(self, insns, timings):
         """Each instruction's static clocks with the prefetch queue: the
         block runs through the bus interface unit (biu8086) from the state
         a jump to its start leaves (a block begins at a jump's target; one
@@ -1175,25 +1176,24 @@ class I8086(Lines):
         taken).  The block's last conditional transfer: its extra when
         taken, from the same unit.  Instructions without an EU program
         (eu8086) cost their timing-model clocks and move the unit on as
-        plain work.  Returns (costs, the taken branch's extra or None)."""
-        costs, taken_extra = [], None
+        plain work.  `timings`: the instructions decoded.  Returns (costs,
+        the taken branch's extra or None)."""
         if not self.prefetch_queue:
-            last = timing8086.decode(bytes(insns[-1].bytes)) if insns else None
-            return ([timing8086.decode(bytes(i.bytes)).static for i in insns],
-                    last.taken_extra if last is not None else None)
+            return [t.static for t in timings], (timings[-1].taken_extra if timings else None)
+        costs, taken_extra = [], None
         if not insns:
             return costs, taken_extra
         biu = biu8086.BIU.flushed(bool(insns[0].address & 1))
-        for k, ins in enumerate(insns):
+        for k, (ins, t) in enumerate(zip(insns, timings)):
             raw = bytes(ins.bytes)
-            t = timing8086.decode(raw)
             target = eu8086.direct_target(raw, t, ins.address)
             odd = bool(target & 1) if target is not None else False
             prog = eu8086.program(raw, t, t.static, target_odd=odd)
+            taken_cost = None
             if k == len(insns) - 1 and t.branch:
                 taken = eu8086.program(raw, t, t.static + t.taken_extra, taken=True, target_odd=odd)
                 if prog is not None and taken is not None:
-                    taken_extra = biu.copy().execute(taken) - biu.copy().execute(prog)
+                    taken_cost = biu.copy().execute(taken)
                 else:
                     taken_extra = t.taken_extra
             if prog is None:
@@ -1201,6 +1201,8 @@ class I8086(Lines):
                 costs.append(t.static)
             else:
                 costs.append(biu.execute(prog))
+                if taken_cost is not None:
+                    taken_extra = taken_cost - costs[-1]
         return costs, taken_extra
 
     def _enter_native(self, addr, blk) -> None:

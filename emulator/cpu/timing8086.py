@@ -232,6 +232,7 @@ class Timing:
     muldiv_est: int = 0              # the loop's clocks charged in `static` while the operands are unknown
     known: bool = True               # False: not an 8086 instruction we know
     memory: bool = False             # a ModRM memory operand (whether or not it is transferred)
+    prefixes: int = 0                # prefix bytes before the opcode
 
     @property
     def dynamic(self) -> bool:
@@ -559,6 +560,7 @@ def decode(code: bytes) -> Timing:
     if t.word and t.ea_xfers and not t.ea_regs and t.ea_disp & 1:
         clocks += 4 * t.ea_xfers               # a fixed odd address: its penalty is static
     t.memory = mem
+    t.prefixes = prefixes
     t.ascii_adjust = bool(x.get("ascii_adjust"))
     t.by_data = x.get("by_data")
     if "bcdmul" in x:
