@@ -60,17 +60,23 @@ PLACEMENTS = (
     + [("CALL_FAR", (i,), range(0, 5), _ops(0x9A)) for i in range(4)]
     + [("JUMP_INDIRECT", (m, i), range(0, 5), lambda k: k == "FF.4") for m in (False, True) for i in range(2)]
     + [("CALL_INDIRECT", (m, i), range(0, 5), lambda k: k == "FF.2") for m in (False, True) for i in range(3)]
-    + [("FAR_READS", (r, i), range(0, 5), (lambda r: lambda k: k == f"FF.{r}")(r)) for r in (3, 5) for i in range(2)]
+    + [("FAR_READS", (r, i), range(0, 5), (lambda r: lambda k: k == f"FF.{r}")(r)) for r in (3,) for i in range(2)]
     + [("FAR_READS", (None, i), range(0, 5), _ops(0xC4, 0xC5)) for i in range(2)]
-    + [("JUMP_FAR_MEMORY", (i,), range(0, 5), lambda k: k == "FF.5") for i in range(2)]
+    + [("JUMP_FAR_MEMORY", (i,), range(0, 5), lambda k: k == "FF.5") for i in range(4)]
     + [("CALL_FAR_MEMORY", (i,), range(0, 5), lambda k: k == "FF.3") for i in range(3)]
     + [("LOAD_POINTER_AFTER", (), range(0, 5), _ops(0xC4, 0xC5))]
-    + [("PUSH_MEMORY", (i,), range(0, 5), lambda k: k in ("FF.6", "FF.7")) for i in range(2)]
+    + [("PUSH_MEMORY", (i,), range(0, 7), lambda k: k in ("FF.6", "FF.7")) for i in range(2)]
+    + [("PUSH_REGISTER", (), range(0, 7), lambda k: k in ("FF.6", "FF.7"))]
+    + [(name, (i,), range(0, 7), _ops(0x8F)) for name in ("POP_MEMORY", "POP_REGISTER") for i in range(2)]
     + [("WRITE_OPS", (op,), range(3, 9), _ops(op)) for op in (0x88, 0x89, 0xC6, 0xC7, 0x8C)]
+    + [("RMW_WRITE", (), range(2, 9), lambda k: True), ("LOAD_TO_IMMEDIATE", (), range(0, 5), lambda k: True),
+       ("DONE_TO_IMMEDIATE", (), range(0, 5), _ops(0xC6, 0xC7))]
+    + [("INT_ENTRY", (op,), range(0, 10), _ops(op)) for op in (0xCD, 0xCC, 0xCE)]
+    + [("INTERRUPT", (i,), range(0, 7), _ops(0xCD, 0xCC, 0xCE)) for i in range(6)]
     + [("IN", (op, i), range(0, 5), _ops(op)) for op in (0xE4, 0xE5, 0xEC, 0xED) for i in range(2)]
     + [("OUT", (op,), range(0, 6), _ops(op)) for op in (0xE6, 0xE7, 0xEE, 0xEF)]
     + [("LODS", (0,), range(0, 7), _ops(0xAC, 0xAD)), ("SCAS", (0,), range(0, 6), _ops(0xAE, 0xAF)),
-       ("STOS_AFTER", (), range(2, 8), _ops(0xAA, 0xAB)), ("XLAT", (0,), range(0, 6), _ops(0xD7))]
+       ("STOS", (0,), range(0, 6), _ops(0xAA, 0xAB)), ("STOS", (1,), range(0, 6), _ops(0xAA, 0xAB)), ("XLAT", (0,), range(0, 6), _ops(0xD7))]
 )
 RULES = dict(delay=range(1, 5), room=range(3, 6))
 

@@ -50,6 +50,7 @@ FIRST = "F"          # an instruction's (or prefix's) first byte from the queue
 NEXT = "Q"           # a later byte of the instruction from the queue
 CLOCKS = "C"         # n clocks of the EU's own work
 READ = "R"           # a bus read of n cycles (2: a word at an odd address); the EU waits for it
+WRITE = "w"          # a bus write of n cycles inside the instruction (the EU goes on at its T4, as after a read)
 WRITE_LAST = "W"     # the instruction's closing bus write of n cycles
 SUSPEND = "S"        # stop prefetching (after the fetch on the bus)
 FLUSH = "J"          # empty the queue; fetch from a target of this parity (1: odd)
@@ -131,9 +132,11 @@ class BIU:
             self._address_start("code")
 
     def _decide(self) -> None:
+        if self.fs == SUSPENDED:
+            return                              # (held until the flush, full queue or not)
         if not self._room():
             self.fs = PAUSED
-        elif self.early_late != "early" and self.fs != SUSPENDED:
+        elif self.early_late != "early":
             if self.q in self.rules.policy_lengths and self.bus == "code":
                 if self.ta == TD and not (self.fs == DELAYED and self.delay > 0):
                     self.fs, self.delay = DELAYED, self.rules.delay
@@ -216,6 +219,8 @@ class BIU:
             if k == 0:
                 abort = False
                 if self.tc == TI:
+                    if self.pending_kind == "code" and self.ta == TS:
+                        self._cycle()           # (a fetch's address cycle past its request yields a clock late)
                     self._address_start("eu")
                 elif self.tc in (T1, T2):
                     self.early_late = "early"
@@ -273,7 +278,7 @@ class BIU:
             elif kind == CLOCKS:
                 for _ in range(arg):
                     self._cycle()
-            elif kind == READ or kind == WRITE_LAST:
+            elif kind == READ or kind == WRITE or kind == WRITE_LAST:
                 self._bus(kind == WRITE_LAST, arg)
             elif kind == SUSPEND:
                 self.fs = SUSPENDED

@@ -23,7 +23,7 @@ and the caller keeps the timing model's clocks.
 from __future__ import annotations
 
 from emulator.cpu import timing8086 as T
-from emulator.cpu.biu8086 import CLOCKS, FIRST, FLUSH, NEXT, READ, SUSPEND, WRITE_LAST
+from emulator.cpu.biu8086 import CLOCKS, FIRST, FLUSH, NEXT, READ, SUSPEND, WRITE, WRITE_LAST
 
 # The EA microcode before and after the displacement's bytes, by ModRM r/m
 # (MartyPC cpu_808x/modrm.rs: BX+SI 4, BX+DI 5, BP+SI 5, BP+DI 4, one
@@ -50,37 +50,53 @@ POP = (0, 0)                # before the pop, after it
 # the instruction's total is then its timing model's.
 READ_AFTER_EA = 0
 READ_TAIL = 6               # the read's own clocks as the total counts them (4 + the EU's 2)
+LOAD_TO_IMMEDIATE = 2       # an immediate is read this many clocks after the memory operand (EALOAD: 1e2, RTN)
 # Indirect JMP / CALL through FF, by a memory operand or not: (clocks to
 # the suspend, suspend to the flush) after the operand (a register, or the
 # EA and its read); CALL: then to the push.
 JUMP_INDIRECT = {False: (1, 1), True: (3, 0)}
-CALL_INDIRECT = {False: (0, 4, 2), True: (3, 0, 1)}
+CALL_INDIRECT = {False: (1, 4, 3), True: (2, 0, 1)}
 # CALL far (9A): clocks before the suspend, suspend to pushing CS, then to
 # the flush, then to IP's push.
 CALL_FAR = (1, 2, 0, 0)
-# Through memory (FF /3, /5; LDS/LES): the EA, the offset's read this many
-# clocks after, the segment's this many after that; then JMP far: to the
-# suspend, to the flush; CALL far: to the suspend, to pushing CS, to the
-# flush (IP's push 3 after).
-FAR_READS = {3: (3, 4), 5: (4, 0), None: (4, 0)}
-JUMP_FAR_MEMORY = (1, 1)
+# Through memory (FF /3; LDS/LES): the EA, the offset's read this many
+# clocks after, the segment's this many after that; then CALL far: to the
+# suspend, to pushing CS, to the flush (IP's push 3 after).  JMP far
+# (FF /5) suspends before its reads, as MartyPC's microcode has it: after
+# the EA, clocks to the suspend, to the offset's read, to the segment's,
+# to the flush.
+FAR_READS = {3: (3, 4), None: (4, 0)}
+JUMP_FAR_MEMORY = (3, 1, 0, 2)
 CALL_FAR_MEMORY = (0, 2, 1)
 LOAD_POINTER_AFTER = 2      # LDS/LES: clocks after the segment's read
-PUSH_MEMORY = (3, 2)        # FF /6: the operand's read after the EA, then the push
+PUSH_MEMORY = (0, 5)        # FF /6: the operand's read after the EA, then the push
+# POP m / POP r through 8F: clocks before the pop (after the EA), then to
+# the write (memory) or the end (register).
+POP_MEMORY = (3, 3)
+POP_REGISTER = (1, 1)
+PUSH_REGISTER = 4           # FF /6 with a register: clocks before the push
 # A memory operand only written (MOV m,r / m,imm / m,sreg): the EA, its
 # immediate, then the write, these many clocks of the total counted from it.
+DONE_TO_IMMEDIATE = 2       # MOV m,imm: its immediate read this many clocks after the EA (EADONE: 1e3, RTN)
 WRITE_OPS = {0x88: 5, 0x89: 5, 0xC6: 5, 0xC7: 5, 0x8C: 6}
 # IN / OUT: IN's (clocks before its read, after it); OUT's clocks before its
 # closing write (every vector of these exact with them).
 IN = {0xE4: (1, 0), 0xE5: (1, 0), 0xEC: (0, 0), 0xED: (0, 0)}
 OUT = {0xE6: 2, 0xE7: 2, 0xEE: 1, 0xEF: 1}
 # Strings without REP: (clocks before the bus cycle, clocks counted after
-# it beyond its 4): LODS, SCAS read; STOS writes last.  XLAT reads like LODS.
+# it beyond its 4): LODS, SCAS read; STOS's write is followed by two
+# clocks.  XLAT reads like LODS.
 LODS = (1, 2)
 SCAS = (3, 2)
-STOS_AFTER = 4              # clocks of the total after STOS's write begins
+STOS = (1, 2)               # STOS: clocks before its write, after it (MartyPC: 11e, the jump to RNI)
 XLAT = (3, 2)
 
+# INT n / INT3 / INTO (its overflow taken): MartyPC's interrupt.rs order --
+# the opcode's own clocks, then the vector's two reads with clocks before and
+# between, SUSP, FLAGS pushed, CS pushed, the flush, IP pushed last: the
+# clocks before each of those steps.
+INT_ENTRY = {0xCD: 5, 0xCC: 4, 0xCE: 5}
+INTERRUPT = (3, 1, 2, 4, 3, 3)
 PUSH_OPS = frozenset(range(0x50, 0x58)) | {0x06, 0x0E, 0x16, 0x1E, 0x9C}
 POP_OPS = frozenset(range(0x58, 0x60)) | {0x07, 0x0F, 0x17, 0x1F, 0x9D}
 # Memory operands read, with ModRM: plain reads and read-modify-writes.
@@ -91,6 +107,11 @@ RMW_OPS = frozenset(_ALU_RMW | {0x86, 0x87, 0xD0, 0xD1, 0xD2, 0xD3})
 GROUP_READS = {(op, reg) for op in (0x80, 0x81, 0x82, 0x83) for reg in range(8)} | \
     {(op, reg) for op in (0xF6, 0xF7) for reg in range(8)} | \
     {(op, reg) for op in (0xFE, 0xFF) for reg in (0, 1)}
+# Of those, the read-modify-writes (ADD .. XOR, NOT, NEG, INC, DEC): their
+# write closes the instruction, this many clocks of the total from its start.
+GROUP_WRITES = {(op, reg) for op in (0x80, 0x81, 0x82, 0x83) for reg in range(7)} | \
+    {(op, reg) for op in (0xF6, 0xF7) for reg in (2, 3)} | {(op, reg) for op in (0xFE, 0xFF) for reg in (0, 1)}
+RMW_WRITE = 5
 # Register-only instructions are the timing model's clocks as queue reads
 # and work -- except these, whose work is bus cycles.
 NOT_PLAIN = frozenset({0xA0, 0xA1, 0xA2, 0xA3, 0xD7, 0x8D, 0xC4, 0xC5, 0xF4, 0x9B,
@@ -169,6 +190,11 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         a, b, d, e = CALL_FAR
         return ops + rest + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(READ, stack)] + _clocks(d) + \
             [(FLUSH, target_odd)] + _clocks(e) + [(WRITE_LAST, stack)]
+    if op in INT_ENTRY and (op != 0xCE or taken):
+        a, b, c, d, e, f = INTERRUPT
+        return ops + rest + _clocks(INT_ENTRY[op] + a) + [(READ, 1)] + _clocks(b) + [(READ, 1), (SUSPEND, None)] + \
+            _clocks(c) + [(WRITE, stack)] + _clocks(d) + [(WRITE, stack)] + _clocks(e) + [(FLUSH, target_odd)] + \
+            _clocks(f) + [(WRITE_LAST, stack)]
     if op in IN or op in OUT:
         cycles = 2 if odd_port else 1
         if op in OUT:
@@ -182,8 +208,8 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         return ops + _clocks(a) + [(READ, stack)] + _clocks(b)
     if t.string and not t.rep and op in (0xAC, 0xAD, 0xAE, 0xAF, 0xAA, 0xAB):
         if op in (0xAA, 0xAB):
-            x = total - head - STOS_AFTER - 4 * (word_cycles - 1)
-            return None if x < 0 else ops + _clocks(x) + [(WRITE_LAST, word_cycles)]
+            a, b = STOS
+            return ops + _clocks(a) + [(WRITE, word_cycles)] + _clocks(b)
         a, b = LODS if op in (0xAC, 0xAD) else SCAS
         tail = total - head - a - 4 * word_cycles - b
         return None if tail < 0 else ops + _clocks(a) + [(READ, word_cycles)] + _clocks(tail)
@@ -203,13 +229,14 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         if op == 0xFF and reg >= 6:
             s_, a = PUSH_MEMORY
             return ops + operand + _clocks(s_) + [(READ, word_cycles)] + _clocks(a) + [(WRITE_LAST, stack)]
+        if op == 0xFF and reg == 5:
+            a, b, g, c = JUMP_FAR_MEMORY
+            return ops + operand + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(READ, word_cycles)] + \
+                _clocks(g) + [(READ, word_cycles)] + _clocks(c) + [(FLUSH, target_odd), (CLOCKS, 1)]
         s_, g = FAR_READS[reg if op == 0xFF else None]
         ops += operand + _clocks(s_) + [(READ, word_cycles)] + _clocks(g) + [(READ, word_cycles)]
         if op in (0xC4, 0xC5):
             return ops + _clocks(LOAD_POINTER_AFTER)
-        if reg == 5:
-            a, b = JUMP_FAR_MEMORY
-            return ops + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(FLUSH, target_odd), (CLOCKS, 1)]
         a, b, d = CALL_FAR_MEMORY
         return ops + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(READ, stack)] + _clocks(d) + \
             [(FLUSH, target_odd)] + _clocks(3) + [(WRITE_LAST, stack)]
@@ -224,23 +251,38 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         a, b, d = CALL_INDIRECT[memory]
         return ops + operand + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(FLUSH, target_odd)] + \
             _clocks(d) + [(WRITE_LAST, stack)]
+    if op == 0xFF and reg >= 6:
+        return ops + rest + _clocks(PUSH_REGISTER) + [(WRITE_LAST, stack)]
+    if op == 0x8F:
+        if memory:
+            a, b = POP_MEMORY
+            return ops + operand + _clocks(a) + [(READ, stack)] + _clocks(b) + [(WRITE_LAST, word_cycles)]
+        a, b = POP_REGISTER
+        return ops + rest + _clocks(a) + [(READ, stack)] + _clocks(b)
     if memory and op in WRITE_OPS:
         x = total - head - 1 - ea_clocks - imm - WRITE_OPS[op] - 4 * (word_cycles - 1)
         if x < 0:
             return None
-        return ops + operand + [(NEXT, None)] * imm + _clocks(x) + [(WRITE_LAST, word_cycles)]
+        k = min(DONE_TO_IMMEDIATE, x) if imm else 0
+        return ops + operand + _clocks(k) + [(NEXT, None)] * imm + _clocks(x - k) + [(WRITE_LAST, word_cycles)]
     if memory and (op in READ_OPS or op in RMW_OPS or (op, reg) in GROUP_READS):
         direct = modrm >> 6 == 0 and modrm & 7 == 6        # ([disp16]: one clock more of the total after the read)
         tail = total - head - 1 - ea_clocks - READ_AFTER_EA - READ_TAIL - direct - 4 * (word_cycles - 1) - imm
         if tail < 0:
             return None
-        return ops + operand + _clocks(READ_AFTER_EA) + [(READ, word_cycles)] + [(NEXT, None)] * imm + \
-            _clocks(tail)
+        k = min(LOAD_TO_IMMEDIATE, tail) if imm else 0
+        ops += operand + _clocks(READ_AFTER_EA) + [(READ, word_cycles)] + _clocks(k) + [(NEXT, None)] * imm
+        tail -= k
+        if op in RMW_OPS or (op, reg) in GROUP_WRITES:
+            x = tail - RMW_WRITE - 4 * (word_cycles - 1)
+            if x >= 0:
+                return ops + _clocks(x) + [(WRITE_LAST, word_cycles)]
+        return ops + _clocks(tail)
     if memory or t.ea_xfers or t.stack_xfers or t.branch or t.string or t.port_dx \
             or t.port_imm is not None or op in NOT_PLAIN:
         return None
     if op in (0xFE, 0xFF) and modrm is not None and (modrm >> 3) & 7 >= 2:
-        return None                            # (indirect transfers and pushes)
+        return None                            # (indirect transfers)
     work = total - head - (length - 1)
     if work < 0:
         return None

@@ -6,13 +6,13 @@ tolerance below (clocks, either way), and the model's exact share overall.
 from emulator.cpu import biu8086, eu8086
 from emulator.cpu import timing8086 as T
 
-# Every opcode, one tolerance: what is left is mostly the families without
-# an EU program (eu8086) and single clocks of the queue's interplay.
+# Every opcode, one tolerance: what is left is INT n at an odd IP, LOOPZ /
+# LOOPNZ taken (3 clocks) and single clocks of the queue's interplay.
 TOLERANCE = 5
 
 # The vectors are scored on the whole model and per class
 # (benchmarks/sst8086_spread.py prints them): it must stay this close.
-MIN_EXACT_SHARE = 0.96
+MIN_EXACT_SHARE = 0.99
 MIN_WITHIN_2 = 0.998
 CLASSES = [
     ("ALU / MOV / XCHG / LEA", lambda m: m in T.ALU or m in ("mov", "xchg", "lea", "test", "lds", "les", "nop",
@@ -28,11 +28,12 @@ CLASSES = [
     ("I/O", lambda m: m in ("in", "out")),
     ("flags, HLT, WAIT, ESC, LOCK", lambda m: True),
 ]
-# The exact share each class holds today (the goal: 95 % in each).
-CLASS_FLOOR = {"MUL / DIV": 0.965, "BCD adjust": 1.0, "CALL / RET / INT / IRET": 0.92,
-               "string (incl. REP)": 0.96, "I/O": 1.0, "ALU / MOV / XCHG / LEA": 0.955,
-               "INC / DEC / NEG / NOT": 0.985, "stack (PUSH / POP)": 0.96, "jumps and loops": 0.975,
-               "shifts and rotates": 0.955, "flags, HLT, WAIT, ESC, LOCK": 0.98}
+# The exact share each class holds today -- every one above the issue's
+# 95 %.
+CLASS_FLOOR = {"MUL / DIV": 0.99, "BCD adjust": 1.0, "CALL / RET / INT / IRET": 0.955,
+               "string (incl. REP)": 1.0, "I/O": 1.0, "ALU / MOV / XCHG / LEA": 0.99,
+               "INC / DEC / NEG / NOT": 0.995, "stack (PUSH / POP)": 0.995, "jumps and loops": 0.985,
+               "shifts and rotates": 0.995, "flags, HLT, WAIT, ESC, LOCK": 0.995}
 
 
 def class_of(test) -> str:
@@ -87,6 +88,8 @@ def model_clocks(test):
     ri = test["initial"]["regs"]
     rf = dict(ri, **test["final"]["regs"])
     odd_word = bool(t.word and t.memory and (t.ea_disp + sum(ri[r] for r in t.ea_regs)) & 1)
+    if t.string and t.word and not t.rep:
+        odd_word = bool(ri["si" if code[t.prefixes] in (0xAC, 0xAD) else "di"] & 1)
     port = ri["dx"] if t.port_dx else t.port_imm
     prog = eu8086.program(code, t, total, taken=_taken(t, ri), target_odd=bool(rf["ip"] & 1),
                           sp_odd=bool(ri["sp"] & 1), odd_word=odd_word,
