@@ -69,6 +69,9 @@ class Rules:
 
 RULES = Rules()
 
+_SEEN = {}                       # (state, rules, program) -> (clocks, state after): BIU.execute
+SEEN_MAX = 1 << 16
+
 
 class BIU:
     """The unit's state between instructions; `execute` runs one."""
@@ -261,10 +264,31 @@ class BIU:
             if not last:
                 self._cycle()
 
+    def _state(self) -> tuple:
+        return (self.q, self.tc, self.bus, self.ta, self.pending_kind, self.early_late, self.fs, self.delay,
+                self.odd_target, self.odd_now, self.discard, self.begin_next)
+
     def execute(self, program) -> int:
         """Run one instruction: its first byte is read now (the queue must
         hold it, or the instruction waits for it first), then `program`.
-        Returns the clocks until the next instruction's first byte."""
+        Returns the clocks until the next instruction's first byte.  The
+        same program from the same state always does the same, so each
+        (state, rules, program) is simulated once per process (the block
+        decoder meets the same few hundred again and again)."""
+        r = self.rules
+        key = (self._state(), r.policy_lengths, r.delay, r.room, tuple(program))
+        hit = _SEEN.get(key)
+        if hit is not None:
+            clocks, (self.q, self.tc, self.bus, self.ta, self.pending_kind, self.early_late, self.fs, self.delay,
+                     self.odd_target, self.odd_now, self.discard, self.begin_next) = hit
+            self.t += clocks
+            return clocks
+        clocks = self._execute(program)
+        if len(_SEEN) < SEEN_MAX:
+            _SEEN[key] = (clocks, self._state())
+        return clocks
+
+    def _execute(self, program) -> int:
         self.limit = self.t + 100_000
         while self.q == 0:
             self._cycle()
