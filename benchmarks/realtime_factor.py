@@ -61,22 +61,29 @@ class Split:
 
     def __init__(self, m):
         self.t = dict.fromkeys(self.PARTS, 0.0)
+        self._stack = []          # the parts running, innermost last: each timed exclusive of those inside it
+        self._last = 0.0
         self._wrap(m.main.cpu, "run_until", "8086")
-        self._wrap(m.servo.cpu, "run_until", "8085")
+        self._wrap(m.servo.cpu, "run_until", "8085")      # (also inside the 8086's: its reads run the 8085)
         self._wrap(m.bridge.arm, "step", "MuJoCo mj_step")
-        self._wrap(m.bridge, "_step", "bridge (rest of a physics step)", minus="MuJoCo mj_step")
+        self._wrap(m.bridge, "_step", "bridge (rest of a physics step)")   # (inside the 8085's, or an event's)
 
-    def _wrap(self, obj, name, part, minus=None):
-        inner, t = getattr(obj, name), self.t
+    def _wrap(self, obj, name, part):
+        inner, t, stack = getattr(obj, name), self.t, self._stack
         clock = time.perf_counter
 
         def timed(*a):
-            before = t[minus] if minus else 0.0
-            t0 = clock()
+            now = clock()
+            if stack:
+                t[stack[-1]] += now - self._last
+            stack.append(part)
+            self._last = now
             try:
                 return inner(*a)
             finally:
-                t[part] += clock() - t0 - ((t[minus] - before) if minus else 0.0)
+                now = clock()
+                t[stack.pop()] += now - self._last
+                self._last = now
         setattr(obj, name, timed)
 
     def report(self, wall: float) -> str:

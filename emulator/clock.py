@@ -50,13 +50,14 @@ class Event:
 class Clock:
     """Event queue plus the current time, in master ticks."""
 
-    SNAPSHOT_SKIP = ("_queue",)       # saved whole by snapshot_extra, events and all
+    SNAPSHOT_SKIP = ("_queue", "before_fire")   # the queue: saved whole by snapshot_extra, events and all
 
     def __init__(self):
         self.now = 0
         self.horizon = 0          # a running CPU stops at or after this tick
         self._queue: list[Event] = []
         self._seq = 0             # keeps same-time events in scheduling order
+        self.before_fire = None   # callback(tick): what must be brought up to an event's time first (the physics)
 
     def snapshot_extra(self) -> list:
         return list(self._queue)
@@ -95,15 +96,20 @@ class Clock:
     def fire_due(self, until: int) -> None:
         """Fire every event at or before `until`, each at its own time."""
         q = self._queue
+        before = self.before_fire
         while q and q[0].time <= until:
             ev = heapq.heappop(q)
             if ev.cancelled:
                 continue
             if ev.time > self.now:
                 self.now = ev.time
+            if before is not None:
+                before(ev.time)
             ev.fn(*ev.args)
         if until > self.now:
             self.now = until
+        if before is not None:
+            before(until)
 
     def seconds(self, ticks: int | None = None) -> float:
         return (self.now if ticks is None else ticks) / MASTER_HZ

@@ -25,12 +25,22 @@ from .pendant import Pendant
 from .cpu.i8086 import I8086
 from .symbols import SymbolMap
 
-# The longest any CPU runs unsynchronised: 1 ms for the main board alone,
-# 200 us (a tenth of the servo tick) when both boards run.  Signals between
-# the boards are events at the sender's time; dual-port RAM contents are
-# seen by the other CPU within one quantum.
+# The longest any CPU runs unsynchronised: 1 ms, with both boards too (the
+# quanta end on a grid of that length, or sooner at an event).
+# Signals between the boards are events at the sender's time; the dual-port
+# RAM is seen by both CPUs in the order of their accesses whatever the
+# quantum (emulator/servoboard.py: the 8086 runs first, a read of its brings
+# the 8085 up to its time, a write of its lands when the 8085 gets there).
+# What the quantum still bounds: an IRQ3 the 8085 raises while the 8086 runs
+# without reading the dual-port RAM is taken at the quantum's end.
 QUANTUM = MASTER_HZ // 1000
-LOCKSTEP_QUANTUM = MASTER_HZ // 5000
+# ... except while the servo board may be answering the main board: from a
+# line raised towards it (the doorbell) until one comes back (IRQ3), or for
+# ANSWER_WINDOW at most, the quanta are this short -- the answer's IRQ3 is
+# taken at most this late when the 8086 runs without reading the dual-port
+# RAM meanwhile.
+ANSWER_QUANTUM = MASTER_HZ // 50000
+ANSWER_WINDOW = MASTER_HZ // 500
 
 
 class MainBoard:
@@ -105,12 +115,16 @@ class Crossing:
     reaches the receiver as an event at the sender's time (an object, so
     that a pending one is named in a snapshot)."""
 
-    def __init__(self, clock, sink):
+    def __init__(self, clock, sink, to_servo: bool = False):
         self.clock = clock
         self.sink = sink
+        self.to_servo = to_servo      # main board -> servo board (else the other way)
+        self.on_cross = None          # callback(crossing): the machine's (Machine._crossed)
 
     def __call__(self, level) -> None:
         self.clock.schedule(self.clock.now, self.deliver, level)
+        if self.on_cross is not None:
+            self.on_cross(self)
 
     def deliver(self, level) -> None:
         self.sink(level)
@@ -139,7 +153,7 @@ def wire(clock, main: dict, servo: dict | None, crossings: list | None = None) -
             continue                             # the servo board is left out
         sink = devices[ddev].input(dline)
         if board_of[sdev] != board_of[ddev] and not {sdev, ddev} & set(B.EXTERNAL_DEVICES):
-            sink = Crossing(clock, sink)         # across the boards: at the sender's time
+            sink = Crossing(clock, sink, board_of[sdev] == "main")   # across the boards: at the sender's time
             if crossings is not None:
                 crossings.append(sink)
         devices[sdev].connect(sline, sink)
@@ -168,6 +182,8 @@ class Machine:
             dpram = self.servo.dpram
         self.main = MainBoard(self.clock, rom, nvram_path, symbols, dpram=dpram, nvram_read_only=nvram_read_only)
         self.main.faults = faults
+        if self.servo is not None:
+            self.main.cpu.dpram_peer = self.servo
         self.cell = None
         world = {}
         if arm is not None:
@@ -179,18 +195,31 @@ class Machine:
             self.cell = WorkCell(arm)              # its part sensor on an external input
             self.bridge.observers.append(self.cell.observe)
             world["cell"] = self.cell
+            # The physics is run when its state is needed (ServoBridge.catch_up):
+            # by the 8085 at the I/O block (its native loop watches the next
+            # step's tick), before an event, and when the 8086 reads the part
+            # sensor's port -- the 8085 brought up to that time first, since
+            # its outputs drive the arm.
+            from .cpu.i8085_native import P_PHYSICS
+            self.servo.physics = self.bridge
+            self.bridge.watch = (self.servo.pending, P_PHYSICS)
+            self.servo.pending[P_PHYSICS] = self.bridge.next_step
+            self.main.ppi.before_read = self._world_now
         self.cpus = [self.main.cpu]
         if self.servo is not None:
             self.cpus.append(self.servo.cpu)
         self.crossings = []
         self.wiring = wire(self.clock, {**self.main.devices, **world}, self.servo.devices if self.servo else None,
                            self.crossings)
+        self.answer_until = None   # master tick: the short quanta of an answer awaited, until then
+        for c in self.crossings:
+            c.on_cross = self._crossed
         self.main.estop.publish()                  # the chain's level onto its lines at power-on
         # Every input from outside, through one place (recording, replay).
         self.inputs = Inputs(self)
         # The pendant plugged into the second serial line (emulator/pendant.py).
         self.pendant = Pendant(self.clock, self.main.pendant, send=self.inputs.pendant)
-        self.quantum = quantum or (LOCKSTEP_QUANTUM if self.servo else QUANTUM)
+        self.quantum = quantum or QUANTUM
         self.halted_quantum = max(self.quantum, QUANTUM)
         # A halted 8086 with nothing to take does nothing until an event
         # wakes it, so the 8085 may run first: an IRQ3 it raises then pulls
@@ -201,6 +230,19 @@ class Machine:
         self.probe = None          # emulator.probe.Probe, while instruments are attached
         self.breaking = False      # a debugger stopped a CPU inside the quantum under way
         self._resume = None        # (horizon, start, CPUs still to run) of that quantum
+
+    def _crossed(self, crossing) -> None:
+        """A line between the boards changed: towards the servo board, an
+        answer may follow (short quanta); back, it came."""
+        self.answer_until = self.clock.now + ANSWER_WINDOW if crossing.to_servo else None
+
+    def _world_now(self) -> None:
+        """The 8086 reads a port the work cell drives, at the clock's time
+        (its IN set it): the 8085 and the physics brought up to then (not
+        past the horizon: an event due there comes first)."""
+        tick = min(self.clock.now, self.clock.horizon)
+        self.servo.sync_to(tick)
+        self.bridge.catch_up(tick)
 
     @property
     def faults(self):
@@ -234,13 +276,18 @@ class Machine:
                 nxt = clock.next_time()
                 cpus = self.cpus
                 quantum = self.quantum
+                if self.answer_until is not None:
+                    if clock.now >= self.answer_until:
+                        self.answer_until = None
+                    else:
+                        quantum = min(quantum, ANSWER_QUANTUM)
                 if self.servo is not None and self.main.cpu.halted and not (self.main.cpu.intr or self.main.cpu.nmi):
                     # The halted 8086 touches nothing until an event wakes it:
                     # the 8085 runs first, to the next event (or a main-board
                     # quantum), and no dual-port RAM order is at stake.
                     cpus = self._servo_first
                     quantum = self.halted_quantum
-                horizon = min(until, clock.now + quantum)
+                horizon = min(until, (clock.now // quantum + 1) * quantum)   # (on the quanta's grid)
                 if nxt is not None and nxt < horizon:
                     horizon = nxt
                 start = clock.now

@@ -211,7 +211,6 @@ class Probe:
 
     def _tap_servo_memory(self, mmio: bool, dpram: bool) -> None:
         core = self.servo.core
-        mem = core.mem
         tpc = self._tpc85
         dp = B.region("dpram", B.SERVO_MEMORY)
         io = B.region("servo_io", B.SERVO_MEMORY)
@@ -219,6 +218,7 @@ class Probe:
         if mmio:
             core.native_mmio = None      # (every access of the I/O block through the tap below)
         if dpram:
+            self.servo.traced = True     # (the board's pending writes land through its _read / _write)
             for page in range(dp.base >> 8, dp.end >> 8):
                 core.rk[page] = 1
                 core.wk[page] = 1
@@ -234,7 +234,7 @@ class Probe:
 
         def traced_read(addr, t):
             if dp.base <= addr < dp.end:
-                value = mem[addr]
+                value = read(addr, t)
                 rec("r", addr, value, t)
                 return value
             value = read(addr, t)
@@ -245,7 +245,7 @@ class Probe:
         def traced_write(addr, value, t):
             if dp.base <= addr < dp.end:
                 rec("w", addr, value, t)
-                mem[addr] = value
+                write(addr, value, t)
                 return
             if mmio and io.base <= addr < io.end:
                 rec("w", addr, value, t)

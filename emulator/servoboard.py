@@ -9,11 +9,16 @@ CPUs see one memory.  Pages the core cannot touch directly -- the EPROM
 """
 from __future__ import annotations
 
+import numpy as np
+
 from . import board as B
 from .bus import BusFault, PortBus
 from .chips.i8155 import I8155
 from .chips.servo_io import ServoIO
+from .cpu import i8085_native as N
 from .cpu.i8085 import I8085
+
+PENDING_MAX = 1 << 14            # main-board writes the dual-port RAM holds pending at most
 
 
 class ServoCPU:
@@ -26,6 +31,7 @@ class ServoCPU:
         self.tpc = domain.ticks
         self.core = core
         self.stopped = None
+        self.board = None            # the ServoBoard (its dual-port RAM's pending writes)
 
     @property
     def cycles(self) -> int:
@@ -54,8 +60,12 @@ class ServoCPU:
     def run_until(self, horizon: int) -> None:
         """Run to the clock's horizon as it stands now: the CPU that ran
         before this one in the quantum may have pulled it in (a doorbell
-        rung at its time), and the 8085 must stop there to see it."""
+        rung at its time), and the 8085 must stop there to see it.  The
+        main board's dual-port RAM writes that are due by then land."""
         self.core.run(-(-min(horizon, self.clock.horizon) // self.tpc))
+        board = self.board
+        if board is not None and board.pending[N.P_FIRST] != board.pending[N.P_END]:
+            board.land_due(self.core.t * self.tpc)
 
     def sync(self, t: int) -> None:
         """A device access at T-state t: the clock shows that time, and a
@@ -71,6 +81,8 @@ class ServoCPU:
 
 
 class ServoBoard:
+    SNAPSHOT_SKIP = ("pending",)     # (saved by snapshot_extra: its pages' slow marks go with it)
+
     def __init__(self, clock, rom: bytes, faults: list | None = None):
         self.clock = clock
         self.faults = faults if faults is not None else []
@@ -91,6 +103,18 @@ class ServoBoard:
         self.core = I8085(self.mem, on_read=self._read, on_write=self._write,
                           on_in=self._in, on_out=self._out)
         self.cpu = ServoCPU(clock, B.CPU8085, self.core)
+        self.cpu.board = self
+        # The main board's writes into the dual-port RAM that this CPU has
+        # not reached yet, in time order (the 8086 runs first in a quantum;
+        # docs/dpram.md, "Between the boards"): i8085_native's layout.
+        self.pending = np.zeros(N.P_HEAD + 3 * PENDING_MAX, np.int64)
+        self.pending[N.P_TPC] = self.cpu.tpc
+        self.pending[N.P_BASE] = dp.base
+        self.pending[N.P_PAGES] = dp.size >> 8
+        self.pending[N.P_PHYSICS] = N.NO_PHYSICS
+        self.core.pending = self.pending
+        self.physics = None          # sim.bridge.ServoBridge, when the arm is simulated (its catch_up)
+        self._dp_pages = range(dp.base >> 8, dp.end >> 8)
         # Which pages the core may not touch directly.
         kinds = ["hole"] * 256
         for r in B.SERVO_MEMORY:
@@ -113,9 +137,125 @@ class ServoBoard:
     def _fault(self, kind, where, detail=""):
         self.faults.append(BusFault(kind, where, 0, self.core.pc, self.core.t, detail, cpu="i8085"))
 
+    # --- the dual-port RAM between the boards ---------------------------
+    # Every access of it is seen in time order by both CPUs, whatever the
+    # quantum: the 8086 runs first, so a write of its is held here until
+    # the 8085 reaches the write's time (the pages are marked for the 8085
+    # meanwhile: i8085_native.PENDING_PAGE), and a read of its first brings
+    # the 8085 up to the read's time (`main_read`).
+    def main_write(self, tick: int, offset: int, data: bytes) -> None:
+        """The 8086 writes `data` at `offset` (bytes into the dual-port RAM)
+        at master tick `tick`."""
+        p = self.pending
+        first, end = int(p[N.P_FIRST]), int(p[N.P_END])
+        if first == end and tick <= self.cpu.time:
+            self.dpram[offset:offset + len(data)] = data     # (the 8085 is there already: a held 8086)
+            return
+        if end + len(data) > PENDING_MAX:
+            self.land_due(tick)                          # (never in practice: 2 KB written twice in one quantum)
+            first, end = int(p[N.P_FIRST]), int(p[N.P_END])
+            if end + len(data) > PENDING_MAX:
+                raise RuntimeError("dual-port RAM: more main-board writes pending than the list holds")
+        if first == end:
+            self._mark(N.PENDING_PAGE)
+        for k, byte in enumerate(data):
+            at = N.P_HEAD + 3 * (end + k)
+            p[at], p[at + 1], p[at + 2] = tick, offset + k, byte
+        p[N.P_END] = end + len(data)
+
+    def main_read(self, tick: int, offset: int, size: int) -> bytes:
+        """What the 8086 reads at `offset` at master tick `tick`: the 8085
+        run first up to that time (never past the clock's horizon: an event
+        due there comes first), then the memory with the 8086's own writes
+        not landed yet on top."""
+        self.sync_to(tick)
+        data = bytearray(self.dpram[offset:offset + size])
+        p = self.pending
+        for k in range(int(p[N.P_FIRST]), int(p[N.P_END])):
+            at = int(p[N.P_HEAD + 3 * k + 1])
+            if offset <= at < offset + size:
+                data[at - offset] = int(p[N.P_HEAD + 3 * k + 2])
+        return bytes(data)
+
+    def sync_to(self, tick: int) -> None:
+        """The 8085 run up to master tick `tick` (not past the clock's
+        horizon), from inside the other CPU's run: what the main board reads
+        then is what this board had done by then."""
+        cpu = self.cpu
+        target = min(tick, self.clock.horizon)
+        if cpu.time < target and not self.core.breakpoints and cpu.stopped is None:
+            now = self.clock.now
+            cpu.run_until(target)
+            self.clock.now = now
+
+    def pending_writes(self) -> list:
+        """The writes still held: [(master tick, offset, byte)], in time order."""
+        p = self.pending
+        return [tuple(int(v) for v in p[N.P_HEAD + 3 * k:N.P_HEAD + 3 * k + 3])
+                for k in range(int(p[N.P_FIRST]), int(p[N.P_END]))]
+
+    def snapshot_extra(self) -> list:
+        return self.pending_writes()
+
+    def restore_extra(self, pending: list) -> None:
+        p = self.pending
+        p[N.P_FIRST] = p[N.P_END] = 0
+        for k, (tick, at, byte) in enumerate(pending):
+            p[N.P_HEAD + 3 * k:N.P_HEAD + 3 * k + 3] = (tick, at, byte)
+        p[N.P_END] = len(pending)
+        self._mark(N.PENDING_PAGE if pending else 0)
+        if self.physics is not None:
+            p[N.P_PHYSICS] = self.physics.next_step       # (the restored arm's next step)
+
+    def land_due(self, tick: int) -> None:
+        """The pending writes at or before master tick `tick` into the memory."""
+        p = self.pending
+        k, end = int(p[N.P_FIRST]), int(p[N.P_END])
+        if k == end:
+            return
+        dpram = self.dpram
+        while k < end and p[N.P_HEAD + 3 * k] <= tick:
+            dpram[int(p[N.P_HEAD + 3 * k + 1])] = int(p[N.P_HEAD + 3 * k + 2])
+            k += 1
+        if k == end:
+            p[N.P_FIRST] = p[N.P_END] = 0
+            self._mark(0)
+        else:
+            p[N.P_FIRST] = k
+
+    @property
+    def traced(self) -> bool:
+        """A probe reads every access of the dual-port RAM: its pages stay
+        slow, and the pending writes land through its tap (the board's path)."""
+        return bool(self.pending[N.P_TRACED])
+
+    @traced.setter
+    def traced(self, on: bool) -> None:
+        self.pending[N.P_TRACED] = int(on)
+
+    def _mark(self, kind: int) -> None:
+        if self.traced:
+            return
+        for page in self._dp_pages:
+            self.core.rk[page] = self.core.wk[page] = kind
+
+    def dpram_read(self, addr: int, t: int) -> int:
+        """The 8085's read of the dual-port RAM at T-state t (on the slow path)."""
+        self.land_due(t * self.cpu.tpc)
+        return self.mem[addr]
+
+    def dpram_write(self, addr: int, value: int, t: int) -> None:
+        self.land_due(t * self.cpu.tpc)
+        self.mem[addr] = value
+
     # --- the core's slow paths ----------------------------------------------
     def _read(self, addr, t):
-        if self._kind[addr >> 8] == "mmio":
+        kind = self._kind[addr >> 8]
+        if kind == "dpram":
+            return self.dpram_read(addr, t)
+        if kind == "mmio":
+            if self.physics is not None:
+                self.physics.catch_up(t * self.cpu.tpc)
             # Reads of the I/O block schedule nothing: no need to re-check the horizon.
             self.clock.now = t * self.cpu.tpc
             return self.io.read(addr & 0xFF)
@@ -124,7 +264,11 @@ class ServoBoard:
 
     def _write(self, addr, value, t):
         kind = self._kind[addr >> 8]
-        if kind == "mmio":
+        if kind == "dpram":
+            self.dpram_write(addr, value, t)
+        elif kind == "mmio":
+            if self.physics is not None:
+                self.physics.catch_up(t * self.cpu.tpc)
             self.cpu.sync(t)
             self.io.write(addr & 0xFF, value)
             self.cpu.after_access()

@@ -43,7 +43,7 @@ import numpy as np
 from .clock import Event, MASTER_HZ
 from .inputs import image_hash
 
-FORMAT = "scara86-state-1"
+FORMAT = "scara86-state-2"
 OURS = ("emulator", "sim")
 
 

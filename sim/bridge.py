@@ -1,6 +1,7 @@
 """The bridge between the servo board's I/O block and the arm.
 
-Every physics step (PHYSICS_DT on the master clock), per axis:
+Every physics step (PHYSICS_DT on the master clock, each run when the
+arm's state is next needed: `ServoBridge.catch_up`), per axis:
 DAC code -> volts -> (amplifier enabled?) current -> motor torque -> through
 the gear -> joint effort; the Z brake, when applied, holds the quill; then
 MuJoCo steps, and the joint positions go back as motor-encoder counts
@@ -92,6 +93,8 @@ def _after_step(k, regs, qpos):
 
 
 class ServoBridge:
+    SNAPSHOT_SKIP = ("watch",)       # (the servo board's array: the machine wires it)
+
     def __init__(self, clock, servo_io, arm, drives=P.DRIVES):
         self.clock = clock
         self.io = servo_io
@@ -106,7 +109,16 @@ class ServoBridge:
         self._brake_and_drive()
         self.tick = round(arm.dt * MASTER_HZ)
         self._publish()
-        clock.schedule(clock.now + self.tick, self._step)
+        # The steps are not events on the clock (they would end a quantum
+        # every half millisecond): each keeps its own time, and is run when
+        # something needs the arm's state from then on -- the 8085 touching
+        # the I/O block, the 8086 reading the part sensor, an event, the end
+        # of a quantum (`catch_up`).  The next one's tick is also where the
+        # 8085's native loop looks (`watch`: an array and its index).
+        self.next_step = clock.now + self.tick
+        self.watch = None
+        if clock.before_fire is None:
+            clock.before_fire = self.catch_up      # (the clock brings the arm up to each event, and to its end)
 
     def _drive_table(self) -> np.ndarray:
         """The kernels' per-axis constants (the drives', the arm's addresses)."""
@@ -136,6 +148,21 @@ class ServoBridge:
         _before_step(self._k, self.io.regs, arm.data.qpos, arm.data.ctrl, arm.model.dof_damping,
                      self._caught, self._dyn)
 
+    def catch_up(self, tick: int) -> None:
+        """Every physics step due at or before master tick `tick`, each at
+        its own time (the clock shows it while the step's observers run)."""
+        if self.next_step > tick:
+            return
+        clock = self.clock
+        now = clock.now
+        while self.next_step <= tick:
+            clock.now = self.next_step
+            self._step()
+            self.next_step += self.tick
+        clock.now = now
+        if self.watch is not None:
+            self.watch[0][self.watch[1]] = self.next_step
+
     def _step(self) -> None:
         self._brake_and_drive()
         closed = bool(self.io.regs[SIO.ROW_AMP, B.GRIP_SLOT] & B.AMP_ON)   # the valve, from the servo board
@@ -146,7 +173,6 @@ class ServoBridge:
         self._publish()
         for watch in self.observers:
             watch(self)
-        self.clock.schedule(self.clock.now + self.tick, self._step)
 
     def _publish(self) -> None:
         _after_step(self._k, self.io.regs, self.arm.data.qpos)

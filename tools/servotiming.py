@@ -17,7 +17,7 @@ images, with or without symbol maps:
                      RST 6.5 rose (0 to one instruction: the ring is exact)
     doorbell.round_trip   OUT C0h to the next IRQ3 at the 8259A
     irq3.seen        8086 clocks it had run past an IRQ3 pulse when the pulse
-                     arrived (the lock-step skew, docs/dpram.md)
+                     arrived (the skew between the boards, docs/dpram.md)
     irq3.latency     the IRQ3 pulse to the 8086's handler's first instruction
     ring.stands      times the 8085 found the setpoint ring empty (DP_RDRY)
     ring.underruns   moves the 8086's planner counted as starved (seg_starved,
@@ -52,12 +52,12 @@ HIST_BINS = 16
 
 # Figures whose physics allows a spread: their default tolerance is that
 # bound, not 1 %.  The doorbell is seen within one 8085 instruction (a CALL,
-# 18 T-states); an IRQ3 that finds the 8086 running waits for the end of the
-# lock-step quantum (docs/dpram.md), so a firmware change that moves the
-# 8086's work around moves these by up to that much.
+# 18 T-states); an IRQ3 that answers it and finds the 8086 running waits for
+# the end of the answer's short quantum (docs/dpram.md), so a firmware
+# change that moves the 8086's work around moves these by up to that much.
 def _quantum_clocks() -> int:
-    from emulator.machine import LOCKSTEP_QUANTUM
-    return LOCKSTEP_QUANTUM // B.CPU8086.ticks
+    from emulator.machine import ANSWER_QUANTUM
+    return ANSWER_QUANTUM // B.CPU8086.ticks
 
 
 BOUNDS = {"doorbell.seen": lambda: 18, "irq3.seen": _quantum_clocks, "irq3.latency": _quantum_clocks,

@@ -17,6 +17,7 @@ class PPIModeError(ValueError):
 
 class I8255(PortPins):
     PART = "8255A"
+    SNAPSHOT_SKIP = ("before_read",)
     # Every port pin can be driven from outside: PA0-PA7, PB0-PB7, PC0-PC7.
     INPUTS = port_inputs({"A": 8, "B": 8, "C": 8})
 
@@ -27,6 +28,7 @@ class I8255(PortPins):
         self.pins = {"A": 0xFF, "B": 0xFF, "C": 0xFF}   # what the outside world drives
         self.latch = {"A": 0, "B": 0, "C": 0}
         self.control = 0x9B       # after RESET: mode 0, every port an input
+        self.before_read = None   # callback(): a read's inputs brought up to date first (the machine's)
 
     def _input_mask(self, port: str) -> int:
         c = self.control
@@ -51,6 +53,8 @@ class I8255(PortPins):
         return "control" if value & 0x80 or direction == "r" else "port C bit set/reset"
 
     def read(self, offset: int) -> int:
+        if self.before_read is not None:
+            self.before_read()    # (the machine: the world that drives the inputs brought up to now)
         if offset == 3:
             return 0xFF           # the control register is write-only
         port = "ABC"[offset]

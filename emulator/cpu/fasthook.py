@@ -85,7 +85,18 @@ NL = 1 << 10                  # sites (a power of two; more are Python's)
 LKEYS = TKIND + NT
 LCODE = LKEYS + NL
 LEST = LCODE + NL
-LENGTH = LEST + NL
+# Each block's instructions, for the clock at an access inside it (the
+# dual-port RAM's native write: I8086.now_cycles' rule): where its list
+# starts and how long it is, its lone IN/OUT's offset (-1: none), then the
+# lists (linear address, clock offset in the block).
+NI = 1 << 17
+ISTART = LEST + NL
+ICOUNT = ISTART + NB
+BIOOFF = ICOUNT + NB
+IADDR = BIOOFF + NB
+IOFF = IADDR + NI
+LENGTH = IOFF + NI
+NINS = 30                     # (state slot: instructions listed so far)
 
 # The operand-dependent costs (timing8086.clocks), as terms over the
 # registers at the block's start: PARITY adds `weight` when (constant + the
@@ -482,6 +493,107 @@ def native_mmio(lo: int, hi: int) -> tuple:
     return _mmio[lo, hi]
 
 
+# The dual-port RAM's page with the other board behind it (I8086.dpram_peer):
+# a read goes to Python (the 8085 is run up to the read's time first); a
+# write inside a native block, while writes are pending already, is put on
+# the servo board's pending list here, stamped with the clock Python's
+# now_cycles would give it (the block's start, the instruction's offset in
+# it); every other write goes to Python (which marks the pages when the
+# list was empty).  The callbacks' user data: [the shared array's address,
+# the pending list's, its capacity in entries, lo, hi].
+_PY_PEER_READ = ctypes.CFUNCTYPE(ctypes.c_uint64, ctypes.c_void_p, ctypes.c_uint64, ctypes.c_uint32)
+_PY_PEER_WRITE = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_uint64, ctypes.c_uint32, ctypes.c_uint64)
+
+
+def _peer_read_to_python(uch, offset, size):
+    cpu = _CPUS.get(uch)
+    return cpu._small[3](None, offset, size, None) if cpu is not None else 0xFFFF
+
+
+def _peer_write_to_python(uch, offset, size, value):
+    cpu = _CPUS.get(uch)
+    if cpu is not None:
+        cpu._small[4](None, offset, size, value, None)
+
+
+_PEER_READ_TRAMPOLINE = _PY_PEER_READ(_peer_read_to_python)
+_PEER_WRITE_TRAMPOLINE = _PY_PEER_WRITE(_peer_write_to_python)
+_peer_mmio = None
+
+
+def _address(typingctx, src):
+    """An int64 address as an int64 pointer (numba intrinsic)."""
+    from numba.core import cgutils  # noqa: F401  (numba's own)
+    sig = types.CPointer(types.int64)(src)
+
+    def codegen(cgctx, builder, sig, args):
+        return builder.inttoptr(args[0], cgctx.get_value_type(sig.return_type))
+    return sig, codegen
+
+
+PEER_CTX = 6                  # the callbacks' user data: addresses of the shared array and the list, its capacity, lo, hi, ticks per clock
+
+
+def peer_mmio() -> tuple:
+    """(read, write) cfuncs for the dual-port RAM's page with a peer."""
+    global _peer_mmio
+    if _peer_mmio is None:
+        from numba.extending import intrinsic
+        from unicorn import x86_const as U
+        from . import i8085_native as N
+        address = intrinsic(_address)
+        reg_read, _ = _reg_reader()
+        r_ip, r_cs = U.UC_X86_REG_IP, U.UC_X86_REG_CS
+        to_read, to_write = _PEER_READ_TRAMPOLINE, _PEER_WRITE_TRAMPOLINE
+        p_end, p_head = N.P_END, N.P_HEAD
+
+        @numba.cfunc(types.uint64(types.voidptr, types.uint64, types.uint32, types.CPointer(types.int64)),
+                     nopython=True)
+        def read(uch, offset, size, user):
+            return to_read(uch, offset, size)
+
+        @numba.cfunc(types.void(types.voidptr, types.uint64, types.uint32, types.uint64, types.CPointer(types.int64)),
+                     nopython=True)
+        def write(uch, offset, size, value, user):
+            ctx = carray(user, (PEER_CTX,))
+            ap = address(ctx[0])
+            a = carray(ap, (LENGTH,))
+            pend = carray(address(ctx[1]), (p_head + 3 * ctx[2],))
+            end = pend[p_end]
+            i = a[CUR]
+            if (offset < ctx[3] or offset + size > ctx[4] or end == 0 or a[LASTPY] != 0 or i < 0
+                    or end + size > ctx[2]):
+                to_write(uch, offset, size, value)
+                return
+            off = a[BIOOFF + i]
+            if off < 0:
+                a[SCRATCH] = 0
+                reg_read(uch, r_cs, ap)
+                cs = a[SCRATCH] & 0xFFFF
+                a[SCRATCH] = 0
+                reg_read(uch, r_ip, ap)
+                lin = (cs << 4) + (a[SCRATCH] & 0xFFFF)
+                k0 = a[ISTART + i]
+                for k in range(k0, k0 + a[ICOUNT + i]):
+                    if a[IADDR + k] == lin:
+                        off = a[IOFF + k]
+                        break
+                if off < 0:
+                    to_write(uch, offset, size, value)
+                    return
+            tick = (a[BSTART] + off + a[LOOPSUM]) * ctx[5]
+            lo = ctx[3]
+            for k in range(size):
+                at = p_head + 3 * (end + k)
+                pend[at] = tick
+                pend[at + 1] = offset - lo + k
+                pend[at + 2] = (value >> (8 * k)) & 0xFF
+            pend[p_end] = end + size
+
+        _peer_mmio = (read, write)
+    return _peer_mmio
+
+
 def rep_word_flags(t) -> int:
     """RFLAGS' bits for a REP string instruction's timing `t`: 2 a word from
     SI, 4 a word to DI (each +4 clocks at an odd address)."""
@@ -536,6 +648,13 @@ class Table:
         a[RFLAGS + i] = a[RSTATIC + i] = a[RPER + i] = 0
         a[RFIRST + i], a[RADDR + i] = -3, -1
         a[BSHADOW + i] = shadow
+        a[BIOOFF + i] = -1 if blk.io_offset is None else blk.io_offset
+        a[ISTART + i], a[ICOUNT + i] = a[NINS], 0
+        if a[NINS] + len(blk.addrs) <= NI:
+            for k, lin in enumerate(blk.addrs):
+                a[IADDR + a[NINS] + k], a[IOFF + a[NINS] + k] = lin, blk.offsets[lin]
+            a[ICOUNT + i] = len(blk.addrs)
+            a[NINS] += len(blk.addrs)
         if blk.rep is not None:
             rep_addr, t = blk.rep
             flags = rep_word_flags(t)

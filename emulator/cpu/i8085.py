@@ -106,8 +106,9 @@ def _rd(dst, addr, off):
 
 def _wr(addr, val, off):
     # WK 1: a device's page (or ROM, or a hole); 2: RAM holding compiled code,
-    # where only a byte of that code (CODE) needs the slow path.
-    return [f"x = {addr}", f"if WK[x >> 8] and (WK[x >> 8] == 1 or CODE[x]): wr(x, {val}, t + {off})",
+    # where only a byte of that code (CODE) needs the slow path; 3: the
+    # dual-port RAM with the main board's writes pending (the board's path).
+    return [f"x = {addr}", f"if WK[x >> 8] and (WK[x >> 8] != 2 or CODE[x]): wr(x, {val}, t + {off})",
             f"else: mem[x] = {val}"]
 
 
@@ -546,7 +547,7 @@ class I8085(Lines):
     # routes the dual-port RAM's reads through its tap): a snapshot leaves
     # them out, the loading board sets its own and the core compiles again.
     SNAPSHOT_SKIP = ("_blocks", "_singles", "_code_pages", "code_map", "rk", "wk", "breakpoints", "on_break",
-                     "_bp_resume", "_nat", "native_mmio")
+                     "_bp_resume", "_nat", "native_mmio", "pending")
 
     def __init__(self, mem=None, on_read=None, on_write=None, on_in=None, on_out=None, native=None):
         self.name = "i8085"
@@ -581,6 +582,7 @@ class I8085(Lines):
         from . import fasthook
         self.native = fasthook.enabled() if native is None else bool(native and _N.available())
         self.native_mmio = None
+        self.pending = None          # the board's pending dual-port RAM writes (i8085_native.PENDING_PAGE)
         self._nat = None
         self.reset()
 
@@ -808,7 +810,8 @@ class I8085(Lines):
         nat = self._nat
         if (nat is not None and nat[0] is self.mem and nat[1] is self.rk and nat[2] is self.wk
                 and nat[3] is self.code_map and nat[4] is io
-                and (io is None or (nat[5] is io.regs and nat[6] == (io.on_dac is None)))):
+                and (io is None or (nat[5] is io.regs and nat[6] == (io.on_dac is None)))
+                and nat[9] is self.pending):
             return nat[7], nat[8]
         N = _N
         st = np.zeros(N.NSTATE, np.int64)
@@ -821,10 +824,14 @@ class I8085(Lines):
             sio_r = sio_w = np.zeros(256, np.uint8)
             st[N.MMIO] = -1
         u8 = np.uint8
+        pend = self.pending
+        if pend is None:                     # (a bare core: nothing pending, no physics)
+            pend = np.zeros(_N.P_HEAD, np.int64)
+            pend[_N.P_PHYSICS] = _N.NO_PHYSICS
         arrays = (np.frombuffer(self.mem, u8), np.frombuffer(self.rk, u8), np.frombuffer(self.wk, u8),
-                  np.frombuffer(self.code_map, u8), regs, sio_r, sio_w)
+                  np.frombuffer(self.code_map, u8), regs, sio_r, sio_w, pend)
         self._nat = (self.mem, self.rk, self.wk, self.code_map, io, io.regs if io is not None else None,
-                     io is None or io.on_dac is None, st, arrays)
+                     io is None or io.on_dac is None, st, arrays, self.pending)
         return st, arrays
 
     def _run_native(self) -> None:

@@ -129,10 +129,49 @@ def extent(mem, pc, limit_t):
     return n, (p - pc) & 0xFFFF
 
 
+# A page of the dual-port RAM while the main board has writes pending in it
+# (emulator/servoboard.py): before an instruction that touches it, the loop
+# lands the writes due by the instruction's start (as the board's slow path
+# does for the reference core, which gets the same starting T-state).  The
+# pending list (`pend`): [first, end, master ticks per T-state, the RAM's
+# first address, its pages, traced, -, -] then (tick, offset, byte) triples.
+PENDING_PAGE = 3
+P_FIRST, P_END, P_TPC, P_BASE, P_PAGES, P_TRACED, P_PHYSICS = range(7)
+P_HEAD = 8
+# P_PHYSICS: the master tick of the arm's next physics step (sim/bridge.py):
+# an instruction starting then or later that touches the servo I/O block
+# goes to Python, which brings the physics up to it first.
+NO_PHYSICS = 1 << 62
+
+
+@_jit(inline="always", cache=True)
+def _land(pend, mem, rk, wk, t):
+    """The pending writes due by T-state t into the memory; the pages
+    unmarked once none is left."""
+    k = pend[P_FIRST]
+    end = pend[P_END]
+    tick = t * pend[P_TPC]
+    base = pend[P_BASE]
+    while k < end and pend[P_HEAD + 3 * k] <= tick:
+        mem[base + pend[P_HEAD + 3 * k + 1]] = pend[P_HEAD + 3 * k + 2]
+        k += 1
+    if k == end:
+        pend[P_FIRST] = 0
+        pend[P_END] = 0
+        if pend[P_TRACED] == 0:
+            page = base >> 8
+            for i in range(pend[P_PAGES]):
+                rk[page + i] = 0
+                wk[page + i] = 0
+    else:
+        pend[P_FIRST] = k
+
+
 @_jit(inline="always", cache=True)
 def _rslow(rk, sio_r, mmio, x):
     """A read the loop cannot do itself."""
-    if rk[x >> 8] == 0:
+    k = rk[x >> 8]
+    if k == 0 or k == PENDING_PAGE:
         return False
     return (x >> 8) != mmio or sio_r[x & 0xFF] == 0
 
@@ -140,7 +179,7 @@ def _rslow(rk, sio_r, mmio, x):
 @_jit(inline="always", cache=True)
 def _wslow(wk, code, sio_w, mmio, x):
     k = wk[x >> 8]
-    if k == 0:
+    if k == 0 or k == PENDING_PAGE:
         return False
     if k == 2:
         return code[x] != 0
@@ -148,8 +187,15 @@ def _wslow(wk, code, sio_w, mmio, x):
 
 
 @_jit(inline="always", cache=True)
+def _pending_at(rk, wk, x0, x1, w0, w1):
+    return ((x0 >= 0 and rk[x0 >> 8] == PENDING_PAGE) or (x1 >= 0 and rk[x1 >> 8] == PENDING_PAGE)
+            or (w0 >= 0 and wk[w0 >> 8] == PENDING_PAGE) or (w1 >= 0 and wk[w1 >> 8] == PENDING_PAGE))
+
+
+@_jit(inline="always", cache=True)
 def _rd(mem, rk, regs, x):
-    if rk[x >> 8] == 0:
+    k = rk[x >> 8]
+    if k == 0 or k == PENDING_PAGE:
         return np.int64(mem[x])
     return _sio_read(regs, x & 0xFF)
 
@@ -196,7 +242,8 @@ def _sio_write(regs, off, v):
 def _wr(mem, wk, regs, st, x, v):
     """A store the pre-check allowed; True if it changed the bytes of the
     block being run (which then ends after this instruction)."""
-    if wk[x >> 8] == 1:
+    k = wk[x >> 8]
+    if k != 0 and k != 2 and k != PENDING_PAGE:
         _sio_write(regs, x & 0xFF, v)
         return False
     hit = ((x - st[BLO]) & 0xFFFF) < st[BLEN] and mem[x] != v
@@ -214,7 +261,7 @@ def _pair(r, sp, i):
 
 
 @_jit(cache=True)
-def run(st, mem, rk, wk, code, regs, sio_r, sio_w):
+def run(st, mem, rk, wk, code, regs, sio_r, sio_w, pend):
     """Run from st's state until the limit (at a block boundary), a block
     boundary Python must see (st[RECHECK], or after EI / HLT), or an
     instruction that needs Python (pc at it, nothing of it done)."""
@@ -301,6 +348,12 @@ def run(st, mem, rk, wk, code, regs, sio_r, sio_w):
             if fam == F_XTHL:
                 w0 = x0
                 w1 = x1
+        if pend[P_END] != 0 and _pending_at(rk, wk, x0, x1, w0, w1):
+            _land(pend, mem, rk, wk, t)
+        if t * pend[P_TPC] >= pend[P_PHYSICS] and ((x0 >> 8) == mmio or (x1 >> 8) == mmio
+                                                   or (w0 >> 8) == mmio or (w1 >> 8) == mmio):
+            why = NEEDS_PYTHON
+            break
         if ((x0 >= 0 and _rslow(rk, sio_r, mmio, x0)) or (x1 >= 0 and _rslow(rk, sio_r, mmio, x1))
                 or (w0 >= 0 and _wslow(wk, code, sio_w, mmio, w0))
                 or (w1 >= 0 and _wslow(wk, code, sio_w, mmio, w1))):

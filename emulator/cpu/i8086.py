@@ -31,6 +31,7 @@ from __future__ import annotations
 import ctypes
 
 import capstone
+import numpy as np
 from capstone import x86_const as X
 from unicorn import (UC_ARCH_X86, UC_HOOK_BLOCK, UC_HOOK_CODE, UC_HOOK_INSN, UC_HOOK_INTR,
                      UC_HOOK_MEM_UNMAPPED, UC_HOOK_MEM_WRITE_PROT, UC_MEM_FETCH_UNMAPPED,
@@ -151,7 +152,7 @@ class I8086(Lines):
     # hooks its addresses again as it decodes its blocks.
     SNAPSHOT_SKIP = ("_blocks", "regions", "buffers", "_keep", "_special", "_code_hooks", "_after_out", "_loops",
                      "_split_hook", "breakpoints", "break_pending", "on_break", "_resume_at", "_native",
-                     "_code_cb", "_py_error", "_small", "_small_native", "_on_mmio")
+                     "_code_cb", "_py_error", "_small", "_small_native", "_on_mmio", "_dpram_peer")
 
     def __init__(self, clock, domain, regions, buffers, bus, name="i8086"):
         """`regions`: the board's memory map; `buffers`: region name ->
@@ -168,6 +169,7 @@ class I8086(Lines):
         # Instruments (emulator/probe.py); None costs nothing on the hot path.
         self.on_ack = None             # callback(vector): INTR acknowledged, before the pushes
         self.on_mmio = None            # callback(direction, linear, size, value): a dual-port RAM access
+        self._dpram_peer = None        # the servo board, for the order of the boards' accesses (dpram_peer)
         self.cycles = 0                # 8086 clocks since power-on (the CPU's own time)
         self.busy_cycles = 0           # of which spent executing
         self.instructions = 0
@@ -270,7 +272,11 @@ class I8086(Lines):
 
         def read(uc, off, size, _):
             if lo <= off and off + size <= hi:
-                value = int.from_bytes(buf[off - lo: off - lo + size], "little")
+                peer = self.dpram_peer
+                if peer is not None:
+                    value = int.from_bytes(peer.main_read(self.now_cycles() * self.tpc, off - lo, size), "little")
+                else:
+                    value = int.from_bytes(buf[off - lo: off - lo + size], "little")
                 if self.on_mmio is not None:
                     self.on_mmio("r", page + off, size, value)
                 return value
@@ -281,7 +287,11 @@ class I8086(Lines):
             if lo <= off and off + size <= hi:
                 if self.on_mmio is not None:
                     self.on_mmio("w", page + off, size, value)
-                buf[off - lo: off - lo + size] = value.to_bytes(size, "little")
+                peer = self.dpram_peer
+                if peer is not None:
+                    peer.main_write(self.now_cycles() * self.tpc, off - lo, value.to_bytes(size, "little"))
+                else:
+                    buf[off - lo: off - lo + size] = value.to_bytes(size, "little")
             else:
                 self._mmio_hole(off, size, value, True)
 
@@ -318,7 +328,46 @@ class I8086(Lines):
         small region (the probe's tap): its page goes back to the Python
         callbacks, which call it."""
         self._on_mmio = callback
-        if callback is not None and getattr(self, "_small_native", False):
+        if callback is not None:
+            self._python_mmio()
+
+    @property
+    def dpram_peer(self):
+        return self._dpram_peer
+
+    @dpram_peer.setter
+    def dpram_peer(self, peer) -> None:
+        """The other board of the dual-port RAM (emulator.servoboard.ServoBoard:
+        `main_read` / `main_write` with the access's master tick, its
+        `pending` list): every access of the small region goes to it --
+        through the Python callbacks, or with the native hook the native
+        ones that put a write on its list themselves (fasthook.peer_mmio)."""
+        self._dpram_peer = peer
+        if peer is None:
+            return
+        if self._native is None or self.on_mmio is not None:
+            self._python_mmio()
+            return
+        from unicorn.unicorn_py3.unicorn import uclib
+        page, r, _, _, _ = self._small
+        lo = r.base - page
+        from .i8085_native import P_HEAD
+        rd, wr = fasthook.peer_mmio()
+        pend = peer.pending
+        ctx = np.array([self._native.a.ctypes.data, pend.ctypes.data, (len(pend) - P_HEAD) // 3,
+                        lo, lo + r.size, self.tpc], dtype=np.int64)
+        self._keep.append((ctx, pend))
+        self.uc.mem_unmap(page, 0x1000)
+        err = uclib.uc_mmio_map(self.uc._uch, ctypes.c_uint64(page), ctypes.c_size_t(0x1000),
+                                ctypes.c_void_p(rd.address), ctypes.c_void_p(ctx.ctypes.data),
+                                ctypes.c_void_p(wr.address), ctypes.c_void_p(ctx.ctypes.data))
+        if err:
+            raise RuntimeError(f"uc_mmio_map of the dual-port RAM's peer callbacks failed ({err})")
+        self.uc.ctl_remove_cache(0, 0x110000)
+        self._small_native = True
+
+    def _python_mmio(self) -> None:
+        if getattr(self, "_small_native", False):
             page, _, _, read, write = self._small
             self.uc.mem_unmap(page, 0x1000)
             self.uc.mmio_map(page, 0x1000, read, None, write, None)

@@ -6,6 +6,7 @@ import sys
 import pytest
 
 from emulator import board as B
+from emulator.machine import ANSWER_QUANTUM
 from tests.conftest import ROOT
 from tools import servotiming as ST
 
@@ -48,10 +49,11 @@ def test_the_committed_roms_hold_the_motion_baseline(motion):
     assert f["servo.duration"]["max"] < B.SERVO_TICK_COUNT
     assert f["main.period"]["mean"] == pytest.approx(50_000, abs=1)        # 10 ms of 5 MHz clocks
     # The two figures docs/dpram.md states: a doorbell is seen by the 8085
-    # within one instruction of the OUT (18 T-states, a CALL, at most), and an
-    # IRQ3 reaches the 8086 within one lock-step quantum (200 us = 1000 clocks).
+    # within one instruction of the OUT (18 T-states, a CALL, at most), and the
+    # IRQ3 that answers it reaches the 8086 within one of the short quanta an
+    # answer is awaited in (20 us = 100 clocks).
     assert f["doorbell.seen"]["count"] >= 1 and f["doorbell.seen"]["max"] <= 18
-    assert 0 < f["irq3.seen"]["count"] and f["irq3.seen"]["max"] <= 1000
+    assert 0 < f["irq3.seen"]["count"] and f["irq3.seen"]["max"] <= ANSWER_QUANTUM // B.CPU8086.ticks
 
 
 def test_the_same_run_twice_gives_identical_figures(motion):
