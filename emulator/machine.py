@@ -202,6 +202,7 @@ class Machine:
             # its outputs drive the arm.
             from .cpu.i8085_native import P_PHYSICS
             self.servo.physics = self.bridge
+            self.servo.core.on_physics = self.bridge.catch_up
             self.bridge.watch = (self.servo.pending, P_PHYSICS)
             self.servo.pending[P_PHYSICS] = self.bridge.next_step
             self.main.ppi.before_read = self._world_now

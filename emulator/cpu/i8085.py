@@ -547,7 +547,7 @@ class I8085(Lines):
     # routes the dual-port RAM's reads through its tap): a snapshot leaves
     # them out, the loading board sets its own and the core compiles again.
     SNAPSHOT_SKIP = ("_blocks", "_singles", "_code_pages", "code_map", "rk", "wk", "breakpoints", "on_break",
-                     "_bp_resume", "_nat", "native_mmio", "pending")
+                     "_bp_resume", "_nat", "native_mmio", "pending", "on_physics")
 
     def __init__(self, mem=None, on_read=None, on_write=None, on_in=None, on_out=None, native=None):
         self.name = "i8085"
@@ -583,6 +583,7 @@ class I8085(Lines):
         self.native = fasthook.enabled() if native is None else bool(native and _N.available())
         self.native_mmio = None
         self.pending = None          # the board's pending dual-port RAM writes (i8085_native.PENDING_PAGE)
+        self.on_physics = None       # callback(master tick): the physics brought up to it (i8085_native.PHYSICS_DUE)
         self._nat = None
         self.reset()
 
@@ -838,8 +839,8 @@ class I8085(Lines):
         """run() through the native loop: the reference's checks at every
         block boundary the loop hands back (interrupts, EI's shield, HLT),
         the reference's own code for an instruction the loop leaves to it."""
-        BLEFT, BLO, BLEN, RECHECK, NEEDS_PYTHON, run = (_N.BLEFT, _N.BLO, _N.BLEN, _N.RECHECK,
-                                                         _N.NEEDS_PYTHON, _N.run)
+        BLEFT, BLO, BLEN, RECHECK, NEEDS_PYTHON, PHYSICS_DUE, run = (_N.BLEFT, _N.BLO, _N.BLEN, _N.RECHECK,
+                                                                      _N.NEEDS_PYTHON, _N.PHYSICS_DUE, _N.run)
         st, arrays = self._native_arrays()
         recheck = 0
         st[BLEFT] = 0
@@ -861,7 +862,11 @@ class I8085(Lines):
             (self.a, self.f, self.b, self.c, self.d, self.e, self.h, self.l, self.sp, self.pc, self.t,
              self.icount, _, ie, halted, ei_pending) = st[:BLEFT].tolist()
             self.ie, self.halted, self.ei_pending = ie != 0, halted != 0, ei_pending != 0
-            if why == NEEDS_PYTHON:
+            if why == PHYSICS_DUE:
+                # The arm brought up to this instruction's start (as the
+                # board's slow path does for the reference core), then on.
+                self.on_physics(self.t * int(self.pending[_N.P_TPC]))
+            elif why == NEEDS_PYTHON:
                 # This one instruction by the reference; the native block goes
                 # on after it (no interrupt looked at in between, as in the
                 # reference's block) unless it changed the block's own bytes.

@@ -46,7 +46,7 @@ REGS = ("a", "f", "b", "c", "d", "e", "h", "l", "sp", "pc", "t", "icount", "limi
         "ei_pending")
 
 # Why the loop returned.
-AT_LIMIT, AT_BOUNDARY, NEEDS_PYTHON = range(3)
+AT_LIMIT, AT_BOUNDARY, NEEDS_PYTHON, PHYSICS_DUE = range(4)
 
 FAMILY_NAMES = tuple(sorted({o.family for o in OPS}))
 _F = {name: i for i, name in enumerate(FAMILY_NAMES)}
@@ -139,8 +139,9 @@ PENDING_PAGE = 3
 P_FIRST, P_END, P_TPC, P_BASE, P_PAGES, P_TRACED, P_PHYSICS = range(7)
 P_HEAD = 8
 # P_PHYSICS: the master tick of the arm's next physics step (sim/bridge.py):
-# an instruction starting then or later that touches the servo I/O block
-# goes to Python, which brings the physics up to it first.
+# before an instruction starting then or later that touches the servo I/O
+# block the loop returns (PHYSICS_DUE, nothing of it done); Python brings
+# the physics up to it, and the loop goes on with the instruction.
 NO_PHYSICS = 1 << 62
 
 
@@ -352,7 +353,7 @@ def run(st, mem, rk, wk, code, regs, sio_r, sio_w, pend):
             _land(pend, mem, rk, wk, t)
         if t * pend[P_TPC] >= pend[P_PHYSICS] and ((x0 >> 8) == mmio or (x1 >> 8) == mmio
                                                    or (w0 >> 8) == mmio or (w1 >> 8) == mmio):
-            why = NEEDS_PYTHON
+            why = PHYSICS_DUE
             break
         if ((x0 >= 0 and _rslow(rk, sio_r, mmio, x0)) or (x1 >= 0 and _rslow(rk, sio_r, mmio, x1))
                 or (w0 >= 0 and _wslow(wk, code, sio_w, mmio, w0))
