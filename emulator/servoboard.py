@@ -169,13 +169,7 @@ class ServoBoard:
         due there comes first), then the memory with the 8086's own writes
         not landed yet on top."""
         self.sync_to(tick)
-        data = bytearray(self.dpram[offset:offset + size])
-        p = self.pending
-        for k in range(int(p[N.P_FIRST]), int(p[N.P_END])):
-            at = int(p[N.P_HEAD + 3 * k + 1])
-            if offset <= at < offset + size:
-                data[at - offset] = int(p[N.P_HEAD + 3 * k + 2])
-        return bytes(data)
+        return self._overlaid(offset, size)
 
     def sync_to(self, tick: int) -> None:
         """The 8085 run up to master tick `tick` (not past the clock's
@@ -289,4 +283,15 @@ class ServoBoard:
         self.cpu.after_access()
 
     def read_dpram(self, offset: int, size: int) -> bytes:
-        return bytes(self.dpram[offset:offset + size])
+        """The host's view: the memory with the main board's held writes on
+        top (they are made; only the 8085 has not reached them yet)."""
+        return self._overlaid(offset, size)
+
+    def _overlaid(self, offset: int, size: int) -> bytes:
+        data = bytearray(self.dpram[offset:offset + size])
+        p = self.pending
+        for k in range(int(p[N.P_FIRST]), int(p[N.P_END])):
+            at = int(p[N.P_HEAD + 3 * k + 1])
+            if offset <= at < offset + size:
+                data[at - offset] = int(p[N.P_HEAD + 3 * k + 2])
+        return bytes(data)

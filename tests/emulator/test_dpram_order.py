@@ -141,8 +141,9 @@ def test_the_pending_writes_are_held_in_a_snapshot():
     board.main_write(10 ** 12, 5, b"\x12\x34")   # (a write the 8085 has not reached)
     assert board.pending_writes() == [(10 ** 12, 5, 0x12), (10 ** 12, 6, 0x34)]
     assert board.core.rk[DP85 >> 8] == N.PENDING_PAGE
-    assert board.main_read(0, 5, 2) == b"\x12\x34"      # the 8086 sees its own writes
-    assert board.read_dpram(5, 2) == b"\x00\x00"         # the memory does not, yet
+    assert board.main_read(0, 5, 2) == b"\x12\x34"      # the 8086 sees its own writes, the host too ...
+    assert board.read_dpram(5, 2) == b"\x12\x34"
+    assert bytes(board.dpram[5:7]) == b"\x00\x00"       # ... the memory the 8085 reads does not, yet
     other = poll_machine(10)
     import tempfile
     with tempfile.TemporaryDirectory() as d:
