@@ -227,8 +227,15 @@ class I8086(Lines):
                 read(handle, regid, ref)
                 return cell.value
             self._rd = fast
+            wcell = ctypes.c_uint64()
+            wref, write = ctypes.byref(wcell), _uclib.uc_reg_write
+
+            def fast_write(regid, value):
+                wcell.value = value
+                write(handle, regid, wref)
+            self._wr = fast_write
         else:
-            self._rd = uc.reg_read
+            self._rd, self._wr = uc.reg_read, uc.reg_write
         for r in self.regions:
             buf = self.buffers[r.name]
             if r.size % 0x1000:
@@ -726,7 +733,7 @@ class I8086(Lines):
         resumes: the 8086/8088's known flaw (Intel, The 8086 Family User's
         Manual, string instructions: "... interrupted ... will not resume
         properly" with multiple prefixes), kept as silicon has it."""
-        ip = self.uc.reg_read(U.UC_X86_REG_IP)
+        ip = self._rd(U.UC_X86_REG_IP)
         lin = self._linear_ip() & 0xFFFFF
         if self._rep_active is None or self._rep_active & 0xFFFFF != lin:
             return ip
@@ -807,24 +814,31 @@ class I8086(Lines):
 
     def _vector(self, n: int, return_ip: int) -> None:
         """Push FLAGS, CS, IP; clear IF and TF; CS:IP from the table at 4n."""
-        uc = self.uc
-        flags = (uc.reg_read(U.UC_X86_REG_FLAGS) & 0x0FD5) | 0xF002   # 8086: bits 12-15 read 1
-        cs = uc.reg_read(U.UC_X86_REG_CS)
-        ss = uc.reg_read(U.UC_X86_REG_SS)
-        sp = uc.reg_read(U.UC_X86_REG_SP)
-        for v in (flags, cs, return_ip):
-            sp = (sp - 2) & 0xFFFF
-            uc.mem_write(((ss << 4) + sp) & 0xFFFFF, v.to_bytes(2, "little"))
-        uc.reg_write(U.UC_X86_REG_SP, sp)
-        uc.reg_write(U.UC_X86_REG_FLAGS, flags & ~(FLAG_IF | FLAG_TF))
+        uc, rd, wr = self.uc, self._rd, self._wr
+        flags = (rd(U.UC_X86_REG_FLAGS) & 0x0FD5) | 0xF002   # 8086: bits 12-15 read 1
+        cs = rd(U.UC_X86_REG_CS)
+        ss = rd(U.UC_X86_REG_SS)
+        sp = rd(U.UC_X86_REG_SP)
+        base = ss << 4
+        if sp >= 6 and base + sp <= 0x100000:
+            # (the three words at once: IP, CS, FLAGS upward from the new SP)
+            sp -= 6
+            uc.mem_write(base + sp, return_ip.to_bytes(2, "little") + cs.to_bytes(2, "little")
+                         + flags.to_bytes(2, "little"))
+        else:
+            for v in (flags, cs, return_ip):
+                sp = (sp - 2) & 0xFFFF
+                uc.mem_write((base + sp) & 0xFFFFF, v.to_bytes(2, "little"))
+        wr(U.UC_X86_REG_SP, sp)
+        wr(U.UC_X86_REG_FLAGS, flags & ~(FLAG_IF | FLAG_TF))
         self._shadow = ""
         ivt = uc.mem_read(n * 4, 4)
-        uc.reg_write(U.UC_X86_REG_CS, ivt[2] | ivt[3] << 8)
-        uc.reg_write(U.UC_X86_REG_EIP, ivt[0] | ivt[1] << 8)
+        wr(U.UC_X86_REG_CS, ivt[2] | ivt[3] << 8)
+        wr(U.UC_X86_REG_EIP, ivt[0] | ivt[1] << 8)
 
     def _on_interrupt(self, uc, intno, _):
-        cs = uc.reg_read(U.UC_X86_REG_CS)
-        ip = uc.reg_read(U.UC_X86_REG_IP)
+        cs = self._rd(U.UC_X86_REG_CS)
+        ip = self._rd(U.UC_X86_REG_IP)
         lin = (cs << 4) + ip
 
         def byte(a):
