@@ -204,7 +204,7 @@ class Machine:
             self.servo.physics = self.bridge
             self.servo.core.on_physics = self.bridge.catch_up
             self.bridge.watch = (self.servo.pending, P_PHYSICS)
-            self.servo.pending[P_PHYSICS] = self.bridge.next_step
+            self.bridge.publish_next()
             self.main.ppi.before_read = self._world_now
         self.cpus = [self.main.cpu]
         if self.servo is not None:

@@ -63,9 +63,8 @@ class ServoCPU:
         rung at its time), and the 8085 must stop there to see it.  The
         main board's dual-port RAM writes that are due by then land."""
         self.core.run(-(-min(horizon, self.clock.horizon) // self.tpc))
-        board = self.board
-        if board is not None and board.pending[N.P_FIRST] != board.pending[N.P_END]:
-            board.land_due(self.core.t * self.tpc)
+        if self.board is not None:
+            self.board.land_due(self.core.t * self.tpc)
 
     def sync(self, t: int) -> None:
         """A device access at T-state t: the clock shows that time, and a
@@ -199,23 +198,17 @@ class ServoBoard:
         p[N.P_END] = len(pending)
         self._mark(N.PENDING_PAGE if pending else 0)
         if self.physics is not None:
-            p[N.P_PHYSICS] = self.physics.next_step       # (the restored arm's next step)
+            self.physics.publish_next()                   # (the restored arm's next step)
 
     def land_due(self, tick: int) -> None:
-        """The pending writes at or before master tick `tick` into the memory."""
+        """The pending writes at or before master tick `tick` (an 8085
+        T-state's) into the memory: the native loop's own landing
+        (i8085_native._land), the pages unmarked once none is left."""
         p = self.pending
-        k, end = int(p[N.P_FIRST]), int(p[N.P_END])
-        if k == end:
-            return
-        dpram = self.dpram
-        while k < end and p[N.P_HEAD + 3 * k] <= tick:
-            dpram[int(p[N.P_HEAD + 3 * k + 1])] = int(p[N.P_HEAD + 3 * k + 2])
-            k += 1
-        if k == end:
-            p[N.P_FIRST] = p[N.P_END] = 0
-            self._mark(0)
-        else:
-            p[N.P_FIRST] = k
+        if p[N.P_FIRST] != p[N.P_END]:
+            u8 = np.uint8
+            N._land(p, np.frombuffer(self.mem, u8), np.frombuffer(self.core.rk, u8),
+                    np.frombuffer(self.core.wk, u8), tick // self.cpu.tpc)
 
     @property
     def traced(self) -> bool:

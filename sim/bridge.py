@@ -160,6 +160,10 @@ class ServoBridge:
             self._step()
             self.next_step += self.tick
         clock.now = now
+        self.publish_next()
+
+    def publish_next(self) -> None:
+        """The next step's tick where the 8085's native loop looks (`watch`)."""
         if self.watch is not None:
             self.watch[0][self.watch[1]] = self.next_step
 
