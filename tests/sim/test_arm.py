@@ -136,13 +136,19 @@ def test_resting_blocks_sleep_and_the_arm_never_does():
     assert arm.q()[0] > before + 1e-6
 
 
-def test_gripper_holds_a_block_by_contact():
-    # The tool over block 0, lowered around it; close; lift: the block comes along.
+def _over_block0():
+    """J1, J2 with the tool over the feeder's first block (elbow positive)."""
     fx, fy = P.FEEDER
     r = math.hypot(fx, fy)
     c2 = (r * r - P.LINK1 ** 2 - P.LINK2 ** 2) / (2 * P.LINK1 * P.LINK2)
     j2 = math.acos(c2)
-    j1 = math.atan2(fy, fx) - math.atan2(P.LINK2 * math.sin(j2), P.LINK1 + P.LINK2 * math.cos(j2))
+    return math.atan2(fy, fx) - math.atan2(P.LINK2 * math.sin(j2), P.LINK1 + P.LINK2 * math.cos(j2)), j2
+
+
+def test_gripper_holds_a_block_by_contact():
+    # The tool over block 0, lowered around it; close; lift: the block comes along.
+    fx, fy = P.FEEDER
+    j1, j2 = _over_block0()
     block_top = 0.030
     dz = P.QUILL_TOP - block_top + 0.020      # fingertips 20 mm down the block's sides
     arm = Arm(initial=(j1, j2, 0.0, -(j1 + j2)), blocks=1)
@@ -162,6 +168,47 @@ def test_gripper_holds_a_block_by_contact():
     arm.set_gripper(False)
     move_z(0.0, 1500)
     assert arm.blocks_mm()[0][2] < 20          # let go: it fell
+
+
+def test_a_gripped_block_barely_walks_along_the_jaws_as_the_arm_swings():
+    # The contact settings' purpose (docs/arm.md "Contacts"): MuJoCo's soft
+    # default contacts let a held block walk 4-6 mm along the jaws per radian
+    # swung.  Grip block 0, lift it, swing J1 a radian out and back twice
+    # under a stiff PD: the block, seen from the tool, moves under 0.4 mm
+    # per swing and does not slide down the jaws.
+    j1, j2 = _over_block0()
+    arm = Arm(initial=(j1, j2, 0.0, -(j1 + j2)), blocks=1)
+    target = [j1, j2, P.QUILL_TOP - 0.030 + 0.020, -(j1 + j2)]
+    block, tip = arm.model.body("block0").id, arm._tip
+
+    def hold(steps, j1_at=None):
+        for i in range(steps):
+            if j1_at:
+                target[0] = j1_at(i)
+            q, v = arm.q(), arm.qdot()
+            arm.set_efforts([3000 * (target[0] - q[0]) - 150 * v[0], 3000 * (target[1] - q[1]) - 150 * v[1],
+                             4000 * (target[2] - q[2]) - 200 * v[2] - 3.1 * 9.81, 300 * (target[3] - q[3]) - 10 * v[3]])
+            arm.step()
+
+    def seen_from_the_tool():
+        d = arm.data
+        return d.site_xmat[tip].reshape(3, 3).T @ (d.xpos[block] - d.site_xpos[tip]) * 1000
+
+    hold(2000)
+    arm.set_gripper(True)
+    hold(600)
+    target[2] = 0.0
+    hold(2000)
+    assert arm.blocks_mm()[0][2] > 50
+    start = seen_from_the_tool()
+    for swing in range(4):
+        a, b = target[0], target[0] + (1.0 if swing % 2 == 0 else -1.0)
+        hold(2000, lambda i: a + (b - a) * (1 - math.cos(math.pi * i / 2000)) / 2)
+        hold(1000)
+    walk = seen_from_the_tool() - start
+    assert math.hypot(*walk) < 0.4 * 4
+    assert abs(walk[2]) < 0.1                  # mm down the jaws over the four swings
+    assert arm.blocks_mm()[0][2] > 50          # still held
 
 
 def test_the_committed_feedforward_gains_are_what_mujoco_gives():
