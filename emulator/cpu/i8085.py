@@ -836,47 +836,70 @@ class I8085(Lines):
         return st, arrays
 
     def _run_native(self) -> None:
-        """run() through the native loop: the reference's checks at every
-        block boundary the loop hands back (interrupts, EI's shield, HLT),
-        the reference's own code for an instruction the loop leaves to it."""
-        BLEFT, BLO, BLEN, RECHECK, NEEDS_PYTHON, PHYSICS_DUE, run = (_N.BLEFT, _N.BLO, _N.BLEN, _N.RECHECK,
-                                                                      _N.NEEDS_PYTHON, _N.PHYSICS_DUE, _N.run)
+        """run() through the native loop, which does the reference's work
+        between blocks itself (i8085_native's docstring); what it hands
+        back -- an acknowledge it leaves to Python, an instruction it
+        cannot run, the arm's physics due -- the reference's own code does."""
+        N = _N
+        BLEFT, BLO, BLEN, SHIELD, IRQ, HALTED_T, run = N.BLEFT, N.BLO, N.BLEN, N.SHIELD, N.IRQ, N.HALTED_T, N.run
+        AT_LIMIT, AT_BOUNDARY, PHYSICS_DUE = N.AT_LIMIT, N.AT_BOUNDARY, N.PHYSICS_DUE
+        if self.t >= self.limit:
+            return
+        if self.halted and not self.ei_pending and self._pending() is None:
+            self.halted_t += self.limit - self.t      # (the wait, without entering the loop)
+            self.t = self.limit
+            return
         st, arrays = self._native_arrays()
-        recheck = 0
         st[BLEFT] = 0
+        st[SHIELD] = 0
+        st[N.ACK_PYTHON] = self.on_ack is not None
+        pins = self.pins
         while True:
-            if st[BLEFT] == 0:
-                if self.t >= self.limit:
-                    return
-                between = self._between_blocks()
-                if between is _HALTED:
-                    return
-                if between is not None:
-                    continue
-                recheck = 0
             # (in the order of the state array's slots: i8085_native.REGS)
             st[:BLEFT] = (self.a, self.f, self.b, self.c, self.d, self.e, self.h, self.l, self.sp, self.pc,
                           self.t, self.icount, self.limit, self.ie, self.halted, self.ei_pending)
-            st[RECHECK] = recheck
+            st[IRQ] = ((self.r75 and N.IRQ_R75) | (pins["rst65"] and N.IRQ_RST65) | (pins["rst55"] and N.IRQ_RST55)
+                       | (pins["intr"] and N.IRQ_INTR) | (self._trap_latch and pins["trap"] and N.IRQ_TRAP))
+            st[N.MASKS] = self.masks
+            st[HALTED_T] = 0
             why = run(st, *arrays)
             (self.a, self.f, self.b, self.c, self.d, self.e, self.h, self.l, self.sp, self.pc, self.t,
              self.icount, _, ie, halted, ei_pending) = st[:BLEFT].tolist()
             self.ie, self.halted, self.ei_pending = ie != 0, halted != 0, ei_pending != 0
-            if why == PHYSICS_DUE:
+            self.r75 = bool(st[IRQ] & N.IRQ_R75)
+            self.halted_t += int(st[HALTED_T])
+            if why == AT_LIMIT:
+                return
+            if why == AT_BOUNDARY:
+                # An acknowledge the loop leaves to Python (TRAP, INTR, an
+                # observer, a slow stack): the reference's boundary, as often
+                # as it takes.
+                while True:
+                    if self.t >= self.limit:
+                        return
+                    between = self._between_blocks()
+                    if between is _HALTED:
+                        return
+                    if between is None:
+                        break
+            elif why == PHYSICS_DUE:
                 # The arm brought up to this instruction's start (as the
                 # board's slow path does for the reference core), then on.
-                self.on_physics(self.t * int(self.pending[_N.P_TPC]))
-            elif why == NEEDS_PYTHON:
-                # This one instruction by the reference; the native block goes
-                # on after it (no interrupt looked at in between, as in the
-                # reference's block) unless it changed the block's own bytes.
+                self.on_physics(self.t * int(self.pending[N.P_TPC]))
+            else:
+                # NEEDS_PYTHON: this one instruction by the reference; the
+                # native block goes on after it (no interrupt looked at in
+                # between, as in the reference's block) unless it changed
+                # the block's own bytes.
                 lo, ln = int(st[BLO]), int(st[BLEN])
                 before = self._span(lo, ln)
                 self._exec(self._single(self.pc))
                 st[BLEFT] -= 1
+                if st[SHIELD]:
+                    st[SHIELD] = 0             # (EI's shielded instruction)
+                    self.ie = True
                 if st[BLEFT] and self._span(lo, ln) != before:
                     st[BLEFT] = 0
-                recheck = 1
 
     def _span(self, lo: int, n: int) -> bytes:
         end = lo + n

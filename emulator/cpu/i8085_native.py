@@ -22,9 +22,17 @@ block that the loop may touch itself (`ServoIO.native_offsets`: the
 encoder latches, switches, DAC and amplifier bytes, living in the
 ServoIO's `regs` array); a write into RAM holding the reference's
 compiled code.
-Interrupt acknowledges, EI's shielded instruction, HLT's wait, breakpoints
-and instruments (`on_block`) stay with the Python core, which runs alone
-whenever any of those is set.
+The loop also does what the reference does between its blocks (in its
+order: `I8085._between_blocks`): EI's shielded instruction (run as a block
+of its own, IE set after it), the acknowledge of RST 7.5 / 6.5 / 5.5 (the
+return address pushed, 12 T-states, IE off, the 7.5 latch cleared) from
+the interrupt inputs Python packs into st[IRQ] / st[MASKS] at each entry
+(they change only while Python runs: a device's event or an instruction
+the loop left to Python), and HLT's wait to the limit.  TRAP, INTR, an
+acknowledge with an observer (`on_ack`: the probe) and a push onto a slow
+page go back to Python (AT_BOUNDARY).  Breakpoints and instruments
+(`on_block`) stay with the Python core, which runs alone whenever any of
+those is set.
 """
 from __future__ import annotations
 
@@ -41,7 +49,10 @@ from .i8085_ops import OPS
 
 # The state array: registers, time, the block being run.
 (A, F, B, C, D, E, H, L, SP, PC, T, ICOUNT, LIMIT, IE, HALTED, EIPEND,
- BLEFT, BLO, BLEN, RECHECK, MMIO, NSTATE) = range(22)
+ BLEFT, BLO, BLEN, MMIO, IRQ, MASKS, ACK_PYTHON, HALTED_T, SHIELD, NSTATE) = range(26)
+# st[IRQ]: the interrupt inputs as the core saw them at entry (the 7.5
+# latch comes back cleared when the loop took it).
+IRQ_R75, IRQ_RST65, IRQ_RST55, IRQ_INTR, IRQ_TRAP = 1, 2, 4, 8, 16
 REGS = ("a", "f", "b", "c", "d", "e", "h", "l", "sp", "pc", "t", "icount", "limit", "ie", "halted",
         "ei_pending")
 
@@ -59,6 +70,7 @@ ARG1 = np.array([o.args[1] if len(o.args) > 1 else 0 for o in OPS], np.int64)
 # Which instructions end a block: as the reference's generator says.
 ENDS = np.array([1 if ref.gen(o, 0, 0, 0, 0)[1] else 0 for o in OPS], np.int64)
 MAX_BLOCK = ref.MAX_BLOCK
+ACK_RESTART = ref.ACK_RESTART
 # Instructions only the Python core runs (they reach the board's ports or
 # the interrupt controller's state).
 PYTHON_ONLY = np.array([1 if o.family in ("in", "out", "rim", "sim") else 0 for o in OPS], np.int64)
@@ -263,9 +275,10 @@ def _pair(r, sp, i):
 
 @_jit(cache=True)
 def run(st, mem, rk, wk, code, regs, sio_r, sio_w, pend):
-    """Run from st's state until the limit (at a block boundary), a block
-    boundary Python must see (st[RECHECK], or after EI / HLT), or an
-    instruction that needs Python (pc at it, nothing of it done)."""
+    """Run from st's state until the limit (at a block boundary; HALTED:
+    waited out to it), a block boundary whose acknowledge Python must do
+    (AT_BOUNDARY), or an instruction that needs Python (pc at it, nothing
+    of it done)."""
     r = np.zeros(8, np.int64)
     r[0], r[1], r[2], r[3], r[4], r[5], r[7] = st[B], st[C], st[D], st[E], st[H], st[L], st[A]
     f = st[F]
@@ -281,13 +294,60 @@ def run(st, mem, rk, wk, code, regs, sio_r, sio_w, pend):
             if t >= limit:
                 why = AT_LIMIT
                 break
-            if st[RECHECK] != 0 or st[EIPEND] != 0 or st[HALTED] != 0:
-                why = AT_BOUNDARY
-                break
-            n, ln = extent(mem, pc, limit - t)
-            st[BLEFT] = n
-            st[BLO] = pc
-            st[BLEN] = ln
+            if st[EIPEND] != 0:
+                # EI's shielded instruction: a block of its own, IE set after it.
+                st[EIPEND] = 0
+                st[SHIELD] = 1
+                st[BLEFT] = 1
+                st[BLO] = pc
+                st[BLEN] = SIZE[mem[pc]]
+            else:
+                irq = st[IRQ]
+                vector = -1
+                if irq & IRQ_TRAP:
+                    why = AT_BOUNDARY
+                    break
+                if st[IE] != 0:
+                    m = st[MASKS]
+                    if irq & IRQ_R75 and not m & 4:
+                        vector = 0x3C
+                    elif irq & IRQ_RST65 and not m & 2:
+                        vector = 0x34
+                    elif irq & IRQ_RST55 and not m & 1:
+                        vector = 0x2C
+                    elif irq & IRQ_INTR:
+                        why = AT_BOUNDARY
+                        break
+                if vector >= 0:
+                    # The acknowledge (I8085._take / _restart): the return
+                    # address pushed, then 12 T-states.
+                    w0 = (sp - 1) & 0xFFFF
+                    w1 = (sp - 2) & 0xFFFF
+                    if (st[ACK_PYTHON] != 0 or (w0 >> 8) == mmio or (w1 >> 8) == mmio
+                            or _wslow(wk, code, sio_w, mmio, w0) or _wslow(wk, code, sio_w, mmio, w1)):
+                        why = AT_BOUNDARY
+                        break
+                    if pend[P_END] != 0 and _pending_at(rk, wk, -1, -1, w0, w1):
+                        _land(pend, mem, rk, wk, t)
+                    mem[w0] = pc >> 8
+                    mem[w1] = pc & 0xFF
+                    sp = w1
+                    pc = vector
+                    t += ACK_RESTART
+                    st[HALTED] = 0
+                    st[IE] = 0
+                    if vector == 0x3C:
+                        st[IRQ] = irq & ~IRQ_R75
+                    continue
+                if st[HALTED] != 0:
+                    st[HALTED_T] += limit - t
+                    t = limit                  # nothing to do until an interrupt
+                    why = AT_LIMIT
+                    break
+                n, ln = extent(mem, pc, limit - t)
+                st[BLEFT] = n
+                st[BLO] = pc
+                st[BLEN] = ln
         op = mem[pc]
         if PYTHON_ONLY[op]:
             why = NEEDS_PYTHON
@@ -581,6 +641,9 @@ def run(st, mem, rk, wk, code, regs, sio_r, sio_w, pend):
         st[BLEFT] -= 1
         if hit:
             st[BLEFT] = 0             # it patched its own block: fetched again from here
+        if st[SHIELD] != 0:
+            st[SHIELD] = 0
+            st[IE] = 1
     st[A], st[B], st[C], st[D], st[E], st[H], st[L] = r[7], r[0], r[1], r[2], r[3], r[4], r[5]
     st[F] = f
     st[SP] = sp

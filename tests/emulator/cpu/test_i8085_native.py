@@ -235,3 +235,58 @@ def test_the_servo_io_registers_stay_in_the_native_loop():
     core.halted, core.pc = False, 0x08                     # the DAC again, now observed: through Python
     core.run(400)
     assert log == [("dac", 0, 0xA34)]
+
+
+def test_the_servo_loops_interrupts_are_taken_in_the_native_loop():
+    # The servo firmware's shape: EI; HLT in a loop, the tick on RST 7.5
+    # (its handler re-enables with EI; RET: the RET is EI's shielded
+    # instruction), now and then RST 6.5 (the doorbell).  Each tick's latch,
+    # the halts, the shields and the acknowledges must stay in the native
+    # loop -- no boundary handed back to Python -- and give the reference's
+    # run; with an observer on the acknowledges (the probe) they go through
+    # Python, the same run again.
+    from tools.asm85 import assemble
+    src = """
+        LXI SP,4000H
+        MVI A,08H
+        SIM
+LOOP:   EI
+        HLT
+        JMP LOOP
+        ORG 34H
+        INR C
+        EI
+        RET
+        ORG 3CH
+        INR B
+        EI
+        RET
+"""
+    img = assemble(src).image(size=0x100, base=0)
+    mem = bytearray(0x10000)
+    mem[:0x100] = img
+
+    def run(native, observe):
+        core, io, log = board_core(native, bytes(mem))
+        acks = []
+        if observe:
+            core.on_ack = acks.append
+        boundaries = []
+        real = core._between_blocks
+        core._between_blocks = lambda: (boundaries.append(core.t), real())[1]
+        limit = 0
+        for k in range(300):
+            limit += 97
+            core.set_pin("rst75", k % 3 == 0)
+            core.set_pin("rst65", k % 7 == 3)
+            core.run(limit)
+        return state(core, io, log), len(boundaries), acks
+
+    (native, python_boundaries, _), (reference, _, _) = run(True, False), run(False, False)
+    assert native == reference
+    assert native[0]["b"] == 100 and native[0]["c"] > 20        # every tick taken, the doorbells too
+    assert native[0]["halted_t"] > 0
+    assert python_boundaries == 0
+    (observed, python_boundaries, acks), _ = run(True, True), None
+    assert observed == reference
+    assert python_boundaries > 0 and acks.count("rst75") == 100
