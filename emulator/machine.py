@@ -193,17 +193,18 @@ class Machine:
             from sim.cell import WorkCell
             self.bridge = ServoBridge(self.clock, self.servo.io, arm)
             self.cell = WorkCell(arm)              # its part sensor on an external input
-            self.bridge.observers.append(self.cell.observe)
+            self.bridge.attach_cell(self.cell)
             world["cell"] = self.cell
             # The physics is run when its state is needed (ServoBridge.catch_up):
             # by the 8085 at the I/O block (its native loop watches the next
             # step's tick), before an event, and when the 8086 reads the part
             # sensor's port -- the 8085 brought up to that time first, since
             # its outputs drive the arm.
-            from .cpu.i8085_native import P_PHYSICS
+            from .cpu.i8085_native import P_PHYSICS, P_STEP_CTX, P_STEP_FN
             self.servo.physics = self.bridge
             self.servo.core.on_physics = self.bridge.catch_up
             self.bridge.watch = (self.servo.pending, P_PHYSICS)
+            self.servo.pending[P_STEP_FN], self.servo.pending[P_STEP_CTX] = self.bridge.native_steps()
             self.bridge.publish_next()
             self.main.ppi.before_read = self._world_now
         self.cpus = [self.main.cpu]

@@ -20,105 +20,157 @@ from emulator.clock import MASTER_HZ
 
 from . import params as P
 
-try:
-    import numba
-except ImportError:          # pragma: no cover - numba is a dependency; the kernels run as Python without it
-    numba = None
-
-BRAKE_DAMPING = 1.0e5     # N s/m, integrated implicitly by MuJoCo
-BRAKE_STIFFNESS = 1.0e6   # N/m about where the brake caught: 0.03 mm under the quill's weight
-
+# The physics step's arithmetic (the kernels, their constants' columns) and
+# the whole step as native code: stepper.py.
+from .stepper import (BRAKE_DAMPING, BRAKE_STIFFNESS, K_ACT, K_AMP_GAIN, K_COUNTS, K_DYN_BRAKE,  # noqa: E402,F401
+                      K_GEAR, K_HIGHEST, K_HOME, K_KT, K_LOWEST, K_Q0, K_QADR, K_SLIDE, K_VADR, K_VISCOUS, NK,
+                      after_step, before_step)
+from . import stepper as S  # noqa: E402
 
 
-# Every physics step's arithmetic, per axis, in two kernels (compiled by
-# numba, or plain Python without it: the same operations in the same order
-# either way, so the same floats): before mj_step the brakes and the joint
-# efforts from the I/O block's amplifier and DAC rows, after it the encoder
-# counts and switches from the joints.  Per-axis constants come in DRIVE
-# columns (`_drive_table`); a caught quill position is NaN while free.
-(K_SLIDE, K_KT, K_AMP_GAIN, K_GEAR, K_VISCOUS, K_DYN_BRAKE, K_COUNTS, K_HOME, K_LOWEST, K_HIGHEST, K_QADR,
- K_VADR, K_ACT, K_Q0, NK) = range(15)
-_AMP_ON, _AMP_BRAKE_OFF = B.AMP_ON, B.AMP_BRAKE_OFF
-_SW_HOME, _SW_LOWER, _SW_UPPER = B.SW_HOME, B.SW_LOWER, B.SW_UPPER
-_ROW_COUNT, _ROW_SWITCHES, _ROW_DAC, _ROW_AMP = SIO.ROW_COUNT, SIO.ROW_SWITCHES, SIO.ROW_DAC, SIO.ROW_AMP
-_DAC_ZERO, _VOLTS_PER_LSB = SIO.DAC_ZERO, SIO.VOLTS_PER_LSB
-_jit = numba.njit(cache=True) if numba is not None else (lambda f: f)
+class _Observers(list):
+    """The bridge's observers: a change tells the bridge (the native steps
+    run only while none is there but the work cell's)."""
 
+    def __init__(self, items, changed):
+        super().__init__(items)
+        self._changed = changed
 
-@_jit
-def _before_step(k, regs, qpos, ctrl, damping, caught, dyn):
-    """The brakes (Z's grip, the arm joints' dynamic brake), then every
-    joint's effort: Drive.joint_effort of the DAC's volts while the
-    amplifier is on, less the brake's grip on a caught quill."""
-    n = k.shape[0]
-    for i in range(n):
-        amp = regs[_ROW_AMP, i]
-        v = int(k[i, K_VADR])
-        if k[i, K_SLIDE] != 0:
-            braked = (amp & _AMP_BRAKE_OFF) == 0
-            if braked and math.isnan(caught[i]):
-                caught[i] = qpos[int(k[i, K_QADR])]
-            elif not braked:
-                caught[i] = math.nan
-            damping[v] = BRAKE_DAMPING if braked else k[i, K_VISCOUS]
-        else:
-            off = 1 if (amp & _AMP_ON) == 0 else 0
-            if off != dyn[i]:
-                dyn[i] = off
-                damping[v] = k[i, K_VISCOUS] + (k[i, K_DYN_BRAKE] if off else 0.0)
-    for i in range(n):
-        e = 0.0
-        if regs[_ROW_AMP, i] & _AMP_ON:
-            volts = (regs[_ROW_DAC, i] - _DAC_ZERO) * _VOLTS_PER_LSB
-            motor_torque = k[i, K_KT] * k[i, K_AMP_GAIN] * volts
-            if k[i, K_SLIDE] != 0:
-                e = motor_torque * 2 * math.pi * k[i, K_GEAR]
-            else:
-                e = motor_torque * k[i, K_GEAR]
-        if k[i, K_SLIDE] != 0 and not math.isnan(caught[i]):
-            e -= BRAKE_STIFFNESS * (qpos[int(k[i, K_QADR])] - caught[i])      # the brake's grip
-        ctrl[int(k[i, K_ACT])] = e
+    def append(self, x):
+        super().append(x)
+        self._changed()
 
+    def extend(self, xs):
+        super().extend(xs)
+        self._changed()
 
-@_jit
-def _after_step(k, regs, qpos):
-    """Encoder counts (16-bit, from where the arm stood at power-on) and
-    the home and limit switches, from the joints."""
-    for i in range(k.shape[0]):
-        q = qpos[int(k[i, K_QADR])]
-        regs[_ROW_COUNT, i] = round((q - k[i, K_Q0]) * k[i, K_COUNTS]) & 0xFFFF
-        home = q <= k[i, K_HOME] if k[i, K_SLIDE] != 0 else q >= k[i, K_HOME]
-        regs[_ROW_SWITCHES, i] = ((_SW_HOME if home else 0) | (_SW_LOWER if q < k[i, K_LOWEST] else 0)
-                                  | (_SW_UPPER if q > k[i, K_HIGHEST] else 0))
+    def insert(self, i, x):
+        super().insert(i, x)
+        self._changed()
+
+    def remove(self, x):
+        super().remove(x)
+        self._changed()
+
+    def pop(self, i=-1):
+        out = super().pop(i)
+        self._changed()
+        return out
+
+    def clear(self):
+        super().clear()
+        self._changed()
+
+    def __setitem__(self, i, x):
+        super().__setitem__(i, x)
+        self._changed()
+
+    def __delitem__(self, i):
+        super().__delitem__(i)
+        self._changed()
+
+    def __iadd__(self, xs):
+        self.extend(xs)
+        return self
 
 
 class ServoBridge:
-    SNAPSHOT_SKIP = ("watch",)       # (the servo board's array: the machine wires it)
+    # (watch: the servo board's array, wired by the machine; _ph: addresses,
+    # made again here -- its schedule is saved by snapshot_extra)
+    SNAPSHOT_SKIP = ("watch", "_ph", "_observers", "_cell", "_refs")
 
-    def __init__(self, clock, servo_io, arm, drives=P.DRIVES):
+    def __init__(self, clock, servo_io, arm, drives=P.DRIVES, native: bool | None = None):
         self.clock = clock
         self.io = servo_io
         self.arm = arm
         self.drives = drives
         self.q0 = arm.q()                        # the encoders count from here
-        self.steps = 0
         self._caught = np.full(len(drives), math.nan)   # where the Z brake caught the quill (NaN: free)
         self._dyn = np.zeros(len(drives), np.int64)     # the dynamic brake on (amplifier disabled)
-        self.observers = []                      # called with the bridge after every physics step
         self._k = self._drive_table()
+        # The steps' context (stepper.py): the schedule, and what the native
+        # steps work on.  They run on the native path only (the reference
+        # path steps in Python, the run the native steps must give).
+        if native is None:
+            from emulator.cpu import fasthook
+            native = fasthook.enabled()
+        self.native = bool(native and S.advance is not None)
+        self._ph = np.zeros(S.NPH, np.int64)
+        self._ph[S.EYE] = -1
+        self._cell = None
+        self._observers = _Observers([], self._observers_changed)   # called with the bridge after every physics step
+        self._point()
         self._brake_and_drive()
         self.tick = round(arm.dt * MASTER_HZ)
+        self._ph[S.TICK] = self.tick
+        self.steps = 0
         self._publish()
         # The steps are not events on the clock (they would end a quantum
         # every half millisecond): each keeps its own time, and is run when
         # something needs the arm's state from then on -- the 8085 touching
         # the I/O block, the 8086 reading the part sensor, an event, the end
         # of a quantum (`catch_up`).  The next one's tick is also where the
-        # 8085's native loop looks (`watch`: an array and its index).
+        # 8085's native loop looks (`watch`: an array and its index), and
+        # the loop runs the steps itself (`watch_native`).
         self.next_step = clock.now + self.tick
         self.watch = None
         if clock.before_fire is None:
             clock.before_fire = self.catch_up      # (the clock brings the arm up to each event, and to its end)
+
+    # The schedule lives in the steps' context (the native steps move it).
+    next_step = property(lambda self: int(self._ph[S.NEXT]),
+                         lambda self, v: self._ph.__setitem__(S.NEXT, v))
+    steps = property(lambda self: int(self._ph[S.STEPS]),
+                     lambda self, v: self._ph.__setitem__(S.STEPS, v))
+
+    @property
+    def observers(self) -> list:
+        return self._observers
+
+    @observers.setter
+    def observers(self, items) -> None:
+        self._observers = _Observers(items, self._observers_changed)
+        self._observers_changed()
+
+    def attach_cell(self, cell) -> None:
+        """The work cell's observer (its part sensor), which the native
+        steps stand in for: they stop at a step that changes the beam."""
+        self._cell = cell
+        self._ph[S.EYE] = cell.arm._eye
+        self._observers.append(cell.observe)
+
+    def _observers_changed(self) -> None:
+        obs = self._observers
+        cell = self._cell
+        only_cell = not obs or (cell is not None and len(obs) == 1 and obs[0] == cell.observe)
+        self._ph[S.FAST] = 1 if (self.native and only_cell) else 0
+
+    def _point(self) -> None:
+        """The addresses of what the native steps work on (MuJoCo's arrays
+        stay where they are for the model's life; a snapshot's load writes
+        into these same arrays)."""
+        ph, arm = self._ph, self.arm
+        d, m = arm.data, arm.model
+        arrays = {S.KTAB: self._k, S.REGS: self.io.regs, S.QPOS: d.qpos, S.CTRL: d.ctrl, S.DAMP: m.dof_damping,
+                  S.CAUGHT: self._caught, S.DYN: self._dyn, S.SENSOR: d.sensordata}
+        for slot, a in arrays.items():
+            if not a.flags.c_contiguous:
+                raise ValueError("the physics step's arrays must be contiguous")
+            ph[slot] = a.ctypes.data
+        ph[S.NAXES] = len(self.drives)
+        ph[S.NROWS], ph[S.NCOLS] = self.io.regs.shape
+        ph[S.NQ], ph[S.NU], ph[S.NV], ph[S.NSENSOR] = d.qpos.size, d.ctrl.size, m.dof_damping.size, d.sensordata.size
+        if self.native:
+            ph[S.FN], ph[S.MODEL], ph[S.DATA] = S.mj_step_address(), m._address, d._address
+        self._refs = arrays                      # (kept: the addresses are theirs)
+
+    def _flags(self) -> None:
+        """What Python keeps that the native steps compare with."""
+        ph = self._ph
+        ph[S.GRIPPED] = 1 if self.arm.gripper_closed else 0
+        ph[S.PART] = 1 if (self._cell is not None and self._cell.part) else 0
+        if self._refs[S.REGS] is not self.io.regs:
+            self._point()
 
     def _drive_table(self) -> np.ndarray:
         """The kernels' per-axis constants (the drives', the arm's addresses)."""
@@ -145,27 +197,62 @@ class ServoBridge:
         joints the amplifier's dynamic brake while it is disabled (the shorted
         windings' drag, `Drive.dynamic_brake`).  Then the efforts."""
         arm = self.arm
-        _before_step(self._k, self.io.regs, arm.data.qpos, arm.data.ctrl, arm.model.dof_damping,
-                     self._caught, self._dyn)
+        before_step(self._k, self.io.regs, arm.data.qpos, arm.data.ctrl, arm.model.dof_damping,
+                    self._caught, self._dyn)
 
     def catch_up(self, tick: int) -> None:
         """Every physics step due at or before master tick `tick`, each at
-        its own time (the clock shows it while the step's observers run)."""
-        if self.next_step > tick:
+        its own time (the clock shows it while the step's observers run):
+        natively where it may (stepper.advance), else here in Python."""
+        ph = self._ph
+        if ph[S.STOPPED] == S.BEAM_CHANGED:
+            self._beam_changed()                  # (a step the 8085's loop ran: its observer first)
+            if ph[S.NEXT] > tick:
+                self.publish_next()
+                return
+        if ph[S.NEXT] > tick:
             return
+        self._flags()
         clock = self.clock
         now = clock.now
-        while self.next_step <= tick:
-            clock.now = self.next_step
+        while ph[S.NEXT] <= tick:
+            if ph[S.FAST]:
+                if S.advance(ph, tick) != S.NOT_YET:
+                    break
+                if ph[S.STOPPED] == S.BEAM_CHANGED:
+                    self._beam_changed()
+                    continue
+                ph[S.STOPPED] = S.GO_ON           # (the valve switched: this step in Python)
+            clock.now = int(ph[S.NEXT])
             self._step()
-            self.next_step += self.tick
+            ph[S.NEXT] += self.tick
         clock.now = now
         self.publish_next()
+
+    def _beam_changed(self) -> None:
+        """A native step changed the part sensor's beam: the observers, at that
+        step's time."""
+        ph = self._ph
+        ph[S.STOPPED] = S.GO_ON
+        clock = self.clock
+        now = clock.now
+        clock.now = int(ph[S.AT])
+        for watch in self._observers:
+            watch(self)
+        clock.now = now
+        self._flags()
 
     def publish_next(self) -> None:
         """The next step's tick where the 8085's native loop looks (`watch`)."""
         if self.watch is not None:
             self.watch[0][self.watch[1]] = self.next_step
+
+    def native_steps(self) -> tuple:
+        """(stepper.STEP, the context's address) for the 8085's native loop to
+        run the steps itself, or (0, 0): it hands them to `catch_up`."""
+        if not self.native:
+            return 0, 0
+        return S.STEP, self._ph.ctypes.data
 
     def _step(self) -> None:
         self._brake_and_drive()
@@ -173,13 +260,29 @@ class ServoBridge:
         if closed != self.arm.gripper_closed:
             self.arm.set_gripper(closed)
         self.arm.step()
-        self.steps += 1
+        self._ph[S.STEPS] += 1
         self._publish()
-        for watch in self.observers:
+        for watch in self._observers:
             watch(self)
+        self._flags()
 
     def _publish(self) -> None:
-        _after_step(self._k, self.io.regs, self.arm.data.qpos)
+        after_step(self._k, self.io.regs, self.arm.data.qpos)
+
+    # The schedule is in the steps' context, which is not saved whole (it
+    # holds addresses): these are.
+    def snapshot_extra(self) -> dict:
+        ph = self._ph
+        return {"next_step": int(ph[S.NEXT]), "steps": int(ph[S.STEPS]), "stopped": int(ph[S.STOPPED]),
+                "at": int(ph[S.AT])}
+
+    def restore_extra(self, saved: dict) -> None:
+        ph = self._ph
+        ph[S.NEXT], ph[S.STEPS], ph[S.STOPPED], ph[S.AT] = (saved["next_step"], saved["steps"], saved["stopped"],
+                                                            saved["at"])
+        self._point()
+        self._flags()
+        self.publish_next()
 
     def state(self) -> dict:
         """The `robot` object of `scara86 boot --json`."""

@@ -146,15 +146,38 @@ def extent(mem, pc, limit_t):
 # lands the writes due by the instruction's start (as the board's slow path
 # does for the reference core, which gets the same starting T-state).  The
 # pending list (`pend`): [first, end, master ticks per T-state, the RAM's
-# first address, its pages, traced, -, -] then (tick, offset, byte) triples.
+# first address, its pages, traced, the physics' slots] then (tick, offset,
+# byte) triples.
 PENDING_PAGE = 3
-P_FIRST, P_END, P_TPC, P_BASE, P_PAGES, P_TRACED, P_PHYSICS = range(7)
-P_HEAD = 8
+P_FIRST, P_END, P_TPC, P_BASE, P_PAGES, P_TRACED, P_PHYSICS, P_STEP_FN, P_STEP_CTX = range(9)
+P_HEAD = 10
 # P_PHYSICS: the master tick of the arm's next physics step (sim/bridge.py):
 # before an instruction starting then or later that touches the servo I/O
-# block the loop returns (PHYSICS_DUE, nothing of it done); Python brings
-# the physics up to it, and the loop goes on with the instruction.
+# block the steps due by its start are run -- by the function at P_STEP_FN
+# (int64 f(int64 *context, int64 tick): sim/stepper.py's, with its context
+# at P_STEP_CTX; it answers the next step's tick, or -1 where Python must
+# take a step), or else by Python: the loop returns (PHYSICS_DUE, nothing
+# of the instruction done), Python brings the physics up to it, and the
+# loop goes on with the instruction.
 NO_PHYSICS = 1 << 62
+
+
+if numba is not None:
+    from numba import types as _types
+    from numba.extending import intrinsic as _intrinsic
+
+    @_intrinsic
+    def _call_step(typingctx, fn, ctx, tick):
+        """int64 fn(int64 *ctx, int64 tick), fn and ctx given as addresses."""
+        sig = _types.int64(fn, ctx, tick)
+
+        def codegen(cgctx, builder, sig, args):
+            from llvmlite import ir
+            i64 = ir.IntType(64)
+            fnty = ir.FunctionType(i64, [i64.as_pointer(), i64])
+            f = builder.inttoptr(args[0], fnty.as_pointer())
+            return builder.call(f, [builder.inttoptr(args[1], i64.as_pointer()), args[2]])
+        return sig, codegen
 
 
 @_jit(inline="always", cache=True)
@@ -413,8 +436,13 @@ def run(st, mem, rk, wk, code, regs, sio_r, sio_w, pend):
             _land(pend, mem, rk, wk, t)
         if t * pend[P_TPC] >= pend[P_PHYSICS] and ((x0 >> 8) == mmio or (x1 >> 8) == mmio
                                                    or (w0 >> 8) == mmio or (w1 >> 8) == mmio):
-            why = PHYSICS_DUE
-            break
+            nxt_step = -1
+            if pend[P_STEP_FN] != 0:
+                nxt_step = _call_step(pend[P_STEP_FN], pend[P_STEP_CTX], t * pend[P_TPC])
+            if nxt_step < 0:
+                why = PHYSICS_DUE
+                break
+            pend[P_PHYSICS] = nxt_step
         if ((x0 >= 0 and _rslow(rk, sio_r, mmio, x0)) or (x1 >= 0 and _rslow(rk, sio_r, mmio, x1))
                 or (w0 >= 0 and _wslow(wk, code, sio_w, mmio, w0))
                 or (w1 >= 0 and _wslow(wk, code, sio_w, mmio, w1))):

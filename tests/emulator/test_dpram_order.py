@@ -168,3 +168,24 @@ def test_physics_steps_at_its_own_times_when_it_is_needed():
     assert times == [start + k * bridge.tick for k in range(len(times))]
     assert bridge.next_step > m.clock.now - bridge.tick and len(times) == 40
     assert all(ev.fn != bridge._step for ev in m.clock._queue)
+
+
+def test_the_8085s_loop_runs_the_physics_steps_itself():
+    # The servo loop reads the encoders every tick: the steps due then run
+    # inside the native loop (sim/stepper.py through P_STEP_FN), not by a
+    # return to Python -- and the run is the one Python's steps give.
+    runs = []
+    for native_steps in (True, False):
+        m = demo_machine()
+        if not native_steps:
+            m.servo.pending[N.P_STEP_FN] = 0
+        returns = []
+        real = m.servo.core.on_physics
+        m.servo.core.on_physics = lambda tick: (returns.append(tick), real(tick))[1]
+        s = ConsoleSession(m)
+        assert s.run_script(["ZERO-RETURN"], 20 * MASTER_HZ)
+        runs.append((m.cycles(), m.main.cpu.instructions, m.servo.cpu.instructions, m.bridge.steps,
+                     m.bridge.arm.data.qpos.tobytes(), len(returns)))
+    (*fast, fast_returns), (*slow, slow_returns) = runs
+    assert fast == slow
+    assert slow_returns > 1000 and fast_returns < slow_returns / 100

@@ -50,15 +50,19 @@ def test_servo_tick_is_2ms():
 
 
 def test_rst75_lands_exactly_on_the_timer_edge():
+    # Observed (the acknowledge's observer: through Python), and not (the
+    # native loop takes them itself): the same run.
     m = both()
     core = m.servo.core
     taken = []
-    real = core._take
-    core._take = lambda which: (taken.append((which, core.t)), real(which))
+    core.on_ack = lambda which: taken.append((which, core.t))
     m.run(MASTER_HZ // 20)                    # 50 ms: the ROM starts its timer ~20 ms in
     t = [t for which, t in taken if which == "rst75"]
     assert len(t) >= 9
     assert {b - a for a, b in zip(t, t[1:])} == {B.SERVO_TICK_COUNT}   # halted between: exact
+    plain = both()
+    plain.run(MASTER_HZ // 20)
+    assert (plain.servo.core.t, plain.servo.core.icount, plain.servo.core.pc) == (core.t, core.icount, core.pc)
 
 
 def test_cycles_of_both_cpus_are_deterministic():
