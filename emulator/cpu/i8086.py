@@ -42,8 +42,9 @@ from unicorn import x86_const as U
 from ..bus import PortBus
 from ..chips.lines import Lines
 from . import biu8086, eu8086, fasthook, isa8086, sem8086, timing8086
-from .fasthook import (BSTART, BUSY, CUR, CYC, HELD, HOR, HORF, INSNS, LASTPY, LOOPAT, LOOPD, LOOPSUM, PEXTRA,
-                       PFALL, PGEN, PGEN_NOW, PREP, PREPCX, PRFLAGS, PRPER, PVAL, PY, REPACT, SHADOW, STOPREQ, VREG)
+from .fasthook import (BSTART, BUSY, CUR, CYC, HEAD, HELD, HOR, HORF, INSNS, LASTPY, LOOPAT, LOOPD, LOOPSUM,
+                       PEXTRA, PFALL, PGEN, PGEN_NOW, PREP, PREPCX, PRFLAGS, PRPER, PVAL, PY, REPACT, SHADOW, STOPREQ,
+                       VREG)
 
 try:    # the C entry point itself: the Python wrapper costs ~4 us per read
     from unicorn.unicorn_py3.unicorn import uclib as _uclib
@@ -420,29 +421,29 @@ class I8086(Lines):
     def _sync_in(self) -> None:
         """The shared array into the Python attributes (Python takes over)."""
         a = self._native.a
-        head = a[:VREG].tolist()                    # (the state's slots at once: one conversion)
+        head = a[:HEAD].tolist()                    # (the state's slots at once: one conversion)
         self.cycles, self.busy_cycles, self.instructions = head[CYC], head[BUSY], head[INSNS]
         self._rep_active = head[REPACT] if head[REPACT] >= 0 else None
-        loop_at = int(a[LOOPAT])                    # (the native multiply hook adds to them in any block)
-        self._loop_sum, self._loop_d, self._loop_at = int(a[LOOPSUM]), int(a[LOOPD]), None if loop_at < 0 else loop_at
+        loop_at = head[LOOPAT]                      # (the native multiply hook adds to them in any block)
+        self._loop_sum, self._loop_d, self._loop_at = head[LOOPSUM], head[LOOPD], None if loop_at < 0 else loop_at
         if not head[LASTPY]:
             # The native hook ran the last block: the hold-off it left (STI's,
             # a segment load's), and it is the block now running -- with the
             # registers its operand-dependent costs were taken from (a cut
             # after a mid-block OUT recounts them: I8086._starts).
-            self._shadow = _SHADOWS[int(a[SHADOW])]
+            self._shadow = _SHADOWS[head[SHADOW]]
             if head[CUR] >= 0:
                 blk = self._blk = self._native.blocks[head[CUR]]
                 self._blk_start = head[BSTART]
                 if blk.need:
-                    self._blk_regs = {r: int(a[VREG + fasthook.REGS.index(r)]) for r in blk.need}
+                    self._blk_regs = {r: head[VREG + fasthook.REGS.index(r)] for r in blk.need}
             a[LASTPY] = 1
         if head[PFALL] >= 0:
             self._pending = ("branch", head[PFALL], head[PEXTRA])
             a[PFALL] = -1
-        if a[PREP] >= 0:
-            rep = int(a[PREP])
-            cx_known = int(a[PREPCX])
+        if head[PREP] >= 0:
+            rep = head[PREP]
+            cx_known = head[PREPCX]
             self._pending = ("rep-first", rep, self._native.rep_timing[rep], (None if cx_known < 0 else cx_known, None))
             a[PREP] = -1
         if head[STOPREQ]:
@@ -455,23 +456,27 @@ class I8086(Lines):
     def _sync_out(self) -> None:
         """The Python attributes into the shared array (the native hook goes on)."""
         a = self._native.a
-        a[CYC:INSNS + 1] = (self.cycles, self.busy_cycles, self.instructions)
-        a[LOOPSUM], a[LOOPD] = self._loop_sum, self._loop_d
-        a[LOOPAT] = -1 if self._loop_at is None else self._loop_at
-        a[REPACT] = -1 if self._rep_active is None else self._rep_active
+        hz, tpc = self.clock.horizon, self.tpc
+        # (CYC BUSY INSNS HOR HORF: next to each other; the horizon in clocks
+        # rounded up -- stop at a block start there -- and down: a block that
+        # would end past it is held)
+        a[CYC:HORF + 1] = (self.cycles, self.busy_cycles, self.instructions, -(-hz // tpc), hz // tpc)
+        loop_at, rep = self._loop_at, self._rep_active
+        a[LOOPSUM:LOOPD + 1] = (self._loop_sum, -1 if loop_at is None else loop_at, self._loop_d)
+        a[REPACT] = -1 if rep is None else rep
         p = self._pending
-        if p is not None and p[0] == "branch":
-            a[PFALL], a[PEXTRA] = p[1], p[2]
-            self._pending = None
-        elif p is not None and p[0] == "rep-first":
-            # (the native hook settles it at the next block: fasthook.PREP)
-            _, rep, t, (cx_known, _) = p
-            self._native.rep_timing[rep] = t
-            a[PREP], a[PREPCX] = rep, -1 if cx_known is None else cx_known
-            a[PRPER], a[PRFLAGS] = t.string[0], fasthook.rep_word_flags(t)
-            self._pending = None
-        self._horizon_out(a)
-        a[PY] = 1 if (self._pending is not None or self._stepping is not None or not self.exact_boundary
+        if p is not None:
+            if p[0] == "branch":
+                a[PFALL], a[PEXTRA] = p[1], p[2]
+                self._pending = p = None
+            elif p[0] == "rep-first":
+                # (the native hook settles it at the next block: fasthook.PREP)
+                _, rep, t, (cx_known, _) = p
+                self._native.rep_timing[rep] = t
+                a[PREP], a[PREPCX] = rep, -1 if cx_known is None else cx_known
+                a[PRPER], a[PRFLAGS] = t.string[0], fasthook.rep_word_flags(t)
+                self._pending = p = None
+        a[PY] = 1 if (p is not None or self._stepping is not None or not self.exact_boundary
                       or self.intr or self.nmi or self._split is not None or self.breakpoints
                       or self.break_pending or self._io_raised or self.paused) else 0
 
@@ -1108,27 +1113,34 @@ class I8086(Lines):
         self.busy_cycles += clocks
 
     def _find_special(self, addr, size):
-        """(offset, handler) of the block's first instruction that Unicorn
-        would run differently from an 8086, or None.  Up to there the 386
-        and the 8086 decode alike, so the 8086's lengths walk the block."""
+        """((offset, handler, bytes) of the block's first instruction that
+        Unicorn would run differently from an 8086, or None; the timings of
+        the instructions before it, by offset).  Up to there the 386 and
+        the 8086 decode alike, so the 8086's lengths walk the block."""
+        try:
+            window = sem8086.code_at(self.uc, addr & 0xFFFFF, size + 8)    # (the block and what may follow it)
+        except UcError:
+            window = None
         off, cl = 0, None
+        timings = {}
         while off < size:
-            raw = sem8086.code_at(self.uc, (addr + off) & 0xFFFFF)
+            raw = window[off:off + 8] if window is not None else sem8086.code_at(self.uc, (addr + off) & 0xFFFFF)
             handler = sem8086.special(raw, cl)
             if handler is not None:
-                return off, handler, raw
+                return (off, handler, raw), timings
             # CL just set from a constant (bcc's MOV CL,#n before a shift): a
             # shift by it that stays below 32 is the 386's too, and unhooked.
             cl = raw[1] if raw[0] == 0xB1 else raw[1] if raw[0] == 0xB9 and not raw[2] else None
-            off += max(timing8086.decode(raw).length, 1)
-        return None
+            t = timings[off] = timing8086.decode(raw)
+            off += max(t.length, 1)
+        return None, timings
 
     def _decode_block(self, addr, size) -> _Block:
         code = bytes(self.uc.mem_read(addr, size))
         blk = _Block()
         blk.size = size
         blk.code = code
-        special = self._find_special(addr, size)
+        special, walked = self._find_special(addr, size)
         insns = list(self._cs.disasm(code[:special[0]] if special else code, addr))
         if special is not None:
             # The block's time ends with the special instruction: it moves IP
@@ -1146,7 +1158,10 @@ class I8086(Lines):
                 self._hook_code(lin, "special")
                 blk.rehook = True
         blk.count = len(insns)
-        timings = [timing8086.decode(bytes(ins.bytes)) for ins in insns]
+        timings = []
+        for ins in insns:
+            t = walked.get(ins.address - addr)
+            timings.append(t if t is not None and t.length == ins.size else timing8086.decode(bytes(ins.bytes)))
         costs, taken_extra = self._queue_costs(insns, timings)
         static = 0
         marks = []
