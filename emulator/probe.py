@@ -283,6 +283,7 @@ class Probe:
                                 "line": PIN_LINES[name], "level": 1 if level else 0})
             set_pin(name, level)
         core.set_pin = traced_set_pin
+        self.servo.i8155.watch_edges(True)      # (the timer's falls at their own times, as records)
 
     def _tap_acks(self, acks: bool, rets: bool) -> None:
         from unicorn import UC_HOOK_BLOCK

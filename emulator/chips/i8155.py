@@ -16,6 +16,14 @@ is high for the first half of the count (the larger half when odd) and low
 for the rest; in the pulse modes it goes low for one clock at terminal
 count.  Either way one rising edge per period reaches the 8085's RST 7.5.
 The TIMER status bit latches terminal count and clears when status is read.
+
+Only the rising edge (terminal count) is an event on the clock, unless
+something watches the line itself (`edges_as_events`: the probe's trace
+and VCD): the fall is carried out when it next matters -- just before the
+rise, or before a command that sets OUT high (stop, start).  What TIMER OUT
+drives takes only its rising edges (RST 7.5 latches them; RIM reports the
+latch, not the pin), so the CPUs run the same; an event fewer per period
+is a quantum fewer for both boards.
 Strobed (ALT 3/4) port C modes are not wired on this board.
 """
 from __future__ import annotations
@@ -33,12 +41,14 @@ class I8155(PortPins):
     # Every port pin can be driven from outside: PA0-PA7, PB0-PB7, PC0-PC5.
     INPUTS = port_inputs({"A": 8, "B": 8, "C": 6})
     REGISTERS = ("command", "port A", "port B", "port C", "timer low", "timer high")
+    SNAPSHOT_SKIP = ("edges_as_events",)    # (the instruments' choice, not the chip's state)
 
     def __init__(self, clock, tpc: int, name: str = "i8155"):
         self.name = name
         self.clock = clock
         self.tpc = tpc                 # master ticks per TIMER IN clock
         self.on_timer_out = None       # callback(level)
+        self.edges_as_events = False   # both of TIMER OUT's edges as events (an instrument watches it)
         self.on_port = None            # callback(port "A"/"B"/"C", value)
         self.pins = {"A": 0xFF, "B": 0xFF, "C": 0x3F}
         self.reset()
@@ -56,6 +66,7 @@ class I8155(PortPins):
         self._stop_at_tc = False
         self._pending_start = False
         self._event = None
+        self._fall_at = None           # clock index of a fall carried out late (not an event), or None
 
     # --- time -----------------------------------------------------------
     def _clk(self) -> int:
@@ -117,6 +128,8 @@ class I8155(PortPins):
                                  "(ALT 3/4), which this board does not wire")
         self.command = value & 0x3F | (self.command & 0xC0)
         tm = value >> 6
+        if tm in (1, 3):
+            self._settle()                           # (a fall due by now first: the rise after it is an edge)
         if tm == 1:                                  # stop now
             self._running = False
             self._set_out(True)
@@ -177,12 +190,34 @@ class I8155(PortPins):
     def _reschedule(self) -> None:
         self.clock.cancel(self._event)
         self._event = None
+        self._fall_at = None
         nxt = self._next_edge()
         if nxt is not None:
-            self._event = self.clock.schedule(nxt[0] * self.tpc, self._edge, nxt[1], nxt[2])
+            at, level, tc = nxt
+            if not level and not self.edges_as_events:
+                # The fall, carried out late; the event is the rise after it.
+                self._fall_at = at
+                n = self._n
+                at, level, tc = self._start + ((at - self._start) // n + 1) * n, True, True
+            self._event = self.clock.schedule(at * self.tpc, self._edge, level, tc)
+
+    def _settle(self) -> None:
+        """A fall carried out late that is due by now: carried out."""
+        if self._fall_at is not None and self._fall_at <= self._clk():
+            self._fall_at = None
+            self._set_out(False)
+
+    def watch_edges(self, on: bool) -> None:
+        """Both edges as events (or only the rises): what an instrument of the
+        line asks for."""
+        self._settle()
+        self.edges_as_events = bool(on)
+        if self._running:
+            self._reschedule()
 
     def _edge(self, level: bool, tc: bool) -> None:
         self._event = None
+        self._settle()
         self._set_out(level)
         if tc:
             self.timer_status = True

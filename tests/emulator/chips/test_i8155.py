@@ -8,9 +8,12 @@ from emulator.clock import Clock
 TPC = CPU8085.ticks
 
 
-def setup():
+def setup(watched=True):
+    """A chip whose TIMER OUT is watched edge by edge (both edges events, as
+    for the probe), or not (the falls carried out late)."""
     clock = Clock()
     chip = I8155(clock, TPC)
+    chip.watch_edges(watched)
     edges = []
     chip.on_timer_out = lambda lv: edges.append((clock.now // TPC, lv))
     return clock, chip, edges
@@ -98,3 +101,46 @@ def test_refused_configurations():
     chip.write(5, 0)
     with pytest.raises(I8155ModeError, match="minimum of 2"):
         chip.write(0, 0xC0)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_unwatched_only_the_rises_are_events_and_every_rise_is_the_same(seed):
+    # What TIMER OUT drives (RST 7.5) takes only rising edges: unwatched, a
+    # fall is carried out just before its rise (or before a stop or start
+    # that sets OUT high), so the rises -- and a stop's rise out of the low
+    # half -- come at the watched chip's times, with half the events.
+    import random
+    rng = random.Random(seed)
+    runs = []
+    for watched in (True, False):
+        r = random.Random(seed)
+        clock, chip, edges = setup(watched)
+        fired = []
+        real = chip._edge
+        chip._edge = lambda level, tc: (fired.append(clock.now), real(level, tc))[1]
+        t = 0
+        for _ in range(30):
+            what = r.random()
+            if what < 0.3:
+                load(chip, r.choice((2, 3, 9, 10, 17, 100)), r.randrange(4))
+            elif what < 0.4:
+                chip.write(0, 0x40)                  # stop now
+            elif what < 0.5:
+                chip.write(0, 0x80)                  # stop after TC
+            elif what < 0.6:
+                chip.write(0, 0xC0)                  # start again
+            t += r.randrange(1, 60)
+            at(clock, t)
+        runs.append(([e for e in edges if e[1]], len(fired), chip.out, chip.read(0), chip.current_count()))
+    (rises, n_watched, *rest), (lazy_rises, n_lazy, *lazy_rest) = runs
+    assert rises == lazy_rises and len(rises) > 5
+    assert n_lazy < n_watched
+    assert rest[1:] == lazy_rest[1:]
+
+
+def test_a_stop_in_the_low_half_rises_unwatched_too():
+    clock, chip, edges = setup(False)
+    load(chip, 100, 1)                         # square wave: low from count 50
+    at(clock, 70)
+    chip.write(0, 0x40)                        # stop now: OUT goes high
+    assert edges == [(70, False), (70, True)]
