@@ -12,9 +12,11 @@ first (the "before") and then the native ones, with the run's signature
 (the same both ways).
 For each: emulated seconds per wall second, each CPU's emulated MHz (its
 clocks per wall second spent running it, busy clocks only) beside its
-ceiling, MuJoCo steps per second, and the wall time split by part (timed
-by wrapping each part's entry point, in a second run of the same length:
-the wrappers' own cost stays out of the factor above).
+ceiling, MuJoCo steps per second, and the wall time split by part, the
+reference's (before) and the native's (after) -- timed by wrapping each
+part's entry point, with mj_step's share from MuJoCo's own timer (the
+8085's native loop runs the physics steps itself), in second runs of the
+same length: the wrappers' own cost stays out of the factors above.
 
 Ceilings: the 8086 -- Unicorn with no hook at all on a C-shaped loop
 (bcc-like frames, [BP+disp] operands, a CALL), its instructions per second
@@ -55,35 +57,48 @@ def machine(reference: bool = False) -> Machine:
 
 
 class Split:
-    """Wall time per part, by wrapping each part's entry point on `m`."""
+    """Wall time per part, by wrapping each part's entry point on `m`; and
+    MuJoCo's own timer for mj_step, wherever it is called from (the 8085's
+    native loop runs the physics steps itself: sim/stepper.py)."""
 
-    PARTS = ("8086", "8085", "MuJoCo mj_step", "bridge (rest of a physics step)", "other events + glue")
+    MJ = "MuJoCo mj_step"
+    PARTS = ("8086", "8085", MJ, "bridge (the rest of the physics)", "other events + glue")
 
     def __init__(self, m):
+        import mujoco
         self.t = dict.fromkeys(self.PARTS, 0.0)
         self._stack = []          # the parts running, innermost last: each timed exclusive of those inside it
         self._last = 0.0
+        timer = m.bridge.arm.data.timer[mujoco.mjtTimer.mjTIMER_STEP]
+        self._mj = lambda: timer.duration
+        self._mj_last = self._mj()
         self._wrap(m.main.cpu, "run_until", "8086")
         self._wrap(m.servo.cpu, "run_until", "8085")      # (also inside the 8086's: its reads run the 8085)
-        self._wrap(m.bridge.arm, "step", "MuJoCo mj_step")
-        self._wrap(m.bridge, "_step", "bridge (rest of a physics step)")   # (inside the 8085's, or an event's)
+        self._wrap(m.bridge, "catch_up", self.PARTS[3])    # (inside the 8085's, an event's, a quantum's end)
+
+    def _account(self, now):
+        """The time since the last transition to the part running, less what
+        MuJoCo's timer counted meanwhile (mj_step's)."""
+        mj = self._mj()
+        d = mj - self._mj_last
+        self._mj_last = mj
+        self.t[self.MJ] += d
+        if self._stack:
+            self.t[self._stack[-1]] += now - self._last - d
+        self._last = now
 
     def _wrap(self, obj, name, part):
-        inner, t, stack = getattr(obj, name), self.t, self._stack
+        inner, stack = getattr(obj, name), self._stack
         clock = time.perf_counter
 
         def timed(*a):
-            now = clock()
-            if stack:
-                t[stack[-1]] += now - self._last
+            self._account(clock())
             stack.append(part)
-            self._last = now
             try:
                 return inner(*a)
             finally:
-                now = clock()
-                t[stack.pop()] += now - self._last
-                self._last = now
+                self._account(clock())
+                stack.pop()
         setattr(obj, name, timed)
 
     def report(self, wall: float) -> str:
@@ -155,13 +170,15 @@ def main() -> int:
         print(f"the demo (homing + palletizing 9 blocks), {'reference (Python) paths' if reference else 'native paths'}: "
               f"{emulated:.2f} emulated s in {wall:.2f} wall s: real-time factor {emulated / wall:.2f}; "
               f"signature 8086 {c.cycles}/{c.busy_cycles}/{c.instructions}, 8085 {m.servo.cpu.cycles}/{m.servo.cpu.instructions}")
-    m2, wall2, parts = demo(True)
-    c86, c85 = m2.main.cpu, m2.servo.cpu
-    print(f"  8086 {c86.cycles} clocks, {100 * c86.busy_cycles / c86.cycles:.0f} % busy; "
-          f"8085 {c85.cycles} T-states, {100 * c85.busy_cycles / c85.cycles:.0f} % busy; "
-          f"MuJoCo {m2.bridge.steps / wall2:.0f} steps per wall s ({m2.bridge.steps} steps)")
-    print(f"  {cpu_mhz(parts, c86.busy_cycles, c85.busy_cycles)}")
-    print(f"  wall time: {parts.report(wall2)}")
+    for reference in (True, False):
+        m2, wall2, parts = demo(True, reference)
+        c86, c85 = m2.main.cpu, m2.servo.cpu
+        print(f"split, {'reference (before)' if reference else 'native (after)'}: "
+              f"8086 {c86.cycles} clocks, {100 * c86.busy_cycles / c86.cycles:.0f} % busy; "
+              f"8085 {c85.cycles} T-states, {100 * c85.busy_cycles / c85.cycles:.0f} % busy; "
+              f"MuJoCo {m2.bridge.steps / wall2:.0f} steps per wall s ({m2.bridge.steps} steps)")
+        print(f"  {cpu_mhz(parts, c86.busy_cycles, c85.busy_cycles)}")
+        print(f"  wall time: {parts.report(wall2)}")
 
     m, wall, _, start = idle(args.idle_seconds, False)
     print(f"an idle console: {args.idle_seconds:.0f} emulated s in {wall:.2f} wall s: "
