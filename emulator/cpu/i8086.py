@@ -123,11 +123,30 @@ class _Block:
         self.first = None      # the sem8086 handler of the block's first instruction, run by the block hook
 
 
+class _Insn:
+    """An instruction of a block, as Capstone decodes its bytes (`_insn_info`:
+    each distinct instruction decoded once per CPU), at its address."""
+    __slots__ = ("address", "bytes", "size", "id", "written", "_cs")
+
+    def __init__(self, address, raw, info, cs):
+        self.address, self.bytes = address, raw
+        self.id, self.size, self.written = info
+        self._cs = cs
+
+    def _text(self):
+        ins = next(self._cs.disasm(self.bytes, self.address, 1), None)
+        return (ins.mnemonic, ins.op_str) if ins is not None else (self.bytes.hex(), "")
+
+    mnemonic = property(lambda self: self._text()[0])       # (for a fault's text: decoded where it stands)
+    op_str = property(lambda self: self._text()[1])
+
+
 class _Raw:
     """An instruction Capstone does not decode as the 8086 does (the block's
     special one, last): its address and 8086 bytes."""
     id = 0
     reg_name = None
+    written = ()
 
     def __init__(self, address, raw, as386=None):
         self.address, self.bytes, self.size = address, raw, len(raw)
@@ -151,8 +170,8 @@ class I8086(Lines):
     # board's (emulator/snapshot.py saves the buffers through their owners).
     # The code hooks live in this Unicorn instance alone: a loaded machine
     # hooks its addresses again as it decodes its blocks.
-    SNAPSHOT_SKIP = ("_blocks", "regions", "buffers", "_keep", "_special", "_code_hooks", "_after_out", "_loops",
-                     "_split_hook", "breakpoints", "break_pending", "on_break", "_resume_at", "_native",
+    SNAPSHOT_SKIP = ("_blocks", "_insn_info", "regions", "buffers", "_keep", "_special", "_code_hooks", "_after_out",
+                     "_loops", "_split_hook", "breakpoints", "break_pending", "on_break", "_resume_at", "_native",
                      "_code_cb", "_py_error", "_small", "_small_native", "_on_mmio", "_dpram_peer")
 
     def __init__(self, clock, domain, regions, buffers, bus, name="i8086"):
@@ -213,6 +232,7 @@ class I8086(Lines):
         self._rom_base = min((r.base for r in regions if r.kind == "rom"), default=1 << 20)
         self._cs = capstone.Cs(capstone.CS_ARCH_X86, capstone.CS_MODE_16)
         self._cs.detail = True
+        self._insn_info = {}           # instruction bytes -> (Capstone id, size, registers written) or None
         self._build()
         self.reset()
 
@@ -235,8 +255,20 @@ class I8086(Lines):
                 wcell.value = value
                 write(handle, regid, wref)
             self._wr = fast_write
+            # CS and IP in one call (the run's resumption, an access's time).
+            ids = (ctypes.c_int * 2)(U.UC_X86_REG_CS, U.UC_X86_REG_IP)
+            vals = (ctypes.c_uint64 * 2)()
+            ptrs = (ctypes.c_void_p * 2)(ctypes.addressof(vals), ctypes.addressof(vals) + 8)
+            batch = _uclib.uc_reg_read_batch
+
+            def cs_ip():
+                vals[0] = vals[1] = 0
+                batch(handle, ids, ptrs, 2)
+                return vals[0], vals[1] & 0xFFFF
+            self._cs_ip = cs_ip
         else:
             self._rd, self._wr = uc.reg_read, uc.reg_write
+            self._cs_ip = lambda: (uc.reg_read(U.UC_X86_REG_CS), uc.reg_read(U.UC_X86_REG_IP) & 0xFFFF)
         for r in self.regions:
             buf = self.buffers[r.name]
             if r.size % 0x1000:
@@ -525,8 +557,7 @@ class I8086(Lines):
 
     @property
     def cs_ip(self):
-        rd = self._rd
-        return rd(U.UC_X86_REG_CS), rd(U.UC_X86_REG_IP) & 0xFFFF
+        return self._cs_ip()
 
     @property
     def time(self) -> int:
@@ -1141,7 +1172,7 @@ class I8086(Lines):
         blk.size = size
         blk.code = code
         special, walked = self._find_special(addr, size)
-        insns = list(self._cs.disasm(code[:special[0]] if special else code, addr))
+        insns = self._insns(addr, code, special[0] if special else size, walked)
         if special is not None:
             # The block's time ends with the special instruction: it moves IP
             # itself, and Unicorn goes on from there in a new block.
@@ -1208,19 +1239,14 @@ class I8086(Lines):
             if last and t.branch:
                 blk.branch = (ins.address + ins.size, taken_extra)
             # Track what the block has changed, and constants loaded by MOV r, imm.
-            try:
-                _, w = ins.regs_access()
-            except (capstone.CsError, AttributeError):
-                w = ()
-            for rid in w:
-                fam = _FAMILY.get(ins.reg_name(rid))
+            w = ins.written if type(ins) is not capstone.CsInsn else self._written(ins)
+            for fam in w:
                 if fam == "sp" and self._keeps_sp_parity(ins, t):
                     continue
-                if fam:
-                    written.add(fam)
-                    consts.pop(fam, None)
-                    if fam == "cx":
-                        consts.pop("cl", None)
+                written.add(fam)
+                consts.pop(fam, None)
+                if fam == "cx":
+                    consts.pop("cl", None)
             op = t.opcode
             if 0xB8 <= op <= 0xBF and t.length == len(ins.bytes):
                 consts[("ax", "cx", "dx", "bx", "sp", "bp", "si", "di")[op - 0xB8]] = \
@@ -1244,6 +1270,38 @@ class I8086(Lines):
         self._blocks[addr] = blk
         self._enter_native(addr, blk)
         return blk
+
+    def _insns(self, addr, code, stop, walked) -> list:
+        """The block's instructions before offset `stop`, at the 8086's
+        lengths (the walk's), each as Capstone decodes its bytes -- or, if
+        Capstone reads any of them otherwise (another length, nothing),
+        Capstone's own decode of the stretch, as it stands."""
+        cache = self._insn_info
+        out = []
+        off = 0
+        while off < stop:
+            t = walked[off]
+            end = off + max(t.length, 1)
+            raw = code[off:end]
+            info = cache.get(raw, False)
+            if info is False:
+                ins = next(self._cs.disasm(raw, 0, 1), None)
+                info = cache[raw] = None if ins is None else (ins.id, ins.size, self._written(ins))
+            if info is None or info[1] != t.length or end > len(code):
+                return list(self._cs.disasm(code[:stop], addr))
+            out.append(_Insn(addr + off, raw, info, self._cs))
+            off = end
+        return out
+
+    @staticmethod
+    def _written(ins) -> tuple:
+        """The registers (as their 16-bit families, in Capstone's order) a
+        Capstone instruction writes."""
+        try:
+            _, w = ins.regs_access()
+        except (capstone.CsError, AttributeError):
+            return ()
+        return tuple(f for f in (_FAMILY.get(ins.reg_name(r)) for r in w) if f)
 
     def _queue_costs(self, insns, timings):
         """Each instruction's static clocks with the prefetch queue: the
