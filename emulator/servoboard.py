@@ -102,6 +102,8 @@ class ServoBoard:
         self.core = I8085(self.mem, on_read=self._read, on_write=self._write,
                           on_in=self._in, on_out=self._out)
         self.cpu = ServoCPU(clock, B.CPU8085, self.core)
+        if B.SERVO_INTERRUPTS.get("rst75") == "i8155.timer_out":
+            self.i8155.hand_rises_to(self.core)      # (its rises latched by the core itself: I8085.rise_at)
         self.cpu.board = self
         # The main board's writes into the dual-port RAM that this CPU has
         # not reached yet, in time order (the 8086 runs first in a quantum;

@@ -17,17 +17,24 @@ for the rest; in the pulse modes it goes low for one clock at terminal
 count.  Either way one rising edge per period reaches the 8085's RST 7.5.
 The TIMER status bit latches terminal count and clears when status is read.
 
-Only the rising edge (terminal count) is an event on the clock, unless
-something watches the line itself (`edges_as_events`: the probe's trace
-and VCD): the fall is carried out when it next matters -- just before the
-rise, or before a command that sets OUT high (stop, start).  What TIMER OUT
-drives takes only its rising edges (RST 7.5 latches them; RIM reports the
-latch, not the pin), so the CPUs run the same; an event fewer per period
-is a quantum fewer for both boards.
+Time, not events: what TIMER OUT drives takes only its rising edges (the
+8085's RST 7.5 latches them; RIM reports the latch, not the pin).  On the
+board (`hand_rises_to`: OUT wired to that core's RST 7.5) a continuous
+count hands its rises to the core, which latches each at the first
+instruction boundary at or after it, cutting its blocks there as at a
+limit (I8085.rise_at) -- where the rise's event would have ended the run
+-- and the status latch, the count and OUT's level are worked out from
+the time when read or changed.  Otherwise (a single count, a stop after
+TC, a new count waiting, no core) each terminal count is a clock event,
+and the fall is carried out when it next matters: just before the rise,
+or before a command that sets OUT high.  An instrument that watches the
+line (`watch_edges`: the probe) gets both edges at their times: through
+the core's on_edge when handed, else as events.
 Strobed (ALT 3/4) port C modes are not wired on this board.
 """
 from __future__ import annotations
 
+from ..cpu.i8085 import NO_RISE
 from .lines import PortPins, port_inputs
 
 
@@ -41,14 +48,15 @@ class I8155(PortPins):
     # Every port pin can be driven from outside: PA0-PA7, PB0-PB7, PC0-PC5.
     INPUTS = port_inputs({"A": 8, "B": 8, "C": 6})
     REGISTERS = ("command", "port A", "port B", "port C", "timer low", "timer high")
-    SNAPSHOT_SKIP = ("edges_as_events",)    # (the instruments' choice, not the chip's state)
+    SNAPSHOT_SKIP = ("edges_as_events", "_core")    # (the instruments' choice; the wiring)
 
     def __init__(self, clock, tpc: int, name: str = "i8155"):
         self.name = name
         self.clock = clock
         self.tpc = tpc                 # master ticks per TIMER IN clock
         self.on_timer_out = None       # callback(level)
-        self.edges_as_events = False   # both of TIMER OUT's edges as events (an instrument watches it)
+        self.edges_as_events = False   # both of TIMER OUT's edges seen at their times (an instrument watches it)
+        self._core = None              # the I8085 whose RST 7.5 OUT drives, when it takes the rises itself
         self.on_port = None            # callback(port "A"/"B"/"C", value)
         self.pins = {"A": 0xFF, "B": 0xFF, "C": 0x3F}
         self.reset()
@@ -67,6 +75,11 @@ class I8155(PortPins):
         self._pending_start = False
         self._event = None
         self._fall_at = None           # clock index of a fall carried out late (not an event), or None
+        self._handed = False           # the rises handed to the core (and no events)
+        if self._core is not None:
+            self._core.rise_at = self._core.fall_at = NO_RISE
+            self._core.rise_period = 0
+        self._tc_seen = 0              # handed: terminal counts since the start the status has taken in
 
     # --- time -----------------------------------------------------------
     def _clk(self) -> int:
@@ -79,6 +92,7 @@ class I8155(PortPins):
         return self.REGISTERS[offset]
 
     def read(self, offset: int) -> int:
+        self._sync_handed()
         if offset == 0:
             return self.read_status()
         if offset in (1, 2, 3):
@@ -89,6 +103,7 @@ class I8155(PortPins):
         return ((v >> 8) & 0x3F) | (self.mode << 6)
 
     def write(self, offset: int, value: int) -> None:
+        self._sync_handed()
         if offset == 0:
             self.write_command(value)
         elif offset in (1, 2, 3):
@@ -100,7 +115,10 @@ class I8155(PortPins):
             self.count_reg = (self.count_reg & 0x3F00) | value
         else:
             self.count_reg = (self.count_reg & 0xFF) | (value & 0x3F) << 8
-            self.mode = value >> 6
+            mode, self.mode = self.mode, value >> 6
+            if self._handed and self.mode != mode:
+                self._unhand()                       # (the running count's edges from its new mode)
+                self._reschedule()
 
     def _is_output(self, port: str) -> bool:
         c = self.command
@@ -128,6 +146,8 @@ class I8155(PortPins):
                                  "(ALT 3/4), which this board does not wire")
         self.command = value & 0x3F | (self.command & 0xC0)
         tm = value >> 6
+        if tm:
+            self._unhand()                           # (what the core held, settled: OUT's level as it is now)
         if tm in (1, 3):
             self._settle()                           # (a fall due by now first: the rise after it is an edge)
         if tm == 1:                                  # stop now
@@ -137,18 +157,22 @@ class I8155(PortPins):
         elif tm == 2:                                # stop after terminal count
             if self._running:
                 self._stop_at_tc = True
+            self._reschedule()
         elif tm == 3:                                # start (again)
             n = self.count_reg & 0x3FFF
             if n < 2:
                 raise I8155ModeError(f"{self.name}: timer count {n} is below the minimum of 2")
             if self._running:
                 self._pending_start = True           # the new count starts after this TC
+                self._reschedule()
             else:
                 self._begin(n)
 
     def _begin(self, n: int) -> None:
         self._n = n
         self._start = self._clk() + 1
+        self._tc_seen = 0
+        self._fall_at = None                         # (the new count's own edges from here)
         self._running = True
         self._stop_at_tc = False
         self._pending_start = False
@@ -190,7 +214,12 @@ class I8155(PortPins):
     def _reschedule(self) -> None:
         self.clock.cancel(self._event)
         self._event = None
+        self._settle()                               # (a fall carried out late that is due: not lost)
         self._fall_at = None
+        if (self._core is not None and self._running and self.mode in (1, 3) and not self._stop_at_tc
+                and not self._pending_start):
+            self._hand()
+            return
         nxt = self._next_edge()
         if nxt is not None:
             at, level, tc = nxt
@@ -208,12 +237,84 @@ class I8155(PortPins):
             self._set_out(False)
 
     def watch_edges(self, on: bool) -> None:
-        """Both edges as events (or only the rises): what an instrument of the
-        line asks for."""
+        """Both edges at their times (or only the rises): what an instrument
+        of the line asks for."""
+        self._unhand()
         self._settle()
         self.edges_as_events = bool(on)
+        if self._core is not None:
+            self._core.on_edge = self._core_edge if on else None
         if self._running:
             self._reschedule()
+
+    # --- the rises handed to the core ------------------------------------
+    def hand_rises_to(self, core) -> None:
+        """OUT drives this I8085's RST 7.5 (the board's wiring): a continuous
+        count's rises go to the core itself."""
+        self._unhand()
+        self._core = core
+        core.on_edge = self._core_edge if self.edges_as_events else None
+        if self._running:
+            self._reschedule()
+
+    def _level_at(self, clk: int) -> bool:
+        """OUT of the running count at clock index clk (high before it starts)."""
+        e = clk - self._start
+        if e < 0:
+            return True
+        pos = e % self._n
+        if self.mode in (0, 1):
+            return pos < self._half()
+        return pos != self._n - 1
+
+    def _hand(self) -> None:
+        """The next rise (terminal count), the period and the next fall into
+        the core; no event."""
+        clk, n, start = self._clk(), self._n, self._start
+        k = max(clk - start, 0) // n
+        rise = start + (k + 1) * n
+        fall = start + k * n + (self._half() if self.mode in (0, 1) else n - 1)
+        if fall <= clk:
+            fall += n                                # (this period's fall is behind: OUT already low)
+        core = self._core
+        core.rise_at, core.rise_period, core.fall_at = rise, n, fall
+        self._handed = True
+
+    def _sync_handed(self) -> None:
+        """The status latch as the terminal counts since the start leave it."""
+        if not self._handed:
+            return
+        e = self._clk() - self._start
+        k = e // self._n if e >= 0 else 0
+        if k > self._tc_seen:
+            self._tc_seen = k
+            self.timer_status = True
+
+    def _unhand(self) -> None:
+        """Take the count back from the core: the status, and OUT's level as
+        it stands now onto the line (a fall not yet carried out, now)."""
+        if not self._handed:
+            return
+        self._sync_handed()
+        self._handed = False
+        core = self._core
+        core.rise_at = core.fall_at = NO_RISE
+        core.rise_period = 0
+        level = self._level_at(self._clk())
+        if not level and core.pins["rst75"]:
+            self.out = True
+            self._set_out(False)                     # (the fall the core left for later: now)
+        self.out = level
+
+    def _core_edge(self, level: bool, at: int) -> None:
+        """A handed edge the core reached, watched: onto the line at its time."""
+        clock = self.clock
+        now = clock.now
+        clock.now = at * self.tpc
+        try:
+            self._set_out(level)
+        finally:
+            clock.now = now
 
     def _edge(self, level: bool, tc: bool) -> None:
         self._event = None

@@ -38,6 +38,7 @@ S_, Z_, K_, AC_, P_, V_, CY_ = 0x80, 0x40, 0x20, 0x10, 0x04, 0x02, 0x01
 # 12-T-state restart; INTR runs the instruction on the bus, whose own
 # T-states (RST 12, CALL 18) are charged.
 ACK_RESTART = 12
+NO_RISE = 1 << 62            # (I8085.rise_at: no edge handed to the core)
 
 
 def _szp(v):
@@ -527,7 +528,7 @@ def _daa_table():
 
 DAA = _daa_table()
 MAX_BLOCK = 24
-_SERVED, _TAKEN, _HALTED = "served", "taken", "halted"      # I8085._between_blocks
+_SERVED, _TAKEN, _HALTED, _WOKE = "served", "taken", "halted", "woke"      # I8085._between_blocks
 
 
 class Block:
@@ -565,6 +566,7 @@ class I8085(Lines):
         # Instruments (emulator/probe.py): None costs one test per run() / interrupt.
         self.on_ack = None           # callback(pin): an interrupt acknowledged, before the push
         self.on_block = None         # callback(): after every block or single step while set
+        self.on_edge = None          # callback(level, T-state): the handed timer's edges, watched (the probe)
         # A debugger's: addresses to stop before (run() returns there, short of
         # its limit), and on_break(pc) told when it does.
         self.breakpoints = set()
@@ -606,6 +608,42 @@ class I8085(Lines):
         self._ie_before_trap = None
         self.sid = 0
         self.sod = 0
+        # RST 7.5's rising edges from a periodic source that hands them to the
+        # core (the 8155's timer: I8155.hand_rises_to) instead of clock events:
+        # the T-state of the next one (NO_RISE: none) and the period (0: once).
+        # The core cuts its blocks there as at a limit and latches the edge at
+        # the first boundary at or after it -- where the edge's event would
+        # have ended the run -- so the run is the event's, without the event.
+        # `fall_at` / `on_edge`: for an instrument that watches the line (the
+        # probe): both edges go to on_edge(level, T-state) at their boundary.
+        self.rise_at = NO_RISE
+        self.rise_period = 0
+        self.fall_at = NO_RISE
+
+    # --- the timer's edges handed to the core -------------------------------
+    def _edges(self, falls_only: bool = False) -> None:
+        """At a boundary: the handed edges due by now (a fall carried out
+        just before its rise unless watched)."""
+        while ((self.t >= self.rise_at and not falls_only)
+               or (self.on_edge is not None and self.t >= self.fall_at and self.fall_at < self.rise_at)):
+            if self.fall_at < self.rise_at:
+                at, self.fall_at = self.fall_at, self.fall_at + self.rise_period if self.rise_period else NO_RISE
+                if self.on_edge is not None:
+                    self.on_edge(False, at)
+                else:
+                    self.pins["rst75"] = False
+                continue
+            at, self.rise_at = self.rise_at, self.rise_at + self.rise_period if self.rise_period else NO_RISE
+            if self.on_edge is not None:
+                self.on_edge(True, at)
+            else:
+                self.pins["rst75"] = True
+                self.r75 = True
+
+    def _wake_limit(self) -> int:
+        """Where a halted core stops waiting: the limit, or a handed edge."""
+        w = min(self.limit, self.rise_at)
+        return min(w, self.fall_at) if self.on_edge is not None else w
 
     # --- memory helpers for the generated code ----------------------------
     def wr(self, addr, value, t):
@@ -758,6 +796,8 @@ class I8085(Lines):
         blocks = self._blocks
         observe = self.on_block
         while self.t < self.limit:
+            if self.t >= self.rise_at or self.t >= self.fall_at:
+                self._edges()
             between = self._between_blocks()
             if between is not None:
                 if between is _HALTED:
@@ -769,8 +809,8 @@ class I8085(Lines):
             if blk is None:
                 blk = self._compile(self.pc, MAX_BLOCK)
                 blocks[self.pc] = blk
-            if self.t + blk.tmax > self.limit:
-                blk = self._single(self.pc)
+            if self.t + blk.tmax > min(self.limit, self.rise_at):
+                blk = self._single(self.pc)         # (near the limit, or a handed edge: one at a time)
             if self.breakpoints:
                 if self.pc in self.breakpoints and self._bp_resume != self.pc:
                     self._bp_resume = self.pc
@@ -783,6 +823,8 @@ class I8085(Lines):
             self._exec(blk)
             if observe is not None:
                 observe()
+        if self.on_edge is not None and self.t >= self.fall_at:
+            self._edges(falls_only=True)             # (a watched fall, before the instrument reads past it)
 
     def _between_blocks(self):
         """What the core does before its next block: EI's shielded
@@ -798,9 +840,10 @@ class I8085(Lines):
             self._take(which)
             return _TAKEN
         if self.halted:
-            self.halted_t += self.limit - self.t
-            self.t = self.limit                      # nothing to do until an interrupt
-            return _HALTED
+            wake = self._wake_limit()
+            self.halted_t += wake - self.t
+            self.t = wake                            # nothing to do until an interrupt (or a handed edge)
+            return _HALTED if wake >= self.limit else _WOKE
         return None
 
     def _native_arrays(self):
@@ -845,7 +888,10 @@ class I8085(Lines):
         AT_LIMIT, AT_BOUNDARY, PHYSICS_DUE = N.AT_LIMIT, N.AT_BOUNDARY, N.PHYSICS_DUE
         if self.t >= self.limit:
             return
-        if self.halted and not self.ei_pending and self._pending() is None:
+        if self.t >= self.rise_at or self.t >= self.fall_at:
+            self._edges()
+        if (self.halted and not self.ei_pending and self._pending() is None
+                and self._wake_limit() >= self.limit):
             self.halted_t += self.limit - self.t      # (the wait, without entering the loop)
             self.t = self.limit
             return
@@ -853,6 +899,7 @@ class I8085(Lines):
         st[BLEFT] = 0
         st[SHIELD] = 0
         st[N.ACK_PYTHON] = self.on_ack is not None
+        st[N.EDGE_PYTHON] = self.on_edge is not None
         pins = self.pins
         while True:
             # (in the order of the state array's slots: i8085_native.REGS)
@@ -862,21 +909,31 @@ class I8085(Lines):
                        | (pins["intr"] and N.IRQ_INTR) | (self._trap_latch and pins["trap"] and N.IRQ_TRAP))
             st[N.MASKS] = self.masks
             st[HALTED_T] = 0
+            st[N.RISE], st[N.RPERIOD], st[N.FALL], st[N.RISEN] = self.rise_at, self.rise_period, self.fall_at, 0
             why = run(st, *arrays)
             (self.a, self.f, self.b, self.c, self.d, self.e, self.h, self.l, self.sp, self.pc, self.t,
              self.icount, _, ie, halted, ei_pending) = st[:BLEFT].tolist()
             self.ie, self.halted, self.ei_pending = ie != 0, halted != 0, ei_pending != 0
             self.r75 = bool(st[IRQ] & N.IRQ_R75)
             self.halted_t += int(st[HALTED_T])
+            self.rise_at, self.fall_at = int(st[N.RISE]), int(st[N.FALL])
+            if st[N.RISEN]:
+                pins["rst75"] = True
             if why == AT_LIMIT:
+                if self.on_edge is not None and self.t >= self.fall_at:
+                    self._edges(falls_only=True)
                 return
             if why == AT_BOUNDARY:
                 # An acknowledge the loop leaves to Python (TRAP, INTR, an
-                # observer, a slow stack): the reference's boundary, as often
-                # as it takes.
+                # observer, a slow stack) or a watched edge: the reference's
+                # boundary, as often as it takes.
                 while True:
                     if self.t >= self.limit:
+                        if self.on_edge is not None and self.t >= self.fall_at:
+                            self._edges(falls_only=True)
                         return
+                    if self.t >= self.rise_at or self.t >= self.fall_at:
+                        self._edges()
                     between = self._between_blocks()
                     if between is _HALTED:
                         return
@@ -916,6 +973,8 @@ class I8085(Lines):
 
     def step(self) -> None:
         """Exactly one instruction (or one interrupt acknowledge)."""
+        if self.t >= self.rise_at or self.t >= self.fall_at:
+            self._edges()
         if self.ei_pending:
             self.ei_pending = False
             self._exec(self._single(self.pc))

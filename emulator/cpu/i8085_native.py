@@ -28,7 +28,9 @@ of its own, IE set after it), the acknowledge of RST 7.5 / 6.5 / 5.5 (the
 return address pushed, 12 T-states, IE off, the 7.5 latch cleared) from
 the interrupt inputs Python packs into st[IRQ] / st[MASKS] at each entry
 (they change only while Python runs: a device's event or an instruction
-the loop left to Python), and HLT's wait to the limit.  TRAP, INTR, an
+the loop left to Python), RST 7.5's rises handed to the core by the 8155
+(I8085.rise_at: its blocks cut there, the latch set at the boundary), and
+HLT's wait to the limit or the next handed rise.  TRAP, INTR, an
 acknowledge with an observer (`on_ack`: the probe) and a push onto a slow
 page go back to Python (AT_BOUNDARY).  Breakpoints and instruments
 (`on_block`) stay with the Python core, which runs alone whenever any of
@@ -49,7 +51,11 @@ from .i8085_ops import OPS
 
 # The state array: registers, time, the block being run.
 (A, F, B, C, D, E, H, L, SP, PC, T, ICOUNT, LIMIT, IE, HALTED, EIPEND,
- BLEFT, BLO, BLEN, MMIO, IRQ, MASKS, ACK_PYTHON, HALTED_T, SHIELD, NSTATE) = range(26)
+ BLEFT, BLO, BLEN, MMIO, IRQ, MASKS, ACK_PYTHON, HALTED_T, SHIELD,
+ RISE, RPERIOD, FALL, EDGE_PYTHON, RISEN, NSTATE) = range(31)
+# RISE / RPERIOD / FALL: RST 7.5's handed edges (I8085.rise_at, rise_period,
+# fall_at); EDGE_PYTHON: they are watched (I8085.on_edge: Python takes each);
+# RISEN: rises the loop latched itself.
 # st[IRQ]: the interrupt inputs as the core saw them at entry (the 7.5
 # latch comes back cleared when the loop took it).
 IRQ_R75, IRQ_RST65, IRQ_RST55, IRQ_INTR, IRQ_TRAP = 1, 2, 4, 8, 16
@@ -71,6 +77,7 @@ ARG1 = np.array([o.args[1] if len(o.args) > 1 else 0 for o in OPS], np.int64)
 ENDS = np.array([1 if ref.gen(o, 0, 0, 0, 0)[1] else 0 for o in OPS], np.int64)
 MAX_BLOCK = ref.MAX_BLOCK
 ACK_RESTART = ref.ACK_RESTART
+NO_RISE = ref.NO_RISE
 # Instructions only the Python core runs (they reach the board's ports or
 # the interrupt controller's state).
 PYTHON_ONLY = np.array([1 if o.family in ("in", "out", "rim", "sim") else 0 for o in OPS], np.int64)
@@ -317,6 +324,19 @@ def run(st, mem, rk, wk, code, regs, sio_r, sio_w, pend):
             if t >= limit:
                 why = AT_LIMIT
                 break
+            if t >= st[RISE] or (st[EDGE_PYTHON] != 0 and t >= st[FALL] and st[FALL] < st[RISE]):
+                # The handed timer's edges (I8085._edges): the fall just
+                # before its rise, the rise latched -- or Python's, watched.
+                if st[EDGE_PYTHON] != 0:
+                    why = AT_BOUNDARY
+                    break
+                while t >= st[RISE]:
+                    if st[FALL] < st[RISE]:
+                        st[FALL] = st[FALL] + st[RPERIOD] if st[RPERIOD] != 0 else NO_RISE
+                        continue
+                    st[RISE] = st[RISE] + st[RPERIOD] if st[RPERIOD] != 0 else NO_RISE
+                    st[IRQ] |= IRQ_R75
+                    st[RISEN] += 1
             if st[EIPEND] != 0:
                 # EI's shielded instruction: a block of its own, IE set after it.
                 st[EIPEND] = 0
@@ -363,11 +383,16 @@ def run(st, mem, rk, wk, code, regs, sio_r, sio_w, pend):
                         st[IRQ] = irq & ~IRQ_R75
                     continue
                 if st[HALTED] != 0:
-                    st[HALTED_T] += limit - t
-                    t = limit                  # nothing to do until an interrupt
-                    why = AT_LIMIT
-                    break
-                n, ln = extent(mem, pc, limit - t)
+                    wake = min(limit, st[RISE])
+                    if st[EDGE_PYTHON] != 0:
+                        wake = min(wake, st[FALL])
+                    st[HALTED_T] += wake - t
+                    t = wake                   # nothing to do until an interrupt (or a handed edge)
+                    if wake >= limit:
+                        why = AT_LIMIT
+                        break
+                    continue
+                n, ln = extent(mem, pc, min(limit, st[RISE]) - t)
                 st[BLEFT] = n
                 st[BLO] = pc
                 st[BLEN] = ln

@@ -144,3 +144,88 @@ def test_a_stop_in_the_low_half_rises_unwatched_too():
     at(clock, 70)
     chip.write(0, 0x40)                        # stop now: OUT goes high
     assert edges == [(70, False), (70, True)]
+
+
+# --- the rises handed to the 8085 (the board's wiring) -----------------------
+HANDED_PROGRAM = """
+        LXI SP,4000H
+        MVI A,08H
+        SIM
+LOOP:   MVI C,37
+WORK:   MOV A,B
+        MOV D,A
+        MOV E,D
+        ADD E
+        MOV H,A
+        MOV L,E
+        INX H
+        DCR C
+        JNZ WORK
+        EI
+        HLT
+        JMP LOOP
+        ORG 3CH
+        INR B
+        EI
+        RET
+"""
+
+
+def ticking(handed: bool, native: bool, watched: bool = False, mode: int = 3, n: int = 1500):
+    """An 8085 running a servo-like loop on the chip's RST 7.5: the chip's
+    OUT wired to the core's pin, its rises handed to the core or events."""
+    from emulator.cpu.i8085 import I8085
+    from tools.asm85 import assemble
+    clock = Clock()
+    chip = I8155(clock, TPC)
+    mem = bytearray(0x10000)
+    mem[:0x100] = assemble(HANDED_PROGRAM).image(size=0x100, base=0)
+    core = I8085(mem, native=native)
+    edges = []
+
+    def out(level):
+        edges.append((clock.now // TPC, level))
+        core.set_pin("rst75", level)
+    chip.on_timer_out = out
+    if handed:
+        chip.hand_rises_to(core)
+    chip.watch_edges(watched)
+    acks = []
+    core.on_ack = lambda which: acks.append((which, core.t))
+    load(chip, n, mode)
+    fired = []
+    real = chip._edge
+    chip._edge = lambda level, tc: (fired.append(clock.now), real(level, tc))[1]
+    end = 0
+    for k in range(60):
+        end += 977 + 113 * (k % 7)
+        while core.t < end:
+            nxt = clock.next_time()
+            target = end if nxt is None else min(end, -(-nxt // TPC))
+            core.run(target)
+            clock.fire_due(max(core.t, target) * TPC)
+            clock.now = core.t * TPC
+        if k == 40:
+            chip.write(0, 0x40)                      # stop now (OUT high: a rise out of the low half)
+            chip.write(0, 0xC0)                      # and start again
+    return acks, core.b, core.t, core.icount, edges, len(fired), chip.read(0) & 0x40
+
+
+@pytest.mark.parametrize("mode", (1, 3))
+@pytest.mark.parametrize("native", (True, False))
+def test_rises_handed_to_the_core_are_taken_where_their_events_would_be(native, mode):
+    handed = ticking(True, native, mode=mode)
+    events = ticking(False, native, mode=mode)
+    assert handed[:4] == events[:4]                  # acknowledges at the same T-states, the same run
+    assert handed[1] > 20
+    assert handed[5] == 0 and events[5] > 20         # (no event for the handed count)
+    assert handed[6] == events[6]                    # the status latch, worked out from the time
+
+
+@pytest.mark.parametrize("native", (True, False))
+def test_a_watched_handed_line_shows_both_edges_at_their_times(native):
+    handed = ticking(True, native, watched=True)
+    events = ticking(False, native, watched=True)
+    assert handed[:4] == events[:4]
+    assert handed[4] == events[4] and any(not lv for _, lv in handed[4])
+    assert handed[5] == 0
