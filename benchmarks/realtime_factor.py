@@ -159,10 +159,18 @@ def cpu_mhz(parts, busy86, busy85) -> str:
             f"8085 {busy85 / t['8085'] / 1e6:.2f} (a real one: 3.072)")
 
 
+def warm_up() -> None:
+    """The native code compiled or loaded from numba's cache before any run
+    is timed (a fresh checkout's first run compiles it: seconds, once)."""
+    m = machine(False)
+    m.run(m.clock.now + MASTER_HZ // 4)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--idle-seconds", type=float, default=20.0)
     args = ap.parse_args()
+    warm_up()
     for reference in (True, False):
         m, wall, _ = demo(False, reference)
         emulated = m.clock.now / MASTER_HZ

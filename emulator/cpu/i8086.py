@@ -245,6 +245,8 @@ class I8086(Lines):
             ref, read = ctypes.byref(cell), _uclib.uc_reg_read
 
             def fast(regid):
+                # (16-bit registers only: Unicorn writes their two bytes, and
+                # the cell's other six stay the zeros they started as)
                 read(handle, regid, ref)
                 return cell.value
             self._rd = fast

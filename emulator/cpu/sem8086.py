@@ -50,6 +50,7 @@ class Insn:
         self.code = code
         self.at = i + 1                  # the next byte to decode
         self.ea = None                   # a memory operand's linear address
+        self.rd, self.wr = uc.reg_read, uc.reg_write     # (the I8086's own ctypes ones in `run`)
 
     def byte(self) -> int:
         b = self.code[self.at]
@@ -93,10 +94,10 @@ class Insn:
             self.uc.mem_write(self.ea, (value & (0xFFFF if word else 0xFF)).to_bytes(2 if word else 1, "little"))
 
     def next_ip(self) -> int:
-        return (self.uc.reg_read(U.UC_X86_REG_IP) + self.at) & 0xFFFF
+        return (self.rd(U.UC_X86_REG_IP) + self.at) & 0xFFFF
 
     def go(self, ip: int) -> None:
-        self.uc.reg_write(U.UC_X86_REG_EIP, ip & 0xFFFF)
+        self.wr(U.UC_X86_REG_EIP, ip & 0xFFFF)
 
 
 # --- the stack --------------------------------------------------------------
@@ -228,20 +229,18 @@ def _popf(i: Insn) -> None:
 
 
 def _iret(i: Insn) -> None:
-    uc = i.uc
-    cpu = getattr(i, "cpu", None)
-    rd = cpu._rd if cpu is not None else uc.reg_read      # (the I8086's ctypes reader: an IRET ends every ISR)
+    uc, rd, wr = i.uc, i.rd, i.wr                          # (an IRET ends every ISR: the fast accessors)
     sp, ss = rd(U.UC_X86_REG_SP), rd(U.UC_X86_REG_SS)
     at = (ss << 4) + sp
     if sp <= 0xFFFA and at + 6 <= 0x100000:
         # IP, CS, FLAGS in one read (no wrap of SP or of the 1 MB)
         b = uc.mem_read(at, 6)
         ip, cs, flags = b[0] | b[1] << 8, b[2] | b[3] << 8, b[4] | b[5] << 8
-        uc.reg_write(U.UC_X86_REG_SP, sp + 6)
+        wr(U.UC_X86_REG_SP, sp + 6)
     else:
         ip, cs, flags = _pop(uc), _pop(uc), _pop(uc)
-    uc.reg_write(U.UC_X86_REG_CS, cs)
-    _flags(uc, flags)
+    wr(U.UC_X86_REG_CS, cs)
+    wr(U.UC_X86_REG_FLAGS, (flags & FLAGS_KEPT) | FLAGS_ONES)     # (_flags)
     i.go(ip)
 
 
@@ -482,4 +481,5 @@ def run(handler, cpu, lin: int) -> None:
     I8086, for what only it does: a divide error's trap)."""
     i = Insn(cpu.uc, lin, code_at(cpu.uc, lin))
     i.cpu = cpu
+    i.rd, i.wr = cpu._rd, cpu._wr
     handler(i)
