@@ -41,6 +41,12 @@ QUANTUM = MASTER_HZ // 1000
 # RAM meanwhile.
 ANSWER_QUANTUM = MASTER_HZ // 50000
 ANSWER_WINDOW = MASTER_HZ // 500
+# ... and while the 8086 sleeps in HLT with nothing to take (the 8085 then
+# runs first, so an IRQ3 it raises pulls the horizon in and wakes the 8086
+# at its time; everything else that wakes it is an event), quanta of up to
+# 10 ms: between two of them only the host looks in (a script's next step,
+# whose waits are clock events of their own, a --save-state --at).
+HALTED_QUANTUM = MASTER_HZ // 100
 
 
 class MainBoard:
@@ -222,7 +228,7 @@ class Machine:
         # The pendant plugged into the second serial line (emulator/pendant.py).
         self.pendant = Pendant(self.clock, self.main.pendant, send=self.inputs.pendant)
         self.quantum = quantum or QUANTUM
-        self.halted_quantum = max(self.quantum, QUANTUM)
+        self.halted_quantum = max(self.quantum, HALTED_QUANTUM)
         # A halted 8086 with nothing to take does nothing until an event
         # wakes it, so the 8085 may run first: an IRQ3 it raises then pulls
         # the horizon in, and the 8086 takes it at the 8085's time, not at

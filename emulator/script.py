@@ -168,6 +168,10 @@ class ScriptRunner:
         self.pending_events -= 1
         self._world(step)
 
+    def _deadline(self) -> None:
+        """A wait's end as a clock event: the quantum ends there, and the next
+        poll goes on at that time (however long the machine's quanta)."""
+
     def poll(self) -> bool:
         """Advance the script as far as it can go now; True when it is done
         (every step taken, no timed one pending) and the machine idles."""
@@ -190,6 +194,7 @@ class ScriptRunner:
                     if step.seconds:
                         pendant.hold(step.key, step.seconds)
                         self._wait_until = clock.now + round(step.seconds * MASTER_HZ)
+                        clock.schedule(self._wait_until, self._deadline)
                     else:
                         pendant.tap(step.key)
                 if self._wait_until is not None:
@@ -207,6 +212,7 @@ class ScriptRunner:
             elif step.kind == "wait":
                 if self._wait_until is None:
                     self._wait_until = clock.now + round(step.seconds * MASTER_HZ)
+                    clock.schedule(self._wait_until, self._deadline)
                 if clock.now < self._wait_until:
                     return False
                 self._wait_until = None
