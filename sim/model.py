@@ -42,14 +42,13 @@ def mjcf(blocks=9, parts=P.INFEED_PARTS) -> str:
     px, py = P.PALLET
     m = P.MASSES
     # The solver's settings, measured on the demo (docs/arm.md "Contacts"):
-    # elliptic cones at impratio 10 keep a gripped block from walking along
-    # the jaws (0.32 mm per radian swung) as well as noslip iterations did
-    # (they took a third of mj_step and changed the walk by 0.004 mm); the
-    # dense Jacobian gives the same run as the sparse one (nv = 84, mostly
-    # asleep) in 13 us a step instead of 15.6.
+    # noslip iterations keep the placed blocks within 0.6 mm (without them
+    # the worst is 0.62 mm, for a third less of mj_step); the dense Jacobian
+    # gives the same run as the sparse one (nv = 84, mostly asleep) in
+    # 12.5 us a step instead of 15.6.
     return f"""<mujoco model="scara86">
   <compiler angle="radian"/>
-  <option timestep="{P.PHYSICS_DT}" gravity="0 0 -9.81" integrator="implicitfast" cone="elliptic" impratio="10" jacobian="dense"
+  <option timestep="{P.PHYSICS_DT}" gravity="0 0 -9.81" integrator="implicitfast" cone="elliptic" impratio="10" noslip_iterations="4" jacobian="dense"
           o_solref="0.002 1" o_solimp="0.95 0.99 0.001"><flag override="enable" sleep="enable"/></option>
   <worldbody>
     <light pos="0.5 0 2.5" dir="0 0 -1"/>
