@@ -67,6 +67,15 @@ class MainBoard:
 
         self.pic = I8259("pic")
         self.pit = I8253(clock, B.PIT_CLK.ticks, "pit")
+        # A PIT output that only the 8259A's inputs take (board.MAIN_IRQS)
+        # matters only by its rises while they are edge-triggered: its falls
+        # may be carried out late (chips/i8253.py).
+        drives = {}
+        for src, dst in [(irq.pin, f"pic.IR{irq.n}") for irq in B.MAIN_IRQS] + list(B.WIRES):
+            drives.setdefault(src, []).append(dst)
+        for k, counter in enumerate(self.pit.counters):
+            if drives.get(f"pit.out{k}") and all(d.startswith("pic.IR") for d in drives[f"pit.out{k}"]):
+                counter.late_falls = lambda: not self.pic.level_triggered
         self.console = I8251(clock, self.pit.counters[1].period_ticks, "console")
         self.pendant = I8251(clock, self.pit.counters[2].period_ticks, "pendant")
         self.ppi = I8255("ppi")

@@ -88,10 +88,17 @@ class Probe:
         self._buf.append((tick, self._seq, rec))
 
     def flush(self, safe: int | None = None) -> None:
-        """Hand the sinks every record up to master tick `safe` (all, if None)."""
+        """Hand the sinks every record up to master tick `safe` (all, if None)
+        -- and before a PIT fall still to be carried out at its time (its
+        record comes then: chips/i8253.py)."""
         buf = self._buf
         if not buf:
             return
+        if safe is not None:
+            for c in self.main.pit.counters:
+                fall = c.pending_fall_tick()
+                if fall is not None and fall <= safe:
+                    safe = fall - 1
         buf.sort()
         if safe is None:
             out, self._buf = buf, []
@@ -108,6 +115,8 @@ class Probe:
                 s.record(rec)
 
     def close(self) -> None:
+        for c in self.main.pit.counters:
+            c.settle()                       # (a fall due by now, carried out late: its record too)
         self.flush()
         for s in self.sinks:
             s.close()

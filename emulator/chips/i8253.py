@@ -5,7 +5,13 @@ Behaviour from the Intel 8253 data sheet (order no. 231306): control word
 the six modes.  A new count is loaded into the counting element on the
 first CLK after it is written; the counter decrements on every CLK after
 that.  Counters are evaluated lazily from the master clock; only an OUT pin
-that something listens to (the 8259A's IRQ0) gets scheduled edge events.
+that something listens to (the 8259A's IRQ0) gets scheduled edge events --
+and only its rises, while what it drives takes rises only (`late_falls`:
+the 8259A's edge-triggered input, on the board): a fall is carried out just
+before the rise that follows it, or before a command that sets OUT, at its
+own time on the clock (an instrument's record of it is held back until
+then: `pending_fall_tick`).  An event fewer per period is a quantum fewer
+for both boards.
 GATE is tied high on this board: modes 1 and 5 start on `trigger_gate`.
 """
 from __future__ import annotations
@@ -39,19 +45,22 @@ class Counter:
         self._read_lsb_next = True
         self._latch = None
         self._event = None
+        self._fall_at = None      # clock index of a fall carried out late (not an event), or None
+        self.late_falls = None    # callable: may falls be carried out late (what OUT drives takes only rises)?
 
     # --- time -----------------------------------------------------------
     def _clk(self) -> int:
         return self.pit.clock.now // self.pit.tpc
 
-    def _elapsed(self):
+    def _elapsed(self, clk: int | None = None):
         if self.start is None:
             return None
-        e = self._clk() - self.start
+        e = (self._clk() if clk is None else clk) - self.start
         return e if e >= 0 else None
 
     # --- programming ----------------------------------------------------
     def control(self, rw: int, mode: int, bcd: bool) -> None:
+        self._settle()
         if rw == 0:
             if self._latch is None:
                 self._latch = self.value()
@@ -66,6 +75,7 @@ class Counter:
         self._reschedule()
 
     def write(self, value: int) -> None:
+        self._settle()
         if self.rw == 1:
             self.count = value
         elif self.rw == 2:
@@ -104,6 +114,7 @@ class Counter:
         self._reschedule()
 
     def trigger_gate(self) -> None:
+        self._settle()
         if self.mode in (1, 5) and self.n:
             self.start = self._clk() + 1
             if self.mode == 1:
@@ -152,8 +163,8 @@ class Counter:
         return None
 
     # --- the OUT pin ----------------------------------------------------
-    def out_level(self) -> bool:
-        e = self._elapsed()
+    def out_level(self, clk: int | None = None) -> bool:
+        e = self._elapsed(clk)
         if e is None:
             return self.out
         n, m = self.n, self.mode
@@ -175,9 +186,9 @@ class Counter:
             if self.on_out:
                 self.on_out(level)
 
-    def _next_edge(self):
-        """Clock index of the next OUT change after now, or None."""
-        e = self._elapsed()
+    def _next_edge(self, clk: int | None = None):
+        """Clock index of the next OUT change after now (or after clk), or None."""
+        e = self._elapsed(clk)
         if self.start is None:
             return None
         n, m, s = self.n, self.mode, self.start
@@ -211,12 +222,40 @@ class Counter:
         clock = self.pit.clock
         clock.cancel(self._event)
         self._event = None
+        self._settle()
+        self._fall_at = None
         edge = self._next_edge()
+        if (edge is not None and self.out and self.late_falls is not None and self.late_falls()
+                and not self.out_level(edge)):
+            after = self._next_edge(edge)
+            if after is not None and self.out_level(after):
+                self._fall_at, edge = edge, after        # (the fall carried out late; the event is the rise)
         if edge is not None:
             self._event = clock.schedule(edge * self.pit.tpc, self._edge)
 
+    def _settle(self) -> None:
+        """A fall carried out late that is due by now: carried out, at its time."""
+        if self._fall_at is None or self._fall_at > self._clk():
+            return
+        clock = self.pit.clock
+        now, clock.now = clock.now, self._fall_at * self.pit.tpc
+        self._fall_at = None
+        try:
+            self._set_out(False)
+        finally:
+            clock.now = now
+
+    def settle(self) -> None:
+        """Every fall due by now carried out (a run's end, for its record)."""
+        self._settle()
+
+    def pending_fall_tick(self) -> int | None:
+        """The master tick of a fall not yet carried out (records wait for it)."""
+        return None if self._fall_at is None else self._fall_at * self.pit.tpc
+
     def _edge(self) -> None:
         self._event = None
+        self._settle()
         self._set_out(self.out_level())
         self._reschedule()
 

@@ -181,3 +181,47 @@ def test_new_count_in_mode2_waits_for_reload():
     at(clock, 400)
     assert rises[0] == 101
     assert rises[1] - 201 in (0, 50)  # the period under way was not cut short
+
+
+import pytest  # noqa: E402
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_late_falls_give_every_edge_at_its_time_with_fewer_events(seed):
+    # OUT driving only rising-edge inputs (the edge-triggered 8259A): a fall
+    # is carried out just before the rise after it, or before a command,
+    # with the clock at the fall's own time -- so whoever watches the pin
+    # sees the same edges at the same times, from half the events.
+    import random
+    runs = []
+    for late in (False, True):
+        rng = random.Random(seed)
+        clock, pit = setup()
+        c = pit.counters[0]
+        edges = []
+        c.on_out = lambda lv: edges.append((clock.now // TPC, lv))
+        c.late_falls = (lambda: True) if late else None
+        fired = []
+        real = c._edge
+        c._edge = lambda: (fired.append(clock.now), real())[1]
+        t = 0
+        for _ in range(40):
+            what = rng.random()
+            if what < 0.25:
+                pit.write(3, 0x30 | rng.choice((0, 1, 2, 3, 4, 5)) << 1)    # ch0, LSB+MSB, a mode
+                n = rng.choice((3, 7, 10, 25, 60))
+                pit.write(0, n)
+                pit.write(0, 0)
+            elif what < 0.35:
+                pit.write(0, rng.choice((4, 9, 30)))                        # a new count's LSB ...
+                pit.write(0, 0)                                             # ... and MSB
+            elif what < 0.4:
+                c.trigger_gate()
+            t += rng.randrange(1, 90)
+            at(clock, t)
+        c.settle()                                  # (the run's end: a fall due by now, carried out)
+        runs.append((edges, len(fired), c.value(), c.out_level()))
+    (exact, n_exact, *rest), (late, n_late, *late_rest) = runs
+    assert exact == late and len(exact) > 10
+    assert n_late < n_exact
+    assert rest == late_rest
