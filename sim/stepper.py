@@ -117,23 +117,9 @@ NOT_YET = -1         # `advance`'s answer when it stopped (else: the next step's
 
 
 if numba is not None:
-    @intrinsic
-    def _f64p(typingctx, addr):
-        """An int64 address as a float64 pointer."""
-        sig = types.CPointer(types.float64)(addr)
-
-        def codegen(cgctx, builder, sig, args):
-            return builder.inttoptr(args[0], cgctx.get_value_type(sig.return_type))
-        return sig, codegen
-
-    @intrinsic
-    def _i64p(typingctx, addr):
-        """An int64 address as an int64 pointer."""
-        sig = types.CPointer(types.int64)(addr)
-
-        def codegen(cgctx, builder, sig, args):
-            return builder.inttoptr(args[0], cgctx.get_value_type(sig.return_type))
-        return sig, codegen
+    from emulator.cpu.fasthook import pointer_to
+    _f64p = intrinsic(pointer_to(types.float64))      # (an address as a float64 / int64 pointer)
+    _i64p = intrinsic(pointer_to(types.int64))
 
     @intrinsic
     def _call_mj_step(typingctx, fn, model, data):

@@ -521,14 +521,17 @@ _PEER_WRITE_TRAMPOLINE = _PY_PEER_WRITE(_peer_write_to_python)
 _peer_mmio = None
 
 
-def _address(typingctx, src):
-    """An int64 address as an int64 pointer (numba intrinsic)."""
-    from numba.core import cgutils  # noqa: F401  (numba's own)
-    sig = types.CPointer(types.int64)(src)
+def pointer_to(item):
+    """The typer of a numba intrinsic: an int64 address as a pointer to
+    `item` (a numba type), for carray over memory known by its address
+    (here the shared array; sim/stepper.py's MuJoCo arrays)."""
+    def typer(typingctx, src):
+        sig = types.CPointer(item)(src)
 
-    def codegen(cgctx, builder, sig, args):
-        return builder.inttoptr(args[0], cgctx.get_value_type(sig.return_type))
-    return sig, codegen
+        def codegen(cgctx, builder, sig, args):
+            return builder.inttoptr(args[0], cgctx.get_value_type(sig.return_type))
+        return sig, codegen
+    return typer
 
 
 PEER_CTX = 6                  # the callbacks' user data: addresses of the shared array and the list, its capacity, lo, hi, ticks per clock
@@ -541,7 +544,7 @@ def peer_mmio() -> tuple:
         from numba.extending import intrinsic
         from unicorn import x86_const as U
         from . import i8085_native as N
-        address = intrinsic(_address)
+        address = intrinsic(pointer_to(types.int64))
         reg_read, _ = _reg_reader()
         r_ip, r_cs = U.UC_X86_REG_IP, U.UC_X86_REG_CS
         to_read, to_write = _PEER_READ_TRAMPOLINE, _PEER_WRITE_TRAMPOLINE

@@ -640,6 +640,11 @@ class I8085(Lines):
                 self.pins["rst75"] = True
                 self.r75 = True
 
+    def _edge_due(self) -> bool:
+        """A handed edge to take at this boundary (a fall only when watched:
+        else it is carried out just before its rise)."""
+        return self.t >= self.rise_at or (self.on_edge is not None and self.t >= self.fall_at)
+
     def _wake_limit(self) -> int:
         """Where a halted core stops waiting: the limit, or a handed edge."""
         w = min(self.limit, self.rise_at)
@@ -796,7 +801,7 @@ class I8085(Lines):
         blocks = self._blocks
         observe = self.on_block
         while self.t < self.limit:
-            if self.t >= self.rise_at or self.t >= self.fall_at:
+            if self._edge_due():
                 self._edges()
             between = self._between_blocks()
             if between is not None:
@@ -888,7 +893,7 @@ class I8085(Lines):
         AT_LIMIT, AT_BOUNDARY, PHYSICS_DUE = N.AT_LIMIT, N.AT_BOUNDARY, N.PHYSICS_DUE
         if self.t >= self.limit:
             return
-        if self.t >= self.rise_at or self.t >= self.fall_at:
+        if self._edge_due():
             self._edges()
         if (self.halted and not self.ei_pending and self._pending() is None
                 and self._wake_limit() >= self.limit):
@@ -932,7 +937,7 @@ class I8085(Lines):
                         if self.on_edge is not None and self.t >= self.fall_at:
                             self._edges(falls_only=True)
                         return
-                    if self.t >= self.rise_at or self.t >= self.fall_at:
+                    if self._edge_due():
                         self._edges()
                     between = self._between_blocks()
                     if between is _HALTED:
@@ -973,7 +978,7 @@ class I8085(Lines):
 
     def step(self) -> None:
         """Exactly one instruction (or one interrupt acknowledge)."""
-        if self.t >= self.rise_at or self.t >= self.fall_at:
+        if self._edge_due():
             self._edges()
         if self.ei_pending:
             self.ei_pending = False
