@@ -31,6 +31,8 @@ class BusFault:
 
 
 class PortBus:
+    SNAPSHOT_SKIP = ("watchers",)      # (the run's instruments, however many)
+
     def __init__(self, port_map, devices: dict):
         self.table = {}
         for p in port_map:

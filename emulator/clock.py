@@ -59,8 +59,19 @@ class Clock:
         self._seq = 0             # keeps same-time events in scheduling order
         self.before_fire = None   # callback(tick): what must be brought up to an event's time first (the physics)
 
+    SNAPSHOT_EVENTS = ("mark",)
+
+    def mark(self) -> None:
+        """An event that does nothing: a time the quanta must stop at (a
+        replayed input's)."""
+
     def snapshot_extra(self) -> list:
         return list(self._queue)
+
+    @staticmethod
+    def snapshot_check(queue) -> None:
+        if not isinstance(queue, list) or not all(isinstance(ev, Event) for ev in queue):
+            raise ValueError("the clock's queue is not a list of events")
 
     def restore_extra(self, queue: list) -> None:
         """The saved queue, less the events of a part the loading run left

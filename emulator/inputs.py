@@ -83,10 +83,6 @@ class Inputs:
         self._log("part")
 
 
-def _nothing() -> None:
-    pass
-
-
 class Replay:
     """A recording, to run again on a machine built from the same images."""
 
@@ -142,7 +138,7 @@ class Replay:
         """The whole recorded run, from power-on to its end."""
         step = self.header.get("step")
         for e in self.events:                     # (each input's time a horizon, as it was)
-            machine.clock.schedule(e["t"], _nothing)
+            machine.clock.schedule(e["t"], machine.clock.mark)
         if step:
             while machine.clock.now < self.end:
                 self.apply_due(machine)

@@ -52,6 +52,8 @@ HALTED_QUANTUM = MASTER_HZ // 100
 class MainBoard:
     """The 8086 board: CPU, memories, and the chips of board.md."""
 
+    SNAPSHOT_SKIP = ("rom",)          # (the EPROM is the image's: a state file cannot change it)
+
     def __init__(self, clock: Clock, rom: bytes, nvram_path: str | None = None,
                  symbols: SymbolMap | None = None, dpram=None, nvram_read_only: bool = False):
         self.clock = clock
@@ -129,6 +131,8 @@ class Crossing:
     """A line from one board to the other: a level the sender drives
     reaches the receiver as an event at the sender's time (an object, so
     that a pending one is named in a snapshot)."""
+
+    SNAPSHOT_EVENTS = ("deliver",)
 
     def __init__(self, clock, sink, to_servo: bool = False):
         self.clock = clock

@@ -35,6 +35,8 @@ def key_code(label: str) -> int:
 
 
 class Pendant:
+    SNAPSHOT_EVENTS = ("_again", "_let_go")
+
     def __init__(self, clock, usart, send=None):
         """`send(bytes)`: how a key's byte reaches the line (the machine's
         inputs, so that it is recorded); the USART's receiver by default."""

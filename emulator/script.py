@@ -49,6 +49,7 @@ def script_lines(text: str) -> list:
 
 @dataclass
 class Step:
+    SNAPSHOT_VALUE = True     # (a pending timed step is in a snapshot's events)
     line: int                 # 1-based, in the script
     kind: str                 # "type", "input", "estop", "pendant", "part", "wait", "expect"
     text: str = ""            # what to type / expect
@@ -59,13 +60,18 @@ class Step:
     key: str = ""             # the pendant's key
 
 
+# The longest emulated time a run can name (about three years): master
+# ticks past it would leave the clock's 64-bit range.
+MAX_SECONDS = 1e8
+
+
 def _seconds(word: str, where: str) -> float:
     try:
         v = float(word)
     except ValueError:
         raise ScriptError(f"{where}: '{word}' is not a number of seconds") from None
-    if not math.isfinite(v) or v < 0:
-        raise ScriptError(f"{where}: '{word}': give a finite number of seconds, 0 or more")
+    if not math.isfinite(v) or not 0 <= v <= MAX_SECONDS:
+        raise ScriptError(f"{where}: '{word}': give a number of seconds from 0 to {MAX_SECONDS:g}")
     return v
 
 
@@ -139,6 +145,8 @@ def parse(lines, name: str = "script") -> list:
 
 class ScriptRunner:
     """Carries a script's steps out on a machine through its console session."""
+
+    SNAPSHOT_EVENTS = ("_timed", "_deadline")
 
     def __init__(self, session, steps, name: str = "script"):
         self.session = session

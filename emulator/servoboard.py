@@ -80,7 +80,9 @@ class ServoCPU:
 
 
 class ServoBoard:
-    SNAPSHOT_SKIP = ("pending",)     # (saved by snapshot_extra: its pages' slow marks go with it)
+    # (pending: saved by snapshot_extra, its pages' slow marks go with it;
+    # rom: the image's -- a loaded state's memory gets the EPROM's bytes again)
+    SNAPSHOT_SKIP = ("pending", "rom")
 
     def __init__(self, clock, rom: bytes, faults: list | None = None):
         self.clock = clock
@@ -192,7 +194,20 @@ class ServoBoard:
     def snapshot_extra(self) -> list:
         return self.pending_writes()
 
+    def snapshot_check(self, pending) -> None:
+        room = (len(self.pending) - N.P_HEAD) // 3
+        if not isinstance(pending, list) or len(pending) > room:
+            raise ValueError(f"the held dual-port RAM writes are not a list of at most {room}")
+        last = 0
+        for w in pending:
+            if (not isinstance(w, tuple) or len(w) != 3 or not all(type(v) is int for v in w)
+                    or not (last <= w[0] and 0 <= w[1] < len(self.dpram) and 0 <= w[2] <= 0xFF)):
+                raise ValueError(f"a held dual-port RAM write {w!r}: not (tick, offset, byte) in time order")
+            last = w[0]
+
     def restore_extra(self, pending: list) -> None:
+        rom_r = B.region("rom", B.SERVO_MEMORY)
+        self.mem[:rom_r.size] = self.rom          # (whatever the state's memory said there)
         p = self.pending
         p[N.P_FIRST] = p[N.P_END] = 0
         for k, (tick, at, byte) in enumerate(pending):

@@ -13,29 +13,37 @@ caches are not state: the wiring is made again by building the machine
 from the same images, and a cache fills itself again (an object names what
 it keeps only as a cache in `SNAPSHOT_SKIP`; a class with `SNAPSHOT = False`
 is left out whole).  Two things live outside Python and come by hooks: the
-8086's registers (Unicorn's context) and the MuJoCo state (all of MjData,
-so the contacts and the solver's warm start resume as they were).
+8086's registers (read from Unicorn by name) and the MuJoCo state (MjData's
+fixed-size fields, so the contacts' warm start and what the sensors read
+resume as they were).
 
 A snapshot is taken between two quanta of `Machine.run`, where nothing is
 half done, and loading continues that loop: a resumed run is the run that
-never stopped, cycle for cycle (tests/test_snapshot.py).
+never stopped, cycle for cycle (tests/tools/test_snapshot.py).
 
-The file: one JSON header line (format, the images' hashes, the emulated
-time, the payload's size and SHA-256), then the payload, a zlib-compressed
-pickle read back with an allowlist of classes (a state file runs no code).
+The file is data only, and cannot name code (docs/snapshot.md): one JSON
+header line, then a zlib stream that inflates -- to at most
+`MAX_STATE_BYTES` -- into a JSON document and the binary area its buffers
+point into.  A value is a JSON number, string, list, or a tagged object of
+a fixed set of kinds (bytes, arrays of plain numeric dtypes, tuples, dicts,
+sets, a reference to an object of the machine by its path, a pending event
+as the path of its object and one of the event names that object's class
+declares in `SNAPSHOT_EVENTS`, a value class that declares
+`SNAPSHOT_VALUE`).  Loading decodes and checks everything against the
+running machine first -- every path, class, attribute name, kind, buffer
+size, array shape, and each class's declared `SNAPSHOT_RANGES` and
+`snapshot_check` -- and changes the machine only when all of it fits.
 """
 from __future__ import annotations
 
 import collections
 import dataclasses
 import hashlib
-import importlib
-import io
 import json
+import math
 import os
-import pickle
+import sys
 import time
-import types
 import zlib
 
 import numpy as np
@@ -43,8 +51,17 @@ import numpy as np
 from .clock import Event, MASTER_HZ
 from .inputs import image_hash
 
-FORMAT = "scara86-state-2"
+FORMAT = "scara86-state-3"
 OURS = ("emulator", "sim")
+# The inflated payload's bound: a whole machine is ~0.6 MB; a file that
+# would inflate past this is refused before it is inflated further.
+MAX_STATE_BYTES = 64 << 20
+MAX_DEPTH = 32                 # how deep a saved value may nest
+# The numeric dtypes an array or scalar may have (nothing that holds an
+# object or a record).
+_DTYPES = {np.dtype(t).str: np.dtype(t) for t in
+           ("bool", "int8", "uint8", "int16", "uint16", "int32", "uint32", "int64", "uint64",
+            "float32", "float64", "complex128")}
 
 
 class SnapshotError(ValueError):
@@ -128,78 +145,515 @@ def _state(obj) -> dict:
     return {name: _plain(v) for name, v in vars(obj).items() if name not in skip and _is_state(v)}
 
 
-class _Pickler(pickle.Pickler):
-    def __init__(self, f, objs):
-        super().__init__(f, protocol=4)
-        self.paths = {id(o): p for p, o in objs.items()}
+def _class_name(cls) -> str:
+    return f"{cls.__module__}.{cls.__qualname__}"
 
-    def persistent_id(self, obj):
-        path = self.paths.get(id(obj))
+
+def _events_of(cls) -> tuple:
+    """The methods of `cls` a pending event may call (its SNAPSHOT_EVENTS
+    and its bases')."""
+    names = []
+    for c in cls.__mro__:
+        names.extend(c.__dict__.get("SNAPSHOT_EVENTS", ()))
+    return tuple(names)
+
+
+# --- the encoding ----------------------------------------------------------
+class _Writer:
+    def __init__(self, objs: dict):
+        self.paths = {id(o): p for p, o in objs.items()}
+        self.blobs, self.size = [], 0
+        self.events, self.event_ids = [], {}
+
+    def _blob(self, data) -> dict:
+        data = bytes(data)
+        at = self.size
+        self.blobs.append(data)
+        self.size += len(data)
+        return {"at": at, "n": len(data)}
+
+    def enc(self, v):
+        if v is None or isinstance(v, (bool, str)):
+            return v
+        if isinstance(v, int):
+            return int(v)
+        if isinstance(v, float):
+            return v if math.isfinite(v) else {"t": "float", "v": repr(v)}
+        if isinstance(v, list):
+            return [self.enc(x) for x in v]
+        if isinstance(v, tuple):
+            return {"t": "tuple", "v": [self.enc(x) for x in v]}
+        if isinstance(v, dict):
+            return {"t": "dict", "v": [[self.enc(k), self.enc(x)] for k, x in v.items()]}
+        if isinstance(v, (set, frozenset)):
+            items = [self.enc(x) for x in v]
+            items.sort(key=lambda x: json.dumps(x, sort_keys=True))    # (a file the same byte for byte)
+            return {"t": "frozenset" if isinstance(v, frozenset) else "set", "v": items}
+        if isinstance(v, collections.deque):
+            return {"t": "deque", "v": [self.enc(x) for x in v], "maxlen": v.maxlen}
+        if isinstance(v, complex):
+            return {"t": "complex", "v": [self.enc(v.real), self.enc(v.imag)]}
+        if isinstance(v, bytes):
+            return {"t": "bytes", **self._blob(v)}
+        if isinstance(v, bytearray):
+            return {"t": "bytearray", **self._blob(v)}
+        if isinstance(v, np.ndarray):
+            if v.dtype.str not in _DTYPES:
+                raise SnapshotError(f"an array of {v.dtype} cannot be saved")
+            return {"t": "array", "dtype": v.dtype.str, "shape": list(v.shape),
+                    **self._blob(np.ascontiguousarray(v).tobytes())}
+        if isinstance(v, np.generic):
+            if v.dtype.str not in _DTYPES:
+                raise SnapshotError(f"a number of {v.dtype} cannot be saved")
+            return {"t": "scalar", "dtype": v.dtype.str, **self._blob(v.tobytes())}
+        if isinstance(v, Event):
+            return {"t": "event", "id": self._event(v)}
+        path = self.paths.get(id(v))
         if path is not None:
-            return ("obj", path)
-        if type(obj) is types.MethodType:
-            owner = self.paths.get(id(obj.__self__))
-            if owner is None:
-                raise SnapshotError(f"a pending event calls {obj.__qualname__} of an object outside the machine")
-            return ("method", owner, obj.__func__.__name__)
-        if type(obj) is types.FunctionType:
-            if obj.__module__.split(".")[0] not in OURS or "<" in obj.__qualname__:
-                raise SnapshotError(f"a pending event calls {obj.__module__}.{obj.__qualname__}, "
-                                    "which a snapshot cannot name")
-            return ("func", obj.__module__, obj.__qualname__)
-        return None
+            return {"t": "ref", "path": path}
+        cls = type(v)
+        if cls.__dict__.get("SNAPSHOT_VALUE") is True:
+            if isinstance(v, BaseException):
+                return {"t": "error", "class": _class_name(cls), "args": [self.enc(a) for a in v.args]}
+            if dataclasses.is_dataclass(v):
+                return {"t": "value", "class": _class_name(cls),
+                        "fields": {f.name: self.enc(getattr(v, f.name)) for f in dataclasses.fields(v)}}
+        raise SnapshotError(f"a {_class_name(cls)} cannot be saved (not a value of the machine; "
+                            "a value class declares SNAPSHOT_VALUE = True)")
+
+    def _event(self, ev: Event) -> int:
+        k = self.event_ids.get(id(ev))
+        if k is not None:
+            return k
+        fn = ev.fn
+        owner = getattr(fn, "__self__", None)
+        name = getattr(fn, "__name__", "?")
+        path = self.paths.get(id(owner))
+        if path is None:
+            raise SnapshotError(f"a pending event calls {getattr(fn, '__qualname__', fn)!r} "
+                                "of an object outside the machine")
+        if name not in _events_of(type(owner)):
+            raise SnapshotError(f"a pending event calls {_class_name(type(owner))}.{name}, which its class "
+                                "does not declare in SNAPSHOT_EVENTS")
+        k = self.event_ids[id(ev)] = len(self.events)
+        self.events.append(None)
+        self.events[k] = {"time": int(ev.time), "seq": int(ev.seq), "to": path, "call": name,
+                          "args": [self.enc(a) for a in ev.args], "cancelled": bool(ev.cancelled)}
+        return k
+
+
+class _Reader:
+    """The document's values made again, against the running machine's
+    objects; anything not of the fixed kinds is an error."""
+
+    def __init__(self, doc: dict, area: bytes, objs: dict, dropped: set):
+        self.area = area
+        self.objs = objs
+        self.dropped = dropped
+        events = doc.get("events", [])
+        if not isinstance(events, list):
+            raise SnapshotError("its events are not a list")
+        self.event_docs = events
+        self.events: dict = {}
+
+    def _int(self, v, what: str, lo: int = 0, hi: int | None = None) -> int:
+        if type(v) is not int or v < lo or (hi is not None and v > hi):
+            raise SnapshotError(f"{what} is {v!r}, not a whole number in range")
+        return v
+
+    def _blob(self, node: dict) -> bytes:
+        at = self._int(node.get("at"), "a buffer's offset")
+        n = self._int(node.get("n"), "a buffer's length")
+        if at + n > len(self.area):
+            raise SnapshotError(f"a buffer of {n} bytes at {at} lies past the data's end ({len(self.area)})")
+        return self.area[at:at + n]
+
+    def _dtype(self, name):
+        dt = _DTYPES.get(name) if isinstance(name, str) else None
+        if dt is None:
+            raise SnapshotError(f"a number type {name!r} that no snapshot holds")
+        return dt
+
+    def _class(self, name, want: str):
+        """A value class by its name: one already loaded, of the machine,
+        that declares itself one (nothing is imported for a file)."""
+        mod, _, qual = name.rpartition(".") if isinstance(name, str) else ("", "", "")
+        cls = getattr(sys.modules.get(mod), qual, None) if mod.split(".")[0] in OURS else None
+        if not isinstance(cls, type) or cls.__dict__.get("SNAPSHOT_VALUE") is not True or (
+                want == "error") != issubclass(cls, BaseException):
+            raise SnapshotError(f"it asks for {name!r}, which is no value a snapshot holds")
+        return cls
+
+    def obj(self, path):
+        obj = self.objs.get(path) if isinstance(path, str) else None
+        if obj is None:
+            raise SnapshotError(f"it refers to {path!r}, which this machine has not")
+        return obj
+
+    def val(self, node, depth: int = 0):
+        if depth > MAX_DEPTH:
+            raise SnapshotError(f"a value nests deeper than {MAX_DEPTH}")
+        if node is None or isinstance(node, (bool, int, str)):
+            return node
+        if isinstance(node, float):
+            return node
+        if isinstance(node, list):
+            return [self.val(x, depth + 1) for x in node]
+        if not isinstance(node, dict):
+            raise SnapshotError(f"a value of an unknown kind ({type(node).__name__})")
+        t = node.get("t")
+        items = node.get("v")
+        if t in ("tuple", "set", "frozenset", "deque", "complex", "dict") and not isinstance(items, list):
+            raise SnapshotError(f"a {t} without its items")
+        if t == "tuple":
+            return tuple(self.val(x, depth + 1) for x in items)
+        if t == "dict":
+            out = {}
+            for pair in items:
+                if not isinstance(pair, list) or len(pair) != 2:
+                    raise SnapshotError("a dict's item is not a pair")
+                k = self.val(pair[0], depth + 1)
+                try:
+                    out[k] = self.val(pair[1], depth + 1)
+                except TypeError:
+                    raise SnapshotError("a dict's key is not a plain value") from None
+            return out
+        if t in ("set", "frozenset"):
+            try:
+                s = {self.val(x, depth + 1) for x in items}
+            except TypeError:
+                raise SnapshotError("a set's item is not a plain value") from None
+            return frozenset(s) if t == "frozenset" else s
+        if t == "deque":
+            maxlen = node.get("maxlen")
+            if maxlen is not None:
+                self._int(maxlen, "a deque's length bound")
+            return collections.deque((self.val(x, depth + 1) for x in items), maxlen)
+        if t == "complex":
+            if len(items) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in items):
+                raise SnapshotError("a complex number is not two numbers")
+            return complex(items[0], items[1])
+        if t == "float":
+            if items not in ("nan", "inf", "-inf"):
+                raise SnapshotError(f"a float {items!r}")
+            return float(items)
+        if t == "bytes":
+            return bytes(self._blob(node))
+        if t == "bytearray":
+            return bytearray(self._blob(node))
+        if t == "array":
+            dt = self._dtype(node.get("dtype"))
+            shape = node.get("shape")
+            if (not isinstance(shape, list) or len(shape) > 4
+                    or not all(type(n) is int and 0 <= n <= MAX_STATE_BYTES for n in shape)):
+                raise SnapshotError(f"an array's shape {shape!r}")
+            data = self._blob(node)
+            if math.prod(shape) * dt.itemsize != len(data):
+                raise SnapshotError(f"an array of shape {shape} and {dt} in {len(data)} bytes")
+            return np.frombuffer(data, dt).reshape(shape).copy()
+        if t == "scalar":
+            dt = self._dtype(node.get("dtype"))
+            data = self._blob(node)
+            if len(data) != dt.itemsize:
+                raise SnapshotError(f"a {dt} number in {len(data)} bytes")
+            return np.frombuffer(data, dt)[0]
+        if t == "ref":
+            return self.obj(node.get("path"))
+        if t == "event":
+            return self.event(node.get("id"))
+        if t == "value":
+            cls = self._class(node.get("class"), "value")
+            fields = node.get("fields")
+            names = [f.name for f in dataclasses.fields(cls)] if dataclasses.is_dataclass(cls) else None
+            if names is None or not isinstance(fields, dict) or sorted(fields) != sorted(names):
+                raise SnapshotError(f"a {node.get('class')} with the fields {sorted(fields or {})!r}, "
+                                    f"not {names!r}")
+            v = object.__new__(cls)
+            for name in names:
+                object.__setattr__(v, name, self.val(fields[name], depth + 1))
+            return v
+        if t == "error":
+            cls = self._class(node.get("class"), "error")
+            args = node.get("args")
+            if not isinstance(args, list):
+                raise SnapshotError("an error's arguments are not a list")
+            return BaseException.__new__(cls, *(self.val(a, depth + 1) for a in args))
+        raise SnapshotError(f"a value of an unknown kind {t!r}")
+
+    def event(self, k):
+        ev = self.events.get(k) if type(k) is int else None
+        if ev is not None:
+            return ev
+        if type(k) is not int or not 0 <= k < len(self.event_docs):
+            raise SnapshotError(f"an event numbered {k!r}, which the file does not hold")
+        d = self.event_docs[k]
+        if not isinstance(d, dict):
+            raise SnapshotError(f"event {k} is not a record")
+        path, name = d.get("to"), d.get("call")
+        owner = self.obj(path) if not (isinstance(path, str) and path.split(".")[0] in self.dropped) else None
+        if owner is None:
+            fn = _dropped
+        elif not isinstance(name, str) or name not in _events_of(type(owner)):
+            raise SnapshotError(f"event {k} calls {name!r} of {path}, which is no event of a "
+                                f"{_class_name(type(owner))}")
+        else:
+            fn = getattr(owner, name)
+        when = self._int(d.get("time"), f"event {k}'s time")
+        seq = self._int(d.get("seq"), f"event {k}'s number")
+        args = d.get("args")
+        if not isinstance(args, list) or not isinstance(d.get("cancelled"), bool):
+            raise SnapshotError(f"event {k}'s arguments or cancel mark")
+        ev = Event(when, seq, fn, ())
+        self.events[k] = ev
+        ev.args = tuple(self.val(a, 1) for a in args)
+        ev.cancelled = d["cancelled"]
+        return ev
 
 
 def _dropped(*args) -> None:
     """Stands in for an event of a root the loading run replaced."""
 
 
-# What a state file may make: values, and the two foreign states.
-_ALLOWED = {("builtins", n) for n in ("bytearray", "set", "frozenset", "complex")} | {
-    ("collections", "deque"), ("copyreg", "_reconstructor"), ("builtins", "object"),
-    ("numpy", "ndarray"), ("numpy", "dtype"), ("numpy.core.multiarray", "_reconstruct"),
-    ("numpy._core.multiarray", "_reconstruct"), ("numpy.core.multiarray", "scalar"),
-    ("numpy._core.multiarray", "scalar"), ("numpy._core.numeric", "_frombuffer"),
-    ("numpy.core.numeric", "_frombuffer"),
-    ("unicorn.unicorn_py3.unicorn", "UcContext"), ("mujoco._structs", "MjData"),
-}
+# --- checks against the running machine -----------------------------------
+def _kind(v) -> str:
+    if isinstance(v, bool) or isinstance(v, np.bool_):
+        return "bool"
+    if isinstance(v, (int, float, np.integer, np.floating)):
+        return "number"
+    if isinstance(v, (bytes, bytearray)):
+        return "bytes"
+    if _ours(v):
+        return "object"
+    if dataclasses.is_dataclass(v) or isinstance(v, BaseException):
+        return "value"
+    return type(v).__name__
 
 
-class _Unpickler(pickle.Unpickler):
-    def __init__(self, f, objs, dropped):
-        super().__init__(f)
-        self.objs = objs
-        self.dropped = dropped
+def _fits(cur, new) -> str | None:
+    """Why `new` cannot take the place of the running machine's `cur` (None: it can)."""
+    if cur is None or new is None:
+        return None
+    kc, kn = _kind(cur), _kind(new)
+    if kc != kn:
+        return f"a {kn} where the machine has a {kc}"
+    if isinstance(cur, bytearray) and cur and len(new) != len(cur):
+        return f"{len(new)} bytes where the machine's buffer has {len(cur)}"
+    if isinstance(cur, np.ndarray) and (new.dtype != cur.dtype or new.shape != cur.shape):
+        return f"an array {new.dtype}{list(new.shape)} where the machine's is {cur.dtype}{list(cur.shape)}"
+    if kc in ("object", "value") and type(new) is not type(cur):
+        return f"a {_class_name(type(new))} where the machine has a {_class_name(type(cur))}"
+    return None
 
-    def find_class(self, module, name):
-        ok = (module, name) in _ALLOWED
-        if not ok and module.split(".")[0] in OURS:
-            cls = getattr(importlib.import_module(module), name, None)
-            ok = isinstance(cls, type) and (dataclasses.is_dataclass(cls) or issubclass(cls, (Event, BaseException)))
-        if not ok:
-            raise SnapshotError(f"the state file asks for {module}.{name}, which no snapshot holds")
-        return super().find_class(module, name)
 
-    def persistent_load(self, pid):
-        kind = pid[0]
-        if kind == "obj":
-            return self._obj(pid[1])
-        if kind == "method":
-            if pid[1].split(".")[0] in self.dropped:
-                return _dropped
-            return getattr(self._obj(pid[1]), pid[2])
-        if kind == "func" and pid[1].split(".")[0] in OURS:
-            fn = importlib.import_module(pid[1])
-            for part in pid[2].split("."):
-                fn = getattr(fn, part)
-            return fn
-        raise SnapshotError(f"the state file holds an unknown reference {pid!r}")
+def _check_ranges(obj, path: str, state: dict) -> None:
+    for name, (lo, hi) in getattr(type(obj), "SNAPSHOT_RANGES", {}).items():
+        if name in state:
+            v = state[name]
+            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                raise SnapshotError(f"{path}.{name} is {v!r}, outside {lo}..{hi}")
 
-    def _obj(self, path):
-        obj = self.objs.get(path)
+
+# --- the file ----------------------------------------------------------------
+def _roots(machine, extra) -> dict:
+    """The machine, its instruments' probe when one is attached (a root of
+    its own: the loading run may have none, or one of its own), and the
+    host objects."""
+    roots = {"machine": machine}
+    if machine.probe is not None:
+        roots["probe"] = machine.probe
+    return {**roots, **{k: v for k, v in (extra or {}).items() if v is not None}}
+
+
+def _header_of(machine) -> dict:
+    return {"format": FORMAT, "rom": image_hash(machine.main.rom),
+            "servo_rom": image_hash(machine.servo.rom) if machine.servo is not None else None,
+            "arm": machine.bridge is not None}
+
+
+def _write_atomically(path: str, data: bytes) -> None:
+    tmp = f"{path}.tmp"
+    try:
+        with open(tmp, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except OSError as e:
+        try:
+            os.remove(tmp)
+        except OSError:
+            pass
+        raise SnapshotError(f"cannot write the state file {path}: {e.strerror}") from None
+
+
+def save(path: str, machine, extra: dict | None = None) -> dict:
+    """Write the machine (and the host objects in `extra`, name -> object)
+    to `path`; returns what was written: time, bytes, seconds taken."""
+    t0 = time.perf_counter()
+    objs = walk(_roots(machine, extra))
+    w = _Writer(objs)
+    doc = {"objects": {p: {"class": _class_name(type(o)), "state": {n: w.enc(v) for n, v in _state(o).items()}}
+                       for p, o in objs.items()},
+           "extra": {p: w.enc(o.snapshot_extra()) for p, o in objs.items() if hasattr(o, "snapshot_extra")}}
+    doc["events"] = w.events                  # (last: encoding the rest finds them)
+    text = json.dumps(doc, allow_nan=False, separators=(",", ":")).encode("utf-8")
+    inflated = text + b"".join(w.blobs)
+    blob = zlib.compress(inflated, 6)
+    head = {**_header_of(machine), "tick": machine.clock.now, "emulated_s": machine.clock.now / MASTER_HZ,
+            "cycles": machine.cycles(), "roots": sorted(_roots(machine, extra)),
+            "doc_bytes": len(text), "state_bytes": len(inflated),
+            "payload_bytes": len(blob), "payload_sha256": hashlib.sha256(blob).hexdigest()}
+    line = json.dumps(head, allow_nan=False).encode("ascii") + b"\n"
+    _write_atomically(path, line + blob)
+    return {"path": path, "emulated_s": head["emulated_s"], "bytes": len(line) + len(blob),
+            "seconds": time.perf_counter() - t0}
+
+
+# A header's fields and what each must be.
+def _whole(v) -> bool:
+    return type(v) is int and v >= 0
+
+
+_HEADER = {"rom": lambda v: isinstance(v, str), "servo_rom": lambda v: v is None or isinstance(v, str),
+           "arm": lambda v: isinstance(v, bool), "tick": _whole,
+           "emulated_s": lambda v: isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v),
+           "roots": lambda v: isinstance(v, list) and all(isinstance(r, str) for r in v),
+           "doc_bytes": _whole, "state_bytes": lambda v: _whole(v) and v <= MAX_STATE_BYTES,
+           "payload_bytes": _whole, "payload_sha256": lambda v: isinstance(v, str)}
+
+
+def read_header(path: str) -> tuple:
+    """(header, payload) of a state file, checked; SnapshotError says what is wrong."""
+    try:
+        with open(path, "rb") as f:
+            line = f.readline(4096)
+            data = f.read(MAX_STATE_BYTES + 1)
+    except IsADirectoryError:
+        raise SnapshotError(f"{path} is a directory, not a state file") from None
+    except OSError as e:
+        raise SnapshotError(f"cannot read the state file {path}: {e.strerror}") from None
+    try:
+        head = json.loads(line.decode("ascii")) if line.endswith(b"\n") else None
+    except (UnicodeDecodeError, ValueError, RecursionError):
+        head = None
+    if not isinstance(head, dict) or head.get("format") != FORMAT:
+        old = isinstance(head, dict) and str(head.get("format", "")).startswith("scara86-state-")
+        raise SnapshotError(f"{path}: " + (f"a state file of the older format {head['format']!r}, which this "
+                                             f"version does not read (save it again)" if old else
+                                             f"not a scara86 state file (no '{FORMAT}' header)"))
+    for key, ok in _HEADER.items():
+        if not ok(head.get(key)):
+            raise SnapshotError(f"{path}: the header's {key} is {head.get(key)!r}: not what a state file has")
+    if abs(head["emulated_s"] - head["tick"] / MASTER_HZ) > 1e-6:
+        raise SnapshotError(f"{path}: the header's emulated_s ({head['emulated_s']}) is not its tick's time")
+    blob = data
+    if len(blob) != head["payload_bytes"] or hashlib.sha256(blob).hexdigest() != head["payload_sha256"]:
+        raise SnapshotError(f"{path}: the state file is damaged (its payload is {len(blob)} bytes, "
+                            f"the header says {head['payload_bytes']}, or its checksum differs)")
+    return head, blob
+
+
+def _inflate(path: str, head: dict, blob: bytes) -> tuple:
+    """(document, binary area): inflated no further than the header's size."""
+    z = zlib.decompressobj()
+    try:
+        data = z.decompress(blob, head["state_bytes"] + 1)
+    except zlib.error as e:
+        raise SnapshotError(f"{path}: the payload does not inflate ({e})") from None
+    if len(data) != head["state_bytes"] or not z.eof or z.unconsumed_tail:
+        raise SnapshotError(f"{path}: the payload inflates to other than the {head['state_bytes']} bytes "
+                            f"its header says (stopped at {len(data)})")
+    if head["doc_bytes"] > len(data):
+        raise SnapshotError(f"{path}: the header's doc_bytes lies past the payload")
+    try:
+        doc = json.loads(data[:head["doc_bytes"]].decode("utf-8"))
+    except (UnicodeDecodeError, ValueError, RecursionError) as e:
+        raise SnapshotError(f"{path}: the payload is not a state document ({type(e).__name__})") from None
+    if (not isinstance(doc, dict) or not isinstance(doc.get("objects"), dict)
+            or not isinstance(doc.get("extra"), dict)):
+        raise SnapshotError(f"{path}: the payload has no objects and extras")
+    return doc, data[head["doc_bytes"]:]
+
+
+def load(path: str, machine, extra: dict | None = None) -> dict:
+    """Put the state saved in `path` into `machine` (built from the same
+    images, not yet run) and the host objects of `extra`; a root the
+    snapshot has but `extra` leaves out (a new script replacing the saved
+    one) is dropped, with its pending events.  Everything is checked
+    before anything changes.  Returns the header."""
+    t0 = time.perf_counter()
+    head, blob = read_header(path)
+    mine = _header_of(machine)
+    for key, what in (("rom", "main ROM"), ("servo_rom", "servo ROM"), ("arm", "arm")):
+        if head.get(key) != mine[key]:
+            raise SnapshotError(f"{path}: saved on a machine with another {what} "
+                                f"({'with' if head.get(key) else 'without'} one, or another image); "
+                                "load it with the images it was saved with")
+    roots = _roots(machine, extra)
+    dropped = set(head["roots"]) - set(roots)
+    objs = walk(roots)
+    doc, area = _inflate(path, head, blob)
+    try:
+        plan = _plan(doc, area, objs, dropped, set(roots) - set(head["roots"]))
+    except SnapshotError as e:
+        raise SnapshotError(f"{path}: {e}") from None
+    for obj, name, value in plan["attrs"]:
+        setattr(obj, name, _into(getattr(obj, name, None), value))
+    for obj, data in plan["extra"]:
+        obj.restore_extra(data)
+    return {**head, "seconds": time.perf_counter() - t0}
+
+
+def _plan(doc: dict, area: bytes, objs: dict, dropped: set, new_roots: set) -> dict:
+    """What loading will set, every piece checked against the running
+    machine (nothing is changed here)."""
+    r = _Reader(doc, area, objs, dropped)
+    absent = [p for p in objs if p not in doc["objects"] and p.split(".")[0] not in new_roots]
+    if absent:
+        raise SnapshotError(f"it holds no state for {', '.join(absent[:3])}"
+                            f"{f' and {len(absent) - 3} more parts' if len(absent) > 3 else ''} of this machine")
+    attrs, extras = [], []
+    for p, rec in doc["objects"].items():
+        if p.split(".")[0] in dropped:
+            continue
+        obj = objs.get(p)
         if obj is None:
-            raise SnapshotError(f"the snapshot refers to {path}, which this machine has not")
-        return obj
+            raise SnapshotError(f"saved with a part this machine has not ({p})")
+        if not isinstance(rec, dict) or rec.get("class") != _class_name(type(obj)) or not isinstance(
+                rec.get("state"), dict):
+            raise SnapshotError(f"{p} is a {rec.get('class') if isinstance(rec, dict) else rec!r} in the file, "
+                                f"a {_class_name(type(obj))} in this machine")
+        current = _state(obj)
+        skip = getattr(type(obj), "SNAPSHOT_SKIP", ())
+        state = {}
+        for name, node in rec["state"].items():
+            # (an attribute the object makes only as it runs is state too;
+            # a skipped one, a callback, a method or a property never)
+            if name not in current and (not isinstance(name, str) or not name.isidentifier()
+                                        or name.startswith("__") or name in skip or name in vars(obj)
+                                        or hasattr(type(obj), name)):
+                raise SnapshotError(f"it sets {p}.{name}, which is no part of a machine's state")
+            value = r.val(node)
+            why = _fits(current.get(name), value)
+            if why:
+                raise SnapshotError(f"{p}.{name}: {why}")
+            state[name] = value
+        _check_ranges(obj, p, state)
+        attrs.extend((obj, n, v) for n, v in state.items())
+    for p, node in doc["extra"].items():
+        if p.split(".")[0] in dropped:
+            continue
+        obj = objs.get(p)
+        if obj is None or not hasattr(obj, "restore_extra"):
+            raise SnapshotError(f"an extra state for {p}, which this machine has not")
+        data = r.val(node)
+        try:
+            obj.snapshot_check(data)
+        except (ValueError, TypeError, KeyError) as e:
+            raise SnapshotError(f"{p}: {e}") from None
+        extras.append((obj, data))
+    missing = [p for p, o in objs.items() if hasattr(o, "restore_extra") and p not in doc["extra"]]
+    if missing:
+        raise SnapshotError(f"no state for {', '.join(missing[:4])}")
+    return {"attrs": attrs, "extra": extras}
 
 
 def _into(cur, new):
@@ -230,105 +684,3 @@ def _into(cur, new):
         cur.update(new)
         return cur
     return new
-
-
-def _roots(machine, extra) -> dict:
-    """The machine, its instruments' probe when one is attached (a root of
-    its own: the loading run may have none, or one of its own), and the
-    host objects."""
-    roots = {"machine": machine}
-    if machine.probe is not None:
-        roots["probe"] = machine.probe
-    return {**roots, **{k: v for k, v in (extra or {}).items() if v is not None}}
-
-
-def _header_of(machine) -> dict:
-    return {"format": FORMAT, "rom": image_hash(machine.main.rom),
-            "servo_rom": image_hash(machine.servo.rom) if machine.servo is not None else None,
-            "arm": machine.bridge is not None}
-
-
-def save(path: str, machine, extra: dict | None = None) -> dict:
-    """Write the machine (and the host objects in `extra`, name -> object)
-    to `path`; returns what was written: time, bytes, seconds taken."""
-    t0 = time.perf_counter()
-    objs = walk(_roots(machine, extra))
-    payload = {"objects": {p: _state(o) for p, o in objs.items()},
-               "extra": {p: o.snapshot_extra() for p, o in objs.items() if hasattr(o, "snapshot_extra")}}
-    buf = io.BytesIO()
-    _Pickler(buf, objs).dump(payload)
-    blob = zlib.compress(buf.getvalue(), 6)
-    head = {**_header_of(machine), "tick": machine.clock.now, "emulated_s": machine.clock.now / MASTER_HZ,
-            "cycles": machine.cycles(), "roots": sorted(_roots(machine, extra)),
-            "payload_bytes": len(blob), "payload_sha256": hashlib.sha256(blob).hexdigest()}
-    tmp = f"{path}.tmp"
-    try:
-        with open(tmp, "wb") as f:
-            f.write(json.dumps(head).encode("ascii") + b"\n")
-            f.write(blob)
-        os.replace(tmp, path)
-    except OSError as e:
-        raise SnapshotError(f"cannot write the state file {path}: {e.strerror}") from None
-    size = len(blob) + len(json.dumps(head)) + 1
-    return {"path": path, "emulated_s": head["emulated_s"], "bytes": size,
-            "seconds": time.perf_counter() - t0}
-
-
-def read_header(path: str) -> tuple:
-    """(header, payload) of a state file, checked; SnapshotError says what is wrong."""
-    try:
-        with open(path, "rb") as f:
-            data = f.read()
-    except IsADirectoryError:
-        raise SnapshotError(f"{path} is a directory, not a state file") from None
-    except OSError as e:
-        raise SnapshotError(f"cannot read the state file {path}: {e.strerror}") from None
-    line, nl, blob = data.partition(b"\n")
-    try:
-        head = json.loads(line.decode("ascii")) if nl else None
-    except (UnicodeDecodeError, ValueError):
-        head = None
-    if not isinstance(head, dict) or head.get("format") != FORMAT:
-        raise SnapshotError(f"{path}: not a scara86 state file (no '{FORMAT}' header)")
-    if len(blob) != head.get("payload_bytes") or hashlib.sha256(blob).hexdigest() != head.get("payload_sha256"):
-        raise SnapshotError(f"{path}: the state file is damaged (its payload is {len(blob)} bytes, "
-                            f"the header says {head.get('payload_bytes')}, or its checksum differs)")
-    return head, blob
-
-
-def load(path: str, machine, extra: dict | None = None) -> dict:
-    """Put the state saved in `path` into `machine` (built from the same
-    images, not yet run) and the host objects of `extra`; a root the
-    snapshot has but `extra` leaves out (a new script replacing the saved
-    one) is dropped, with its pending events.  Returns the header."""
-    t0 = time.perf_counter()
-    head, blob = read_header(path)
-    mine = _header_of(machine)
-    for key, what in (("rom", "main ROM"), ("servo_rom", "servo ROM"), ("arm", "arm")):
-        if head.get(key) != mine[key]:
-            raise SnapshotError(f"{path}: saved on a machine with another {what} "
-                                f"({'with' if head.get(key) else 'without'} one, or another image); "
-                                "load it with the images it was saved with")
-    roots = _roots(machine, extra)
-    dropped = set(head.get("roots", ())) - set(roots)
-    objs = walk(roots)
-    try:
-        payload = _Unpickler(io.BytesIO(zlib.decompress(blob)), objs, dropped).load()
-    except SnapshotError:
-        raise
-    except Exception as e:       # (a payload that passed its checksum yet does not load)
-        raise SnapshotError(f"{path}: the state does not load into this machine ({type(e).__name__}: {e})") from None
-    saved = payload["objects"]
-    missing = [p for p in saved if p not in objs and p.split(".")[0] not in dropped]
-    if missing:
-        raise SnapshotError(f"{path}: saved with parts this machine has not ({', '.join(missing[:4])})")
-    for p, state in saved.items():
-        obj = objs.get(p)
-        if obj is None:
-            continue
-        for name, value in state.items():
-            setattr(obj, name, _into(getattr(obj, name, None), value))
-    for p, data in payload["extra"].items():
-        if p in objs:
-            objs[p].restore_extra(data)
-    return {**head, "seconds": time.perf_counter() - t0}

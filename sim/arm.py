@@ -21,14 +21,49 @@ GRIP_OPEN = 0.0         # finger travel from the open stop (m)
 GRIP_CLOSED = 0.025     # commanded past the block: the fingers stop on it and squeeze
 
 
+def _int_domains(m) -> dict:
+    """MjData's integer fields that a snapshot restores, and the values each
+    may hold: they index MuJoCo's own arrays (bodies, dofs, trees), so a
+    value outside would have it read or write outside them.  (MuJoCo 4's
+    sleeping trees: an awake tree counts down below 0, a sleeping one names
+    the next tree of its cycle.)"""
+    nb, nv, nt = m.nbody - 1, m.nv - 1, m.ntree - 1
+    return {"body_awake": (-1, 1), "body_awake_ind": (0, nb), "parent_awake_ind": (0, nb),
+            "dof_awake_ind": (0, nv), "dof_island": (-1, nv), "tree_island": (-1, nt), "tree_awake": (0, 1),
+            "tree_asleep": (-(1 << 31), nt), "map_dof2idof": (-1, nv), "map_idof2dof": (-1, nv),
+            "map_itree2tree": (-1, nt)}
+
+
+def _fixed_fields(model, data) -> tuple:
+    """The MjData fields a snapshot holds: the fixed-size ones (their size
+    is the model's, not a step's) of floats and flags, and the integers of
+    `_int_domains`; the others (the solver's statistics, the sparse layouts
+    and arena rows a step makes again) are left as the data has them."""
+    ints = _int_domains(model)
+    out = []
+    for name in dir(data):
+        v = getattr(data, name) if not name.startswith("_") else None
+        if not isinstance(v, np.ndarray) or not v.size:
+            continue
+        if v.dtype.kind in "fb" or name in ints:
+            out.append(name)
+    # (a fresh MjData's arena is empty: what is sized in it now is a step's)
+    fresh = mujoco.MjData(model)
+    return tuple(n for n in out if getattr(fresh, n).shape == getattr(data, n).shape)
+
+
 class Arm:
     # The model's fields a run changes (set_damping: the brakes; drop_part:
     # a block let go of): a snapshot keeps them with all of MjData.
     MODEL_STATE = ("dof_damping", "body_gravcomp")
+    # The model's numbering (what indexes MuJoCo's arrays) is the build's,
+    # never a state file's.
+    SNAPSHOT_SKIP = ("_eye", "_qadr", "_vadr", "_act", "_grip", "_tip", "blocks", "parts", "_fields")
 
     def __init__(self, initial=(0.0, 0.0, 0.0, 0.0), blocks=9, parts=P.INFEED_PARTS):
         self.model = mujoco.MjModel.from_xml_string(mjcf(blocks, parts))
         self.data = mujoco.MjData(self.model)
+        self._fields = _fixed_fields(self.model, self.data)
         self.blocks = blocks
         self.parts = parts
         self._eye = self.model.sensor_adr[self.model.sensor("part_sensor").id]
@@ -76,16 +111,60 @@ class Arm:
     # at the next step.
     AWAKE_COUNTS = ("ntree_awake", "nbody_awake", "nparent_awake", "nv_awake")
 
+    # A snapshot holds MjData's fixed-size fields (what the last step left:
+    # its state, the solver's warm start, what the sensors read), not the
+    # arena a step makes again (contacts, constraint rows).
     def snapshot_extra(self) -> dict:
-        return {"data": self.data, **{f: getattr(self.model, f).copy() for f in self.MODEL_STATE},
-                "awake": {f: int(getattr(self.data, f)) for f in self.AWAKE_COUNTS}}
+        d = self.data
+        return {"time": float(d.time), "data": {f: getattr(d, f).copy() for f in self._fields},
+                "model": {f: getattr(self.model, f).copy() for f in self.MODEL_STATE},
+                "awake": {f: int(getattr(d, f)) for f in self.AWAKE_COUNTS}}
+
+    def snapshot_check(self, saved) -> None:
+        """Raises ValueError unless `saved` fits this arm: every field of the
+        schema, shaped as here, and the integers MuJoCo indexes its own
+        arrays with inside those arrays."""
+        if not isinstance(saved, dict) or sorted(saved) != ["awake", "data", "model", "time"]:
+            raise ValueError("the arm's state is not {time, data, model, awake}")
+        if not isinstance(saved["time"], float):
+            raise ValueError(f"the arm's time is {saved['time']!r}")
+        d, m = self.data, self.model
+        for part, have, names in (("data", d, self._fields), ("model", m, self.MODEL_STATE)):
+            got = saved[part]
+            if not isinstance(got, dict) or sorted(got) != sorted(names):
+                extra = sorted(set(got) ^ set(names)) if isinstance(got, dict) else got
+                raise ValueError(f"the arm's {part} fields differ from MuJoCo's here ({extra!r:.120})")
+            for f in names:
+                a, cur = got[f], getattr(have, f)
+                if not isinstance(a, np.ndarray) or a.dtype != cur.dtype or a.shape != cur.shape:
+                    raise ValueError(f"MjData.{f} is not a {cur.dtype} array of shape {cur.shape}")
+        domains = _int_domains(m)
+        for f, (lo, hi) in domains.items():
+            a = saved["data"].get(f, np.zeros(0))
+            if a.size and (a.min() < lo or a.max() > hi):
+                raise ValueError(f"MjData.{f} holds values outside {lo}..{hi}")
+        asleep = saved["data"].get("tree_asleep", np.zeros(0, np.int32))
+        for i, nxt in enumerate(asleep.tolist()):        # (a sleeping tree is in a cycle of sleeping trees)
+            seen = 0
+            while nxt >= 0 and nxt != i and seen <= m.ntree:
+                nxt, seen = int(asleep[nxt]), seen + 1
+            if nxt != i and asleep[i] >= 0:
+                raise ValueError(f"MjData.tree_asleep: tree {i} sleeps outside a cycle of sleeping trees")
+        bounds = {"ntree_awake": m.ntree, "nbody_awake": m.nbody, "nparent_awake": m.nbody, "nv_awake": m.nv}
+        got = saved["awake"]
+        if not isinstance(got, dict) or sorted(got) != sorted(bounds) or not all(
+                type(got[f]) is int and 0 <= got[f] <= n for f, n in bounds.items()):
+            raise ValueError(f"the arm's awake counts {got!r:.120} do not fit the model")
 
     def restore_extra(self, saved: dict) -> None:
-        mujoco.mj_copyData(self.data, self.model, saved["data"])
-        for f in self.MODEL_STATE:
-            getattr(self.model, f)[:] = saved[f]
-        for f, v in saved.get("awake", {}).items():
-            setattr(self.data, f, v)
+        d = self.data
+        d.time = saved["time"]
+        for f, a in saved["data"].items():
+            getattr(d, f)[...] = a
+        for f, a in saved["model"].items():
+            getattr(self.model, f)[...] = a
+        for f, v in saved["awake"].items():
+            setattr(d, f, v)
 
     def step(self, n: int = 1) -> None:
         for _ in range(n):

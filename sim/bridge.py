@@ -77,7 +77,8 @@ class _Observers(list):
 class ServoBridge:
     # (watch: the servo board's array, wired by the machine; _ph: addresses,
     # made again here -- its schedule is saved by snapshot_extra)
-    SNAPSHOT_SKIP = ("watch", "_ph", "_observers", "_cell", "_refs")
+    # (and the drives and their table: the build's figures, not state)
+    SNAPSHOT_SKIP = ("watch", "_ph", "_observers", "_cell", "_refs", "drives", "_k")
 
     def __init__(self, clock, servo_io, arm, drives=P.DRIVES, native: bool | None = None):
         self.clock = clock
@@ -275,6 +276,14 @@ class ServoBridge:
         ph = self._ph
         return {"next_step": int(ph[S.NEXT]), "steps": int(ph[S.STEPS]), "stopped": int(ph[S.STOPPED]),
                 "at": int(ph[S.AT])}
+
+    @staticmethod
+    def snapshot_check(saved) -> None:
+        if not isinstance(saved, dict) or sorted(saved) != ["at", "next_step", "steps", "stopped"] or not all(
+                type(v) is int and 0 <= v < 1 << 62 for v in saved.values()):
+            raise ValueError("the physics' schedule is not four whole numbers (next_step, steps, stopped, at)")
+        if saved["stopped"] not in (S.GO_ON, S.GRIP_SWITCHED, S.BEAM_CHANGED):
+            raise ValueError(f"the physics' stop mark {saved['stopped']} is none the steps set")
 
     def restore_extra(self, saved: dict) -> None:
         ph = self._ph

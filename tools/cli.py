@@ -18,6 +18,7 @@ import json
 import os
 import signal
 import sys
+import threading
 import time
 
 from emulator.clock import MASTER_HZ
@@ -51,10 +52,31 @@ def _machine(args):
         from sim.arm import Arm, POWER_ON_POSE
         arm = Arm(initial=POWER_ON_POSE)
     try:
-        return Machine(rom, nvram_path=nvram, symbols=symbols, servo_rom=servo, arm=arm,
-                       nvram_read_only=getattr(args, "nvram_read_only", False))
+        machine = Machine(rom, nvram_path=nvram, symbols=symbols, servo_rom=servo, arm=arm,
+                          nvram_read_only=getattr(args, "nvram_read_only", False))
     except NVRAMError as e:
         raise ROMError(str(e)) from None
+    # (a save the disk would not take is said at once, on the console's
+    # terminal, and the run goes on: the next prompt tries again)
+    machine.main.nvram.on_error = lambda msg: print(f"\r\nscara86: {msg}\r", file=sys.stderr, flush=True)
+    return machine
+
+
+# The exit status of a run whose CMOS store could not be written at its end
+# (the file keeps the last save that was; stderr and the JSON say why).
+EXIT_STORE_NOT_SAVED = 3
+
+
+def _store_lost(machine) -> str | None:
+    """After power-off: why the store's last state is not in its file (said
+    on stderr too), or None."""
+    nv = machine.main.nvram
+    if nv.failure is None:
+        return None
+    msg = (f"the CMOS store's last changes could not be saved in {nv.name} at power-off ({nv.failure}); "
+           "the file keeps the last save there was")
+    print(f"scara86: {msg}", file=sys.stderr)
+    return msg
 
 
 class InstrumentError(ValueError):
@@ -159,6 +181,34 @@ _SIGNALS = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)
 _signalled: list = []
 
 
+_critical = [0]      # > 0: writing the store, a signal waits for it to finish
+
+
+def _early_signal(signum, frame) -> None:
+    """A stop asked for outside a run (starting up, writing the report):
+    one line and the signal's exit status -- or, while the store is being
+    written, once that is done."""
+    if _critical[0]:
+        _signalled.append(signum)
+        return
+    print(f"\r\nscara86: stopped by {signal.Signals(signum).name} outside the run "
+          "(the CMOS store as last saved)\r", file=sys.stderr)
+    raise SystemExit(128 + signum)
+
+
+def _power_off(machine, whole_only: bool = False) -> None:
+    """Machine.power_off, with a stop signal held off until the store is
+    written (then carried out)."""
+    before = len(_signalled)
+    _critical[0] += 1
+    try:
+        machine.power_off(whole_only=whole_only)
+    finally:
+        _critical[0] -= 1
+    if len(_signalled) > before and not _critical[0] and signal.getsignal(_signalled[-1]) is _early_signal:
+        _early_signal(_signalled.pop(), None)
+
+
 @contextlib.contextmanager
 def host_signals():
     def note(signum, frame):
@@ -176,7 +226,7 @@ def _stopped_by_signal(machine, session) -> int:
     prompt (or now, at a prompt), say so, exit 128 + the signal."""
     signum = _signalled[0]
     session.checkpoint()
-    machine.power_off(whole_only=True)
+    _power_off(machine, whole_only=True)
     where = machine.main.nvram.path or "nowhere (--nvram none)"
     print(f"\r\nscara86: stopped by {signal.Signals(signum).name} at {machine.clock.now / MASTER_HZ:.3f} "
           f"emulated s; the CMOS store kept as at the last prompt, in {where}\r", file=sys.stderr)
@@ -244,14 +294,20 @@ def _state_options(args, head=None) -> None:
                              "(a recording starts at power-on)")
     if save and getattr(args, "replay", None):
         raise StateFileError("--save-state cannot be combined with --replay")
-    if save:
-        if os.path.isdir(save):
-            raise StateFileError(f"--save-state {save}: is a directory")
+    for option, path, probe in (("--save-state", save, f"{save}.tmp"),
+                                 ("--record", getattr(args, "record", None), None)):
+        if not path:
+            continue
+        if os.path.isdir(path):
+            raise StateFileError(f"{option} {path}: is a directory")
+        probe = probe or path
+        existed = os.path.exists(probe)
         try:
-            open(f"{save}.tmp", "wb").close()
-            os.remove(f"{save}.tmp")
+            open(probe, "ab").close()
+            if not existed:
+                os.remove(probe)
         except OSError as e:
-            raise StateFileError(f"--save-state {save}: cannot write there ({e.strerror})") from None
+            raise StateFileError(f"{option} {path}: cannot write there ({e.strerror})") from None
     if head is not None:
         t0 = head["emulated_s"]
         if at is not None and at * MASTER_HZ <= head["tick"]:
@@ -336,8 +392,16 @@ def run_script(args, lines, summary=None) -> int:
     wall = time.perf_counter() - t0
     saved_ok = saver.finish()
     name = runner.name
-    machine.power_off()
+    _power_off(machine)
     rep = _report(machine, session, wall, done, iolog)
+    lost = _store_lost(machine)
+    if lost:
+        rep["nvram_error"] = lost
+    stopped = None
+    if session.unmet is None and session.script_error is None and not done and not (strict and strict.tripped):
+        stopped = (f"stopped after {rep['emulated_s']} emulated seconds (--seconds) before the script "
+                   "finished and the machine idled")
+        rep["stopped"] = stopped
     _film_done(film, rep)
     if loaded is not None:
         rep["state_loaded"] = loaded
@@ -365,9 +429,8 @@ def run_script(args, lines, summary=None) -> int:
             sys.stdout.write(summary(rep))
         for f in rep["faults"]:
             print(f"scara86: {f}", file=sys.stderr)
-        if session.unmet is None and session.script_error is None and not done and not (strict and strict.tripped):
-            print(f"scara86: stopped after {rep['emulated_s']} emulated seconds "
-                  "before the script finished and the machine idled", file=sys.stderr)
+    if stopped is not None:
+        print(f"scara86: {stopped}", file=sys.stderr)
     if session.unmet is not None:
         print(f"scara86: {name}:{session.unmet.line}: @expect "
               f"{session.unmet.text!r}: not shown by the console within {rep['emulated_s']} emulated seconds",
@@ -377,6 +440,8 @@ def run_script(args, lines, summary=None) -> int:
     if strict is not None and strict.tripped:
         print(strict.report(), file=sys.stderr)
         return 1
+    if lost:
+        return EXIT_STORE_NOT_SAVED
     return 0 if done and saved_ok else 1
 
 
@@ -488,7 +553,9 @@ def run_interactive(args) -> int:
             if not saver.finish():
                 code = 1
             session.checkpoint()
-            machine.power_off(whole_only=True)
+            _power_off(machine, whole_only=True)
+            if _store_lost(machine):
+                code = EXIT_STORE_NOT_SAVED
     print("", file=sys.stderr)
     for f in machine.faults:
         print(f"scara86: {f}", file=sys.stderr)
@@ -625,7 +692,7 @@ def run_debug(args) -> int:
         return DebugCLI(machine, session, runner, limit_s=args.seconds or 600.0,
                         servo_map=servo_map if os.path.exists(servo_map) else None).run(sys.stdin)
     finally:
-        machine.power_off()
+        _power_off(machine)
 
 
 def run_gdb(args) -> int:
@@ -636,7 +703,8 @@ def run_gdb(args) -> int:
         return _fail(got)
     machine, session, runner = got
     try:
-        stub = GDBStub(machine, session, runner, args.gdb, args.gdb_host)
+        stub = GDBStub(machine, session, runner, args.gdb, args.gdb_host,
+                       eprom_writes=getattr(args, "gdb_write_eprom", False))
     except OSError as e:
         return _fail(f"--gdb {args.gdb}: cannot listen on {args.gdb_host}: {e.strerror}")
     print(f"scara86: waiting for GDB on {args.gdb_host}:{stub.port} (the 8086 stopped at power-on)",
@@ -648,7 +716,7 @@ def run_gdb(args) -> int:
             stub.dbg.cont(until_s=args.seconds, poll=runner.poll)
         sys.stdout.write(session.transcript)
     finally:
-        machine.power_off()
+        _power_off(machine)
     return 0
 
 
@@ -735,13 +803,27 @@ def cmd_lint(args) -> int:
 
 
 def _seconds(text: str) -> float:
-    """--seconds: a finite number of emulated seconds above 0."""
+    """--seconds: a number of emulated seconds above 0, at most the clock's
+    range (emulator/script.py's MAX_SECONDS)."""
+    from emulator.script import MAX_SECONDS
     try:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"'{text}' is not a number of seconds") from None
-    if not v > 0 or v == float("inf"):
-        raise argparse.ArgumentTypeError(f"'{text}': give a finite number of emulated seconds above 0")
+    if not 0 < v <= MAX_SECONDS:
+        raise argparse.ArgumentTypeError(f"'{text}': give a finite number of emulated seconds above 0, "
+                                         f"at most {MAX_SECONDS:g}")
+    return v
+
+
+def _port(text: str) -> int:
+    """--gdb: a TCP port, 0 (any free one) to 65535."""
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a port number") from None
+    if not 0 <= v <= 65535:
+        raise argparse.ArgumentTypeError(f"'{text}': a port is 0 (any free one) to 65535")
     return v
 
 
@@ -810,6 +892,9 @@ def _servo_timing(args) -> int:
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    if threading.current_thread() is threading.main_thread():
+        for sig in _SIGNALS:                 # (first of all: a stop while starting up is one line too)
+            signal.signal(sig, _early_signal)
     # The tools with their own command lines get theirs whole (so that
     # `scara86 asm85 --help` and `scara86 asm85 -o x.bin t.asm` reach them).
     if argv and argv[0] in ("asm85", "dis85", "trace", "plot"):
@@ -846,10 +931,12 @@ def main(argv=None) -> int:
     p.add_argument("--debug", action="store_true", help="stop at power-on under the debugger: its commands "
                    "from the terminal or a pipe (b mlib_ik, w WHERE, c, s, n, f, r, x, dis, bt, last; 'help'); "
                    "the console's input is the --script")
-    p.add_argument("--gdb", metavar="PORT", type=int, help="serve GDB's remote protocol for the 8086 on PORT "
+    p.add_argument("--gdb", metavar="PORT", type=_port, help="serve GDB's remote protocol for the 8086 on PORT "
                    "(gdb: set architecture i8086; target remote 127.0.0.1:PORT); stopped at power-on; "
                    "addresses are linear (docs/debugger.md)")
     p.add_argument("--gdb-host", default="127.0.0.1", help="the address --gdb listens on (default loopback only)")
+    p.add_argument("--gdb-write-eprom", action="store_true", help="let GDB's memory writes patch the EPROM "
+                   "image in memory (refused with E04 otherwise; the file is never changed)")
     p.add_argument("--dump-icode", metavar="NAME",
                    help="after the script, read program NAME's records from emulated memory (with --json)")
     p.set_defaults(fn=cmd_boot)

@@ -15,6 +15,15 @@ Z4/z4 (write, read, access watchpoints), k, D, qSupported, qAttached,
 qC, qfThreadInfo/qsThreadInfo, and Ctrl-C while running (checked between
 quanta).  The 8085 has no GDB target: `scara86 boot --debug` serves it.
 Listens on 127.0.0.1 only unless --gdb-host says otherwise.
+
+A packet is taken only whole and with the right checksum (else `-`, and
+GDB sends it again); one larger than PACKET_SIZE (said in qSupported) is
+dropped unread past that size with a `-`.  A malformed packet is answered
+`E01`, an address outside the 8086's memory `E02`, a length past the
+packet size `E03`, a write into the EPROM `E04` unless the run allows it
+(`--gdb-write-eprom`: the image in memory is patched, the blocks decoded
+from it made again).  A GDB that hangs up without `D` or `k` may attach
+again: the stub waits for the next one.
 """
 from __future__ import annotations
 
@@ -28,15 +37,23 @@ GDB_REGS = ("eax", "ecx", "edx", "ebx", "esp", "ebp", "esi", "edi", "eip", "efla
             "cs", "ss", "ds", "es", "fs", "gs")
 SIGTRAP = 5
 PACKET_SIZE = 16 * 1024          # the largest packet we take (GDB reads memory in pieces this big)
+E_MALFORMED, E_ADDRESS, E_TOO_LONG, E_EPROM = "E01", "E02", "E03", "E04"
+
+
+class _Bad(ValueError):
+    """A packet that cannot be carried out: the error reply to send."""
+
 
 
 class GDBStub:
-    def __init__(self, machine, session, runner, port: int, host: str = "127.0.0.1", log=None):
+    def __init__(self, machine, session, runner, port: int, host: str = "127.0.0.1", log=None,
+                 eprom_writes: bool = False):
         self.m = machine
         self.session = session
         self.runner = runner
         self.dbg = Debugger(machine)
         self.log = log
+        self.eprom_writes = eprom_writes
         self.server = socket.create_server((host, port))
         self.port = self.server.getsockname()[1]
         self.conn = None
@@ -49,25 +66,55 @@ class GDBStub:
         self._buf = b""
 
     def _read_packet(self):
-        """The next packet's payload (acknowledged), b"\\x03" for an
-        interrupt, or None when GDB hung up."""
+        """The next whole packet's payload with a good checksum (acknowledged
+        `+`), b"\x03" for an interrupt, or None when GDB hung up.  A bad
+        checksum or an overlong packet is answered `-` and dropped."""
         while True:
-            while self._buf[:1] in (b"+", b"-"):
-                self._buf = self._buf[1:]
-            if self._buf[:1] == b"\x03":
-                self._buf = self._buf[1:]
-                return b"\x03"
-            start = self._buf.find(b"$")
-            end = self._buf.find(b"#", start)
-            if start >= 0 and end >= 0 and len(self._buf) >= end + 3:
-                payload = self._buf[start + 1:end]
-                self._buf = self._buf[end + 3:]
-                self.conn.sendall(b"+")
-                return payload
+            buf = self._buf
+            start = buf.find(b"$")
+            k = 0                                    # (what comes before a packet: acks, Ctrl-C, noise)
+            while k < (start if start >= 0 else len(buf)):
+                if buf[k:k + 1] == b"\x03":
+                    self._buf = buf[k + 1:]
+                    return b"\x03"
+                k += 1
+            if start < 0:
+                self._buf = b""
+            else:
+                self._skip_to_next = False
+                buf = self._buf = buf[start:]
+                end = buf.find(b"#", 1, PACKET_SIZE + 2)
+                if end < 0 and len(buf) > PACKET_SIZE + 1:
+                    self._nak(f"a packet of more than {PACKET_SIZE} bytes")
+                    self._buf = buf[1:]              # (the rest is read past, up to the next '$')
+                    self._skip_to_next = True
+                    continue
+                if end >= 0 and len(buf) >= end + 3:
+                    payload, check = buf[1:end], buf[end + 1:end + 3]
+                    self._buf = buf[end + 3:]
+                    try:
+                        good = int(check, 16) == sum(payload) & 0xFF
+                    except ValueError:
+                        good = False
+                    if not good:
+                        self._nak("a bad checksum")
+                        continue
+                    self.conn.sendall(b"+")
+                    return payload
             data = self.conn.recv(4096)
             if not data:
                 return None
+            if getattr(self, "_skip_to_next", False):      # (an overlong packet's tail)
+                at = data.find(b"$")
+                if at < 0:
+                    continue
+                data, self._skip_to_next = data[at:], False
             self._buf += data
+
+    def _nak(self, why: str) -> None:
+        self.conn.sendall(b"-")
+        if self.log is not None:
+            self.log(f"-- {why}: asked again")
 
     def send(self, payload: str) -> None:
         data = payload.encode("latin-1")
@@ -80,7 +127,7 @@ class GDBStub:
         self.conn.setblocking(False)
         try:
             data = self.conn.recv(4096)
-        except BlockingIOError:
+        except (BlockingIOError, ConnectionError):
             data = b""
         finally:
             self.conn.setblocking(True)
@@ -92,21 +139,43 @@ class GDBStub:
 
     # --- the session ---------------------------------------------------------------
     def serve(self) -> None:
-        self.accept()
+        """Answer GDB until it detaches or kills; a GDB that hangs up
+        without either may attach again."""
+        while True:
+            self.accept()
+            try:
+                if self._session():
+                    return
+            except ConnectionError:
+                pass
+            finally:
+                self.conn.close()
+
+    def _session(self) -> bool:
+        """One GDB's packets; True once it detached or killed."""
         while True:
             pkt = self._read_packet()
             if pkt is None:
-                return
+                return False
             text = pkt.decode("latin-1")
             if self.log is not None:
                 self.log(f"-> {text[:80]}")
             if text in ("k", "D") or text.startswith("D;"):
                 self.send("OK")
-                return
+                return True
             self.send(self.answer(text))
 
     def answer(self, p: str) -> str:
-        d, cpu = self.dbg, self.m.main.cpu
+        """The reply to packet `p`; a malformed one gets its error code."""
+        try:
+            return self._answer(p)
+        except _Bad as e:
+            return str(e)
+        except (ValueError, IndexError, KeyError):
+            return E_MALFORMED
+
+    def _answer(self, p: str) -> str:
+        d = self.dbg
         if p == "?":
             return f"S{SIGTRAP:02x}"
         if p.startswith("qSupported"):
@@ -119,46 +188,79 @@ class GDBStub:
             return "m1"
         if p == "qsThreadInfo":
             return "l"
-        if p.startswith("H") or p.startswith("T"):
+        if p[:1] in ("H", "T"):
             return "OK"
         if p == "vCont?":
             return "vCont;c;s"
         if p == "g":
             return "".join(_le32(v) for v in self.registers())
-        if p.startswith("p"):
-            k = int(p[1:], 16)
+        if p[:1] == "p":
+            k = _hex(p[1:])
             return _le32(self.registers()[k]) if k < len(GDB_REGS) else "xxxxxxxx"
-        if p.startswith("G") or p.startswith("P"):
+        if p[:1] in ("G", "P"):
             return self.write_registers(p)
-        if p.startswith("m"):
-            addr, n = (int(x, 16) for x in p[1:].split(","))
-            try:
-                return bytes(cpu.uc.mem_read(addr & 0xFFFFF, n)).hex()
-            except Exception:
-                return "E01"
-        if p.startswith("M"):
-            head, data = p[1:].split(":")
-            addr, n = (int(x, 16) for x in head.split(","))
-            cpu.uc.mem_write(addr & 0xFFFFF, bytes.fromhex(data)[:n])
+        if p[:1] == "m":
+            addr, n = _hexes(p[1:], ",", 2)
+            return self.read_memory(addr, n).hex()
+        if p[:1] == "M":
+            head, sep, data = p[1:].partition(":")
+            addr, n = _hexes(head, ",", 2)
+            if not sep or len(data) != 2 * n:
+                raise _Bad(E_MALFORMED)
+            self.write_memory(addr, bytes.fromhex(data))
             return "OK"
         if p[:2] in ("Z0", "z0", "Z1", "z1"):
-            _, addr, _ = p.split(",")
-            (cpu.breakpoints.add if p[0] == "Z" else cpu.breakpoints.discard)(int(addr, 16) & 0xFFFFF)
+            _, addr, _ = _hexes(p[1:], ",", 3)
+            (self.m.main.cpu.breakpoints.add if p[0] == "Z" else self.m.main.cpu.breakpoints.discard)(
+                self._address(addr))
             return "OK"
-        if p[:2] in ("Z2", "Z3", "Z4"):
-            _, addr, n = p.split(",")
+        if p[:2] in ("Z2", "Z3", "Z4", "z2", "z3", "z4"):
+            _, addr, n = _hexes(p[1:], ",", 3)
+            addr = self._address(addr)
+            if not 0 < n <= 0x10000:
+                raise _Bad(E_TOO_LONG)
             access = {"2": "w", "3": "r", "4": "rw"}[p[1]]
-            d.watch(int(addr, 16) & 0xFFFFF, int(n, 16), access)
-            return "OK"
-        if p[:2] in ("z2", "z3", "z4"):
-            _, addr, n = p.split(",")
-            d.unwatch(int(addr, 16) & 0xFFFFF, int(n, 16), {"2": "w", "3": "r", "4": "rw"}[p[1]])
+            (d.watch if p[0] == "Z" else d.unwatch)(addr, n, access)
             return "OK"
         if p == "c" or p.startswith("vCont;c") or p.startswith("c"):
             return self.resume(step=False)
         if p == "s" or p.startswith("vCont;s") or p.startswith("s"):
             return self.resume(step=True)
         return ""
+
+    @staticmethod
+    def _address(addr: int) -> int:
+        if addr > 0xFFFFF:
+            raise _Bad(E_ADDRESS)
+        return addr
+
+    def read_memory(self, addr: int, n: int) -> bytes:
+        """Linear addr..addr+n-1 as the 8086 sees it (a hole in the map reads
+        as the bus floats: FFh)."""
+        if n > PACKET_SIZE // 2:
+            raise _Bad(E_TOO_LONG)
+        if addr > 0xFFFFF or addr + n > 0x100000:
+            raise _Bad(E_ADDRESS)
+        out = bytearray(b"\xff" * n)
+        for r in self.m.main.cpu.regions:
+            lo, hi = max(addr, r.base), min(addr + n, r.base + r.size)
+            if lo < hi:
+                buf = self.m.main.cpu.buffers[r.name]
+                out[lo - addr:hi - addr] = buf[lo - r.base:hi - r.base]
+        return bytes(out)
+
+    def write_memory(self, addr: int, data: bytes) -> None:
+        if len(data) > PACKET_SIZE // 2:
+            raise _Bad(E_TOO_LONG)
+        cpu = self.m.main.cpu
+        for r in cpu.regions:
+            if r.base <= addr and addr + len(data) <= r.base + r.size:
+                break
+        else:
+            raise _Bad(E_ADDRESS)
+        if r.kind == "rom" and not self.eprom_writes:
+            raise _Bad(E_EPROM)
+        cpu.patch(addr, data)
 
     def registers(self) -> list:
         cpu = self.m.main.cpu
@@ -172,9 +274,13 @@ class GDBStub:
         cpu = self.m.main.cpu
         names = ("ax", "cx", "dx", "bx", "sp", "bp", "si", "di", None, "flags", "cs", "ss", "ds", "es")
         if p.startswith("P"):
-            k, v = p[1:].split("=")
-            pairs = [(int(k, 16), int.from_bytes(bytes.fromhex(v)[:4], "little"))]
+            k, sep, v = p[1:].partition("=")
+            if not sep or len(v) != 8:
+                raise _Bad(E_MALFORMED)
+            pairs = [(_hex(k), int.from_bytes(bytes.fromhex(v), "little"))]
         else:
+            if len(p) - 1 > 8 * len(GDB_REGS) or (len(p) - 1) % 8:
+                raise _Bad(E_MALFORMED)
             raw = bytes.fromhex(p[1:])
             pairs = [(k, int.from_bytes(raw[4 * k:4 * k + 4], "little")) for k in range(min(len(raw) // 4, 14))]
         for k, v in pairs:
@@ -204,6 +310,20 @@ class GDBStub:
         if self._interrupted():
             from emulator.debugger import Stop
             self.dbg._ask(Stop("interrupted", self.dbg.linear_ip()))
+
+
+def _hex(text: str) -> int:
+    """A hex number as the protocol writes it (digits only, at most 8)."""
+    if not 0 < len(text) <= 8 or any(c not in "0123456789abcdefABCDEF" for c in text):
+        raise _Bad(E_MALFORMED)
+    return int(text, 16)
+
+
+def _hexes(text: str, sep: str, count: int) -> list:
+    parts = text.split(sep)
+    if len(parts) != count:
+        raise _Bad(E_MALFORMED)
+    return [_hex(x) for x in parts]
 
 
 def _le32(v: int) -> str:

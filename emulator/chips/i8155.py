@@ -49,6 +49,7 @@ class I8155(PortPins):
     INPUTS = port_inputs({"A": 8, "B": 8, "C": 6})
     REGISTERS = ("command", "port A", "port B", "port C", "timer low", "timer high")
     SNAPSHOT_SKIP = ("edges_as_events", "_core")    # (the instruments' choice; the wiring)
+    SNAPSHOT_EVENTS = ("_edge",)
 
     def __init__(self, clock, tpc: int, name: str = "i8155"):
         self.name = name

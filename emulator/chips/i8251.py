@@ -20,6 +20,7 @@ CMD_RTS = 0x20            # command bit 5: the RTS pin (the far end's CTS)
 
 class I8251(Lines):
     PART = "8251A"
+    SNAPSHOT_EVENTS = ("_tx_done", "_rx_done")
     OUTPUTS = {"rxrdy": "on_rxrdy"}
     # The status register (offset 1): reading it changes nothing, and it
     # changes only at this chip's own events or by writes and data reads.

@@ -29,6 +29,8 @@ def _to_bcd(v: int) -> int:
 
 
 class Counter:
+    SNAPSHOT_EVENTS = ("_edge",)
+
     def __init__(self, pit: "I8253", index: int):
         self.pit = pit
         self.index = index

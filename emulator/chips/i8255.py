@@ -17,7 +17,7 @@ class PPIModeError(ValueError):
 
 class I8255(PortPins):
     PART = "8255A"
-    SNAPSHOT_SKIP = ("before_read",)
+    SNAPSHOT_SKIP = ("before_read", "wired")   # (the board's wiring)
     # Every port pin can be driven from outside: PA0-PA7, PB0-PB7, PC0-PC7.
     INPUTS = port_inputs({"A": 8, "B": 8, "C": 8})
 

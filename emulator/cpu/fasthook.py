@@ -623,12 +623,22 @@ class Table:
         self.ports = np.zeros(PORTS_LEN, dtype=np.int64)
         self.ports[PGEN_NOW] = 1
 
+    def forget(self, lo: int, hi: int) -> None:
+        """The blocks overlapping linear lo..hi-1 no longer native (their
+        bytes changed): their keys become tombstones (-2), which a look-up
+        passes over, so the hook hands them to Python to decode again."""
+        a = self.a
+        for h in range(CAP):
+            addr = int(a[KEYS + h])
+            if addr >= 0 and addr < hi and addr + int(a[SIZE + int(a[VALS + h])]) > lo:
+                a[KEYS + h] = -2
+
     def add(self, addr: int, blk, branch, shadow: int = 0) -> None:
         """Enter a plain block (its Unicorn address, its _Block, the hold-off
         it leaves: BSHADOW's code)."""
         a = self.a
         h = (addr * 2654435761) & (CAP - 1)
-        while a[KEYS + h] not in (-1, addr):
+        while a[KEYS + h] not in (-1, addr):      # (past tombstones too: forget's -2)
             h = (h + 1) & (CAP - 1)
         if a[KEYS + h] == addr:
             i = int(a[VALS + h])

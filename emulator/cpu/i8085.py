@@ -549,6 +549,11 @@ class I8085(Lines):
     # them out, the loading board sets its own and the core compiles again.
     SNAPSHOT_SKIP = ("_blocks", "_singles", "_code_pages", "code_map", "rk", "wk", "breakpoints", "on_break",
                      "_bp_resume", "_nat", "native_mmio", "pending", "on_physics")
+    # What a state file may set these to: the native loop indexes the
+    # memory with them, unchecked.
+    SNAPSHOT_RANGES = {**{r: (0, 0xFF) for r in ("a", "f", "b", "c", "d", "e", "h", "l")},
+                       "sp": (0, 0xFFFF), "pc": (0, 0xFFFF), "masks": (0, 0xFF),
+                       "t": (0, (1 << 62) - 1), "icount": (0, (1 << 62) - 1), "limit": (0, (1 << 62) - 1)}
 
     def __init__(self, mem=None, on_read=None, on_write=None, on_in=None, on_out=None, native=None):
         self.name = "i8085"

@@ -444,12 +444,27 @@ class I8086(Lines):
         self._blk = None
 
     # --- snapshots (emulator/snapshot.py) -------------------------------
-    def snapshot_extra(self):
-        """The registers, as Unicorn keeps them (segment caches included)."""
-        return self.uc.context_save()
+    # The registers a snapshot holds, by name, with their widths (real mode:
+    # a segment's base is its selector x 16, made again as it is written).
+    SNAPSHOT_REGS = {"eax": 32, "ebx": 32, "ecx": 32, "edx": 32, "esi": 32, "edi": 32, "ebp": 32, "esp": 32,
+                     "eip": 32, "eflags": 32, "cs": 16, "ds": 16, "es": 16, "ss": 16, "fs": 16, "gs": 16}
 
-    def restore_extra(self, context) -> None:
-        self.uc.context_restore(context)
+    def snapshot_extra(self) -> dict:
+        return {r: self.uc.reg_read(getattr(U, f"UC_X86_REG_{r.upper()}")) for r in self.SNAPSHOT_REGS}
+
+    def snapshot_check(self, regs) -> None:
+        if not isinstance(regs, dict) or sorted(regs) != sorted(self.SNAPSHOT_REGS):
+            raise ValueError(f"the 8086's registers are not {', '.join(self.SNAPSHOT_REGS)}")
+        for r, bits in self.SNAPSHOT_REGS.items():
+            if type(regs[r]) is not int or not 0 <= regs[r] < 1 << bits:
+                raise ValueError(f"the 8086's {r} is {regs[r]!r}, not a {bits}-bit value")
+
+    def restore_extra(self, regs: dict) -> None:
+        for r in ("cs", "ds", "es", "ss", "fs", "gs"):            # (the segments first, then EIP)
+            self.uc.reg_write(getattr(U, f"UC_X86_REG_{r.upper()}"), regs[r])
+        for r, v in regs.items():
+            if self.SNAPSHOT_REGS[r] == 32:
+                self.uc.reg_write(getattr(U, f"UC_X86_REG_{r.upper()}"), v)
 
     # --- the native block hook's shared state (emulator/cpu/fasthook.py) ----
     def _sync_in(self) -> None:
@@ -546,6 +561,25 @@ class I8086(Lines):
             self.uc.emu_stop()
 
     # --- registers --------------------------------------------------------
+    def patch(self, addr: int, data: bytes) -> None:
+        """Bytes written into the memory the 8086 sees from outside it (a
+        debugger), the EPROM included: its buffer and Unicorn's copy, and
+        every decoded block over them made again when next run."""
+        end = addr + len(data)
+        for r in self.regions:
+            if r.base <= addr and end <= r.base + r.size:
+                break
+        else:
+            raise ValueError(f"{addr:05X}h..{end - 1:05X}h is not inside one memory region")
+        self.buffers[r.name][addr - r.base:end - r.base] = data
+        if r.kind == "rom":                       # (Unicorn's own copy; the others map their buffers)
+            self.uc.mem_write(addr, bytes(data))
+        for a in [a for a, b in self._blocks.items() if a < end and a + b.size > addr]:
+            del self._blocks[a]
+        if self._native is not None:
+            self._native.forget(addr, end)
+        self.uc.ctl_remove_cache(addr, end)
+
     def reg(self, name: str) -> int:
         return self.uc.reg_read(getattr(U, f"UC_X86_REG_{name.upper()}"))
 

@@ -1,8 +1,6 @@
 """emulator/snapshot.py: what a snapshot finds, keeps and refuses.  (The
 whole-run equality, with the arm and a script, is tests/tools/test_snapshot.py.)"""
 import json
-import pickle
-import zlib
 
 import pytest
 
@@ -76,21 +74,6 @@ def test_a_signal_between_the_boards_pending_in_the_queue_is_delivered_after_loa
     k = m.crossings.index(crossing)
     pending = [e for e in m2.clock._queue if not e.cancelled and e.fn == m2.crossings[k].deliver]
     assert len(pending) == 1 and pending[0].args == (True,)
-
-
-def test_a_state_file_that_asks_for_code_is_refused(tmp_path):
-    import os
-    m, s = booted()
-    path = tmp_path / "evil.state"
-    snapshot.save(str(path), m, {"session": s})
-    head = json.loads(path.read_bytes().split(b"\n", 1)[0])
-    import hashlib
-    for evil, name in ((os.system, "system"), (getattr, "getattr")):    # a command; a way to reach one
-        blob = zlib.compress(pickle.dumps(evil, protocol=4))
-        head.update(payload_bytes=len(blob), payload_sha256=hashlib.sha256(blob).hexdigest())
-        path.write_bytes(json.dumps(head).encode() + b"\n" + blob)
-        with pytest.raises(snapshot.SnapshotError, match=f"asks for .*{name}"):
-            snapshot.load(str(path), machine(), {"session": None})
 
 
 def test_the_header_says_where_and_what(tmp_path):

@@ -210,6 +210,10 @@ def test_demo_reports_where_each_block_ended_up(demo):
     (["boot", "--seconds", "nan"], "give a finite number of emulated seconds"),
     (["boot", "--seconds", "inf"], "give a finite number of emulated seconds"),
     (["servo-timing", "--seconds", "-1"], "give a finite number of emulated seconds"),
+    (["boot", "--seconds", "1e308"], "at most 1e+08"),
+    (["boot", "--gdb", "99999"], "a port is 0 (any free one) to 65535"),
+    (["boot", "--gdb", "-1"], "a port is 0 (any free one) to 65535"),
+    (["boot", "--record", ".", "--script", "/dev/null"], "--record .: is a directory"),
 ])
 def test_bad_arguments_are_answered_without_a_traceback(args, says):
     r = scara86(*args, "--nvram", "none") if args[0] == "boot" else scara86(*args)
