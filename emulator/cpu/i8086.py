@@ -98,6 +98,9 @@ for _fam, _names in (("ax", "al ah ax eax"), ("bx", "bl bh bx ebx"), ("cx", "cl 
         _FAMILY[_n] = _fam
 
 
+TCG_BUFFER = 8 << 20           # bytes of Unicorn's translated code (see I8086.__init__)
+
+
 class CPUHalt(Exception):
     """The CPU cannot go on (an instruction the 8086 does not have, ...)."""
 
@@ -239,6 +242,14 @@ class I8086(Lines):
     # --- construction ---------------------------------------------------
     def _build(self) -> None:
         uc = self.uc = Uc(UC_ARCH_X86, UC_MODE_16)
+        # Unicorn's translated code fills a buffer of 1 GB by default and
+        # never reuses it: every block translated again (a split for an
+        # interrupt, a hook added) takes new room, so a long run's memory
+        # grows without end (~0.14 MB per emulated second in a motion
+        # loop).  Bounded, the buffer is flushed whole when full and the
+        # blocks are translated again as they are entered: the same blocks,
+        # so the same run.
+        uc.ctl_set_tcg_buffer_size(TCG_BUFFER)
         self._keep = []
         if _uclib is not None:
             handle, cell = uc._uch, ctypes.c_uint64()
