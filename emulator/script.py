@@ -71,7 +71,7 @@ def _seconds(word: str, where: str) -> float:
     except ValueError:
         raise ScriptError(f"{where}: '{word}' is not a number of seconds") from None
     if not math.isfinite(v) or not 0 <= v <= MAX_SECONDS:
-        raise ScriptError(f"{where}: '{word}': give a number of seconds from 0 to {MAX_SECONDS:g}")
+        raise ScriptError(f"{where}: '{word}': give a finite number of seconds, 0 or more (at most {MAX_SECONDS:g})")
     return v
 
 

@@ -58,8 +58,11 @@ char *exec_image()
     return img;
 }
 
-/* The paper's rule: FOR's operands have a value before the program runs.
- * Told statically, in the program's text order: a variable FOR reads must
+/* The paper's rules for FOR, as the program starts.  Its <var1>'s old
+ * value is cleared to NULL (the paper clears it as the line is registered;
+ * here the registration takes effect when the program runs, so an edit
+ * quit with Q or a program deleted leaves every value as it was).  Then,
+ * told statically in the program's text order: a variable FOR reads must
  * have a value in the store, or be given one by an earlier line (SETI, or
  * a FOR's own variable).  0, or the line that breaks it (exec_error says
  * which variable). */
@@ -69,6 +72,13 @@ static int check_fors()
     unsigned char *r;
     unsigned v;
     int n, k, i;
+    for (n = 1; n <= exec_lines; n++) {
+        r = line_record(n);
+        if (r[1] == TK_FOR && r[3] < NVARS) {
+            put16(VAR(r[3]) + VAR_VALUE, 0);
+            VAR(r[3])[VAR_SET] = 0;
+        }
+    }
     for (i = 0; i < NVARS; i++)
         known[i] = VAR(i)[VAR_SET] != 0;
     for (n = 1; n <= exec_lines; n++) {

@@ -31,7 +31,6 @@ static int cur_token;
 unsigned ic_pend_lab[PEND];
 int ic_pend_lab_idx[PEND];
 int ic_npend_lab;
-int ic_for_clear;       /* FOR's <var1>: its value is cleared to NULL */
 
 /* ---- errors ------------------------------------------------------------ */
 int fail(col, msg)
@@ -209,7 +208,6 @@ char *text;
     err_msg = 0;
     err_col = 0;
     ic_vars.n = ic_locs.n = ic_npend_lab = 0;
-    ic_for_clear = -1;
     line_label = -1;
     rec[2] = NO_LABEL;
     ic_rlen = 3;
@@ -273,17 +271,14 @@ char *text;
     return 0;
 }
 
+/* (A FOR's <var1> is registered here like any name; its old value is
+ * cleared only when the program runs -- exec.c's check_fors -- so a line
+ * typed and then quit with Q, or a program deleted, changes no value.) */
 void inter_commit()
 {
     int k;
-    char *v;
     name_commit(&ic_vars);
     name_commit(&ic_locs);
-    if (ic_for_clear >= 0) {                          /* FOR: <var1>'s old value is cleared */
-        v = VAR(ic_for_clear);
-        put16(v + VAR_VALUE, 0);
-        v[VAR_SET] = 0;
-    }
     for (k = 0; k < ic_npend_lab; k++)
         put16(LABELS + 2 * ic_pend_lab_idx[k], ic_pend_lab[k]);
 }

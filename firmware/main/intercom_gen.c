@@ -174,7 +174,6 @@ int inter_for()
     int v = var_operand();
     if (v < 0)
         return -1;
-    ic_for_clear = v;
     if (expect_char('=', "expected '='") || any_val() || expect_word("TO", "expected TO") || any_val())
         return -1;
     sp();

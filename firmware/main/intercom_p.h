@@ -12,7 +12,6 @@ extern int ic_rlen;               /* bytes of rec[] so far */
 extern unsigned ic_pend_lab[PEND];
 extern int ic_pend_lab_idx[PEND];
 extern int ic_npend_lab;
-extern int ic_for_clear;          /* FOR's <var1>: its value is cleared to NULL */
 
 /* The variable and location tables, and the names a line would add. */
 struct names {

@@ -298,3 +298,22 @@ def test_a_deleted_lines_label_is_freed_at_e_unless_a_record_names_it():
     t, m = run(["EDIT P", "100 SIGNAL 1", "200 SIGNAL 2", "300 SIGNAL 3", "GOTO 300", "D 1", "D 1", "E"])
     img = icode.programs(icode.store_bytes(m.main))["P"]
     assert sorted(n for n in icode.label_table(img) if n != 0xFFFF) == [300]   # 100, 200 gone; 300 kept
+
+
+def test_a_for_line_quit_or_deleted_leaves_its_variable_s_value():
+    """Issue 27: typing FOR K cleared K's stored value even when the edit was
+    quit with Q or the program deleted; the clearing now takes effect as the
+    program runs (docs/language.md)."""
+    transcript, m = run(["EDIT P", "10 SETI K = 7", "E", "RUN P",
+                         "EDIT Q", "10 FOR K = 1 TO 3", "20 NEXT K", "Q",
+                         "EDIT R", "10 FOR K = 1 TO 3", "20 NEXT K", "E", "FDEL R",
+                         "EDIT S", "10 SETI J = K", "E", "RUN S"])
+    values = {v["name"]: v["value"] for v in icode.variables(icode.store_bytes(m.main))}
+    assert values["K"] == 7 and values["J"] == 7, transcript[-600:]
+    assert "RUN S: done" in transcript and "no value yet" not in transcript
+
+
+def test_a_for_program_run_clears_its_variable_first_as_the_paper_says():
+    transcript, m = run(["EDIT P", "10 SETI K = 7", "E", "RUN P",
+                         "EDIT R", "10 SETI J = K", "20 FOR K = 1 TO 2", "30 NEXT K", "E", "RUN R"])
+    assert "? line 1: no value yet in variable K" in transcript, transcript[-400:]

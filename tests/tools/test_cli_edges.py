@@ -17,7 +17,7 @@ def test_a_time_past_the_clock_s_range_in_a_script_is_one_line(tmp_path):
     s.write_text("@input 1 on at 1e300\n")
     r = scara86("boot", "--script", str(s), "--nvram", "none", "--no-arm")
     assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert r.stderr.strip().count("\n") == 0 and "s.txt:1" in r.stderr and "1e+08" in r.stderr, r.stderr
+    assert r.stderr.strip().count("\n") == 0 and "s.txt:1" in r.stderr and "at most 1e+08" in r.stderr, r.stderr
 
 
 def test_a_run_that_reaches_seconds_before_its_script_ends_says_why_in_both(tmp_path):
