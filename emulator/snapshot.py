@@ -14,7 +14,7 @@ from the same images, and a cache fills itself again (an object names what
 it keeps only as a cache in `SNAPSHOT_SKIP`; a class with `SNAPSHOT = False`
 is left out whole).  Two things live outside Python and come by hooks: the
 8086's registers (read from Unicorn by name) and the MuJoCo state (MjData's
-fixed-size fields, so the contacts' warm start and what the sensors read
+fixed-size fields, so the solver's warm start and what the sensors read
 resume as they were).
 
 A snapshot is taken between two quanta of `Machine.run`, where nothing is
@@ -236,7 +236,7 @@ class _Writer:
             raise SnapshotError(f"a pending event calls {_class_name(type(owner))}.{name}, which its class "
                                 "does not declare in SNAPSHOT_EVENTS")
         k = self.event_ids[id(ev)] = len(self.events)
-        self.events.append(None)
+        self.events.append(None)             # (its place, before its arguments may add events of their own)
         self.events[k] = {"time": int(ev.time), "seq": int(ev.seq), "to": path, "call": name,
                           "args": [self.enc(a) for a in ev.args], "cancelled": bool(ev.cancelled)}
         return k
@@ -330,9 +330,10 @@ class _Reader:
                 self._int(maxlen, "a deque's length bound")
             return collections.deque((self.val(x, depth + 1) for x in items), maxlen)
         if t == "complex":
-            if len(items) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in items):
+            parts = [self.val(x, depth + 1) for x in items]     # (a part may be a non-finite float's node)
+            if len(parts) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in parts):
                 raise SnapshotError("a complex number is not two numbers")
-            return complex(items[0], items[1])
+            return complex(parts[0], parts[1])
         if t == "float":
             if items not in ("nan", "inf", "-inf"):
                 raise SnapshotError(f"a float {items!r}")

@@ -34,27 +34,25 @@ def _int_domains(m) -> dict:
             "map_itree2tree": (-1, nt)}
 
 
-def _fixed_fields(model, data) -> tuple:
+def _fixed_fields(model, fresh) -> tuple:
     """The MjData fields a snapshot holds: the fixed-size ones (their size
     is the model's, not a step's) of floats and flags, and the integers of
     `_int_domains`; the others (the solver's statistics, the sparse layouts
-    and arena rows a step makes again) are left as the data has them."""
+    and arena rows a step makes again) are left as the data has them.
+    `fresh`: an MjData no step has run on, whose arena is empty -- so what
+    has a size in it is the model's."""
     ints = _int_domains(model)
     out = []
-    for name in dir(data):
-        v = getattr(data, name) if not name.startswith("_") else None
-        if not isinstance(v, np.ndarray) or not v.size:
-            continue
-        if v.dtype.kind in "fb" or name in ints:
+    for name in dir(fresh):
+        v = getattr(fresh, name) if not name.startswith("_") else None
+        if isinstance(v, np.ndarray) and v.size and (v.dtype.kind in "fb" or name in ints):
             out.append(name)
-    # (a fresh MjData's arena is empty: what is sized in it now is a step's)
-    fresh = mujoco.MjData(model)
-    return tuple(n for n in out if getattr(fresh, n).shape == getattr(data, n).shape)
+    return tuple(out)
 
 
 class Arm:
     # The model's fields a run changes (set_damping: the brakes; drop_part:
-    # a block let go of): a snapshot keeps them with all of MjData.
+    # a block let go of): a snapshot keeps them with MjData's.
     MODEL_STATE = ("dof_damping", "body_gravcomp")
     # The model's numbering (what indexes MuJoCo's arrays) is the build's,
     # never a state file's.

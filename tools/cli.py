@@ -227,7 +227,7 @@ def _stopped_by_signal(machine, session) -> int:
     signum = _signalled[0]
     session.checkpoint()
     _power_off(machine, whole_only=True)
-    where = machine.main.nvram.path or "nowhere (--nvram none)"
+    where = machine.main.nvram.name or "nowhere (--nvram none)"
     print(f"\r\nscara86: stopped by {signal.Signals(signum).name} at {machine.clock.now / MASTER_HZ:.3f} "
           f"emulated s; the CMOS store kept as at the last prompt, in {where}\r", file=sys.stderr)
     return 128 + signum
@@ -294,13 +294,12 @@ def _state_options(args, head=None) -> None:
                              "(a recording starts at power-on)")
     if save and getattr(args, "replay", None):
         raise StateFileError("--save-state cannot be combined with --replay")
-    for option, path, probe in (("--save-state", save, f"{save}.tmp"),
-                                 ("--record", getattr(args, "record", None), None)):
+    record = getattr(args, "record", None)
+    for option, path, probe in (("--save-state", save, f"{save}.tmp"), ("--record", record, record)):
         if not path:
             continue
         if os.path.isdir(path):
             raise StateFileError(f"{option} {path}: is a directory")
-        probe = probe or path
         existed = os.path.exists(probe)
         try:
             open(probe, "ab").close()

@@ -64,6 +64,7 @@ class GDBStub:
         self.conn, _ = self.server.accept()
         self.conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self._buf = b""
+        self._skip_to_next = False           # (an overlong packet's tail is being read past)
 
     def _read_packet(self):
         """The next whole packet's payload with a good checksum (acknowledged
@@ -72,12 +73,10 @@ class GDBStub:
         while True:
             buf = self._buf
             start = buf.find(b"$")
-            k = 0                                    # (what comes before a packet: acks, Ctrl-C, noise)
-            while k < (start if start >= 0 else len(buf)):
-                if buf[k:k + 1] == b"\x03":
-                    self._buf = buf[k + 1:]
-                    return b"\x03"
-                k += 1
+            k = buf.find(b"\x03", 0, start if start >= 0 else len(buf))   # (before a packet: acks, Ctrl-C, noise)
+            if k >= 0:
+                self._buf = buf[k + 1:]
+                return b"\x03"
             if start < 0:
                 self._buf = b""
             else:
@@ -104,7 +103,7 @@ class GDBStub:
             data = self.conn.recv(4096)
             if not data:
                 return None
-            if getattr(self, "_skip_to_next", False):      # (an overlong packet's tail)
+            if self._skip_to_next:
                 at = data.find(b"$")
                 if at < 0:
                     continue
