@@ -48,9 +48,12 @@ test: $(STAMP) toolchain
 	$(PY) -m pytest -q
 
 # The power-cut sweep at every write into the CMOS store (tests/firmware/
-# test_store_power.py; make test cuts at a sample of them).  About 15 minutes.
+# test_store_power.py), and every byte of a populated store corrupted two
+# ways (tests/firmware/test_store_bytes.py); make test takes a sample of
+# each.  About 40 minutes.
 sweep: $(STAMP) toolchain
 	SCARA86_FULL_SWEEP=1 $(PY) -m pytest -q -s tests/firmware/test_store_power.py -k cut_point
+	SCARA86_FULL_SWEEP=1 $(PY) -m pytest -q -s tests/firmware/test_store_bytes.py
 
 # The console fuzzed with 10,000 lines at the editor and 5,000 at the
 # monitor (make test runs 600 and 300).  About ten minutes.

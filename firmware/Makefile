@@ -1,6 +1,6 @@
 # The main board's EPROM image, built with Debian's bcc / as86 / ld86.
 #
-#   make -C firmware            # images/main.rom and images/main.map.json
+#   make -C firmware            # images/main.rom, images/main.map.json, images/main.elf (gdb's symbols)
 #
 # Sources keep the paper's module names (Table 1): main.c is MAIN.
 # board.h / board.inc are generated from emulator/board.py, the one
@@ -15,12 +15,12 @@ AS86    := as86 -0
 LD86    := ld86 -0 -i -d -M
 LIBC    := /usr/lib/bcc/libc.a
 
-C_MODS   := main editor intercom intercom_names intercom_gen exec runcom mcom10 mcom20 mcom20_store mcom30_home mcom30_plan mcom30_move mcom30_teach mcom30_jog mcom30_pendant mlib conio servo
+C_MODS   := main editor intercom intercom_names intercom_gen exec runcom mcom10 mcom20 mcom20_store mcom20_boot mcom30_home mcom30_plan mcom30_move mcom30_teach mcom30_jog mcom30_pendant mlib conio servo
 ASM_MODS := crt0 io serial mlibmath
 # crt0 must come first: its `entry _start` roots the link.
 OBJS := $(ASM_MODS:%=$(BUILD)/%.o) $(C_MODS:%=$(BUILD)/%.o) $(BUILD)/mlibtab.o
 
-all: images/main.rom images/servo.rom
+all: images/main.rom images/main.elf images/servo.rom
 
 # (sim/params.py only: the build reads the arm's numbers as data, never MuJoCo.)
 $(BUILD)/board.h $(BUILD)/board.inc $(BUILD)/servo.inc $(BUILD)/arm.h $(BUILD)/arm.inc $(BUILD)/commands.h: $(TOP)/emulator/board.py $(TOP)/tools/genheader.py $(TOP)/sim/params.py main/tokens.h
@@ -49,6 +49,10 @@ $(BUILD)/main.bin $(BUILD)/main.ldmap: $(OBJS)
 images/main.rom: $(BUILD)/main.bin $(BUILD)/main.ldmap $(TOP)/tools/mkrom.py
 	mkdir -p images
 	cd $(TOP) && $(PY) -m tools.mkrom firmware/$(BUILD)/main.bin firmware/$(BUILD)/main.ldmap firmware/images/main.rom
+
+# GDB's symbol file: the image, its map's symbols and bcc's frames (tools/elfsyms.py).
+images/main.elf: images/main.rom $(TOP)/tools/elfsyms.py
+	cd $(TOP) && $(PY) -m tools.elfsyms --rom firmware/images/main.rom -o firmware/images/main.elf
 
 # The servo board's 8 KB EPROM, by the project's own 8085 assembler.
 SERVO_SRCS := $(wildcard servo/*.asm)

@@ -82,6 +82,21 @@ def store_bytes(board) -> bytes:
     return board.read_linear((seg << 4) + ptr, lay["ST_END"])
 
 
+def st_sum(data: bytes) -> int:
+    """The store's 16-bit checksum (MCOM-20's st_sum): rotate left, add the byte."""
+    s = 0
+    for b in data:
+        s = (((s << 1) | (s >> 15)) + b) & 0xFFFF
+    return s
+
+
+def seal(record: bytearray, at: int) -> None:
+    """A record's check byte at `at` made again (MCOM-20's st_seal): its
+    bytes add up to 0 mod 256."""
+    record[at] = 0
+    record[at] = -sum(record) & 0xFF
+
+
 def _name(b: bytes) -> str:
     return b.split(b"\0", 1)[0].decode("latin-1")
 

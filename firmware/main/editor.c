@@ -283,6 +283,7 @@ char *name;
 /* Save the program in the editor into the store (E): 0, or -1 (told). */
 int edit_save()
 {
+    int n;
     image_sweep_labels(edit_buf);
     if (prog_save(edit_name, edit_buf, edit_used))
         return -1;
@@ -293,6 +294,12 @@ int edit_save()
     con_puts(", ");
     con_count(edit_used, "byte");
     con_puts("\n");
+    n = image_lost_label(edit_buf);
+    if (n >= 0) {
+        con_puts("  (no line has label ");
+        con_putdec(n);
+        con_puts(": RUN stops at a jump to it)\n");
+    }
     if (lines() > MAX_LINES) {
         con_puts("  (RUN takes programs of up to ");
         con_putdec(MAX_LINES);

@@ -77,6 +77,7 @@ static int check_fors()
         if (r[1] == TK_FOR && r[3] < NVARS) {
             put16(VAR(r[3]) + VAR_VALUE, 0);
             VAR(r[3])[VAR_SET] = 0;
+            VAR_SEAL(r[3]);
         }
     }
     for (i = 0; i < NVARS; i++)
@@ -256,6 +257,9 @@ char *args;
         return;
     }
     index_program();
+    con_puts("RUN ");
+    con_puts(name);
+    con_puts(step ? ": one line a RETURN, ESC stops\n" : ": running, ESC stops\n");
     for (k = 1; (long)k <= times; k++) {
         r = k == 1 && check_fors() ? X_ERROR : run_once(step);
         if (r == X_ERROR) {

@@ -23,5 +23,6 @@ int is_keyword(char *w);     /* TO, STEP, THEN, BY: not names */
 int var_find(char *name);
 int loc_find(char *name);
 int loc_defined(int i);
+int loc_damaged(int i);            /* its check failed at power-on (LSET it again) */
 
 #endif

@@ -9,8 +9,8 @@
 /* ---- the tables: look up, or note a new name ---------------------------- */
 /* The variable and location tables, and the names a line would add. */
 
-struct names ic_vars = {ST_VARS, NVARS, VAR_SIZE, "the variable table is full (50): "};
-struct names ic_locs = {ST_LOCS, NLOCS, LOC_SIZE, "the location table is full (50): "};
+struct names ic_vars = {ST_VARS, NVARS, VAR_SIZE, VAR_CHECK, "the variable table is full (50): "};
+struct names ic_locs = {ST_LOCS, NLOCS, LOC_SIZE, LOC_CHECK, "the location table is full (50): "};
 
 #define ENTRY(t, i) ST((t)->base + (i) * (t)->size)
 
@@ -41,6 +41,12 @@ int loc_defined(i)
 int i;
 {
     return LOC(i)[LOC_FLAGS] & 1;
+}
+
+int loc_damaged(i)
+int i;
+{
+    return LOC(i)[LOC_FLAGS] & LOC_DAMAGED;
 }
 
 static int slot_pending(idx, list, n)
@@ -98,6 +104,7 @@ struct names *t;
         e = ENTRY(t, t->idx[k]);
         mem_set(e, 0, t->size);            /* a variable's value is NULL, a location unset */
         copy_name(e, t->pend[k]);
+        st_seal(e, t->size, t->check);
     }
 }
 

@@ -18,6 +18,7 @@ struct names {
     int base;                          /* the table's offset in the store */
     int count;
     int size;                          /* bytes per entry; the name comes first */
+    int check;                         /* where its check byte is (store.h) */
     char *full;                        /* the message when no slot is left */
     char pend[PEND][NAME_MAX + 1];
     int idx[PEND];

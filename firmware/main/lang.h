@@ -17,6 +17,10 @@ extern char *store;
 #define VAR(i)       ST(ST_VARS + (i) * VAR_SIZE)
 #define LOC(i)       ST(ST_LOCS + (i) * LOC_SIZE)
 #define DIRENT(i)    ST(ST_DIR + (i) * DIR_SIZE)
+#define LIM(a)       ST(ST_LIMITS + (a) * LIM_SIZE)     /* axis a's soft limits: lower, upper (long) */
+/* A record's check made again after it changed (mcom20_store.c). */
+#define VAR_SEAL(i)  st_seal(VAR(i), VAR_SIZE, VAR_CHECK)
+#define LOC_SEAL(i)  st_seal(LOC(i), LOC_SIZE, LOC_CHECK)
 
 /* The program in the editor: a store image (store.h), EDIT_MAX bytes. */
 extern char edit_buf[];

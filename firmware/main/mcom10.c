@@ -101,7 +101,8 @@ char *cmd;
     }
     for (k = 0; k < 4; k++)
         put32(LOC(i) + LOC_POSE + 4 * k, p[k]);
-    LOC(i)[LOC_FLAGS] |= 1;
+    LOC(i)[LOC_FLAGS] = 1;                   /* (defined; a damaged mark goes) */
+    LOC_SEAL(i);
     st_end();
     return 0;
 }
@@ -139,7 +140,7 @@ char *args;
         con_puts("? SPEED n: n is 1..100 (%)\n");
         return;
     }
-    store[ST_SPEED] = (int)v;
+    speed_set((int)v);
     con_puts("SPEED ");
     put_long(v);
     con_puts(" %\n");
@@ -196,6 +197,10 @@ char *args;
         n++;
         con_puts(l);
         con_puts("      " + str_len(l));
+        if (loc_damaged(i)) {
+            con_puts("(damaged: its check failed at power-on; LSET it again)\n");
+            continue;
+        }
         if (!loc_defined(i)) {
             con_puts("(named in a program, not yet set)\n");
             continue;
@@ -279,8 +284,9 @@ void loc_unset(i)
 int i;
 {
     st_begin(ST_LOCS + i * LOC_SIZE, LOC_SIZE);
-    LOC(i)[LOC_FLAGS] &= ~1;
+    LOC(i)[LOC_FLAGS] = 0;
     mem_set(LOC(i) + LOC_POSE, 0, 16);
+    LOC_SEAL(i);
     st_end();
 }
 
@@ -292,7 +298,7 @@ char *args;
     if (single_name(args, name, "LDELETE loc"))
         return;
     i = loc_find(name);
-    if (i < 0 || !loc_defined(i)) {
+    if (i < 0 || !(loc_defined(i) || loc_damaged(i))) {
         con_puts("? LDELETE: no location ");
         con_puts(name);
         con_puts("\n");
@@ -312,10 +318,10 @@ static void list_limits()
         con_puts(" ");
         con_puts(axis_name[a]);
         con_puts(a == 2 ? "   lower" : "  lower");
-        put_col(get32(ST(ST_LIMITS + 8 * a)), " ");
+        put_col(get32(LIM(a)), " ");
         con_puts(axis_unit[a]);
         con_puts("  upper");
-        put_col(get32(ST(ST_LIMITS + 8 * a + 4)), " ");
+        put_col(get32((LIM(a) + 4)), " ");
         con_puts(axis_unit[a]);
         con_puts("\n");
     }
@@ -352,8 +358,8 @@ int upper;
                  : " axis, value: expected ', value' (degrees or mm, two decimals)\n");
         return;
     }
-    lo = get32(ST(ST_LIMITS + 8 * (int)(axis - 1)));
-    hi = get32(ST(ST_LIMITS + 8 * (int)(axis - 1) + 4));
+    lo = get32(LIM((int)(axis - 1)));
+    hi = get32((LIM((int)(axis - 1)) + 4));
     {
         long mlo = mech[2 * (int)(axis - 1)], mhi = mech[2 * (int)(axis - 1) + 1];
         if (v < mlo || v > mhi) {
@@ -373,8 +379,9 @@ int upper;
         con_puts(": the lower limit must stay below the upper\n");
         return;
     }
-    st_begin(ST_LIMITS + 8 * (int)(axis - 1) + (upper ? 4 : 0), 4);
-    put32(ST(ST_LIMITS + 8 * (int)(axis - 1) + (upper ? 4 : 0)), v);
+    st_begin(ST_LIMITS + (int)(axis - 1) * LIM_SIZE, LIM_SIZE);
+    put32(LIM((int)(axis - 1)) + (upper ? 4 : 0), v);
+    lim_seal((int)(axis - 1));
     st_end();
     list_limits();
 }

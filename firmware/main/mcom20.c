@@ -1,7 +1,7 @@
 /* MCOM-20 -- monitor-mode command execution and data initialisation (the
  * paper's Table 1): the name tables' housekeeping and INITIAL.  The
  * store itself -- its format, the program directory, power-cut safety --
- * is mcom20_store.c. */
+ * is mcom20_store.c, and its check at power-on mcom20_boot.c. */
 #include "board.h"
 #include "arm.h"
 #include "io.h"
@@ -90,6 +90,38 @@ char *img;
             put16(img + IMG_LABELS + 2 * i, LABEL_FREE);
 }
 
+/* A label the records of a program image jump to and none of its lines
+ * carries (GOTO 99, no line 99): its number, or -1.  (After a sweep: the
+ * names it marks are the stored program's, marked already.) */
+int image_lost_label(img)
+char *img;
+{
+    int n, lines = get16(img);
+    unsigned off;
+    unsigned char *r;
+    mem_set(used_lab, 0, NLABELS);
+    for (n = 0, off = IMG_LINES; n < lines; n++, off += 1 + (unsigned char)img[off] + r[0])
+        mark_record(r = (unsigned char *)img + off + 1 + (unsigned char)img[off]);
+    for (n = 0, off = IMG_LINES; n < lines; n++, off += 1 + (unsigned char)img[off] + r[0])
+        if ((r = (unsigned char *)img + off + 1 + (unsigned char)img[off])[2] < NLABELS)
+            used_lab[r[2]] = 0;
+    for (n = 0; n < NLABELS; n++)
+        if (used_lab[n])
+            return get16(img + IMG_LABELS + 2 * n);
+    return -1;
+}
+
+/* A table entry freed (journaled: a power cut leaves it whole, named or
+ * free, never half cleared -- which its check would call damaged). */
+static void free_entry(off, n)
+unsigned off;
+int n;
+{
+    st_begin(off, n);
+    mem_set(ST(off), 0, n);
+    st_end();
+}
+
 void store_sweep()
 {
     int i;
@@ -99,11 +131,11 @@ void store_sweep()
         if (DIRENT(i)[0])
             mark_image(ST(get16(DIRENT(i) + DIR_OFFSET)));
     for (i = 0; i < NVARS; i++)
-        if (VAR(i)[0] && !used_var[i])
-            mem_set(VAR(i), 0, VAR_SIZE);
+        if (VAR(i)[0] && !used_var[i] && !VAR(i)[VAR_SET])     /* (a value is kept, as a set location is) */
+            free_entry(ST_VARS + i * VAR_SIZE, VAR_SIZE);
     for (i = 0; i < NLOCS; i++)
-        if (LOC(i)[0] && !used_loc[i] && !loc_defined(i))
-            mem_set(LOC(i), 0, LOC_SIZE);
+        if (LOC(i)[0] && !used_loc[i] && !loc_defined(i) && !loc_damaged(i))   /* (a damaged one stays to be seen) */
+            free_entry(ST_LOCS + i * LOC_SIZE, LOC_SIZE);
 }
 
 int ask_yes(question)

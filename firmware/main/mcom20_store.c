@@ -17,6 +17,11 @@
  *   source: at power-on a move under way is finished.
  * - INITIAL marks the store "formatting" first; a format cut short is
  *   finished at power-on.
+ * - One byte gone bad costs at most its record, and is said: each
+ *   record (a variable, a location, an axis' limits, a directory entry,
+ *   SPEED) carries its check, and each mark that makes power-on act
+ *   (formatting, the journal, the move) is a word that no single byte
+ *   makes out of another, checked with what it guards.
  *
  * Every word of these records is written by one 8086 instruction (a
  * store of AX), so a cut leaves it old or new, never half. */
@@ -25,20 +30,92 @@
 #include "io.h"
 #include "conio.h"
 #include "lang.h"
+#include "mcom20_p.h"
 
-#define DIRJ (NPROGS * DIR_SIZE + 2)        /* the directory and its checksum, journaled together */
-
-static long default_limits[8] = ARM_LIMITS;
+long default_limits[8] = ARM_LIMITS;
 
 /* A word of the store, written in one instruction. */
-static void st_word(off, v)
+void st_word(off, v)
 unsigned off;
 unsigned v;
 {
     *(unsigned *)ST(off) = v;
 }
 
+/* ---- checks ------------------------------------------------------------------ */
+/* A 16-bit checksum: rotate left, add the byte (from `s`, to go on with one). */
+static unsigned sum_on(s, p, n)
+unsigned s;
+char *p;
+unsigned n;
+{
+    while (n--)
+        s = (s << 1 | s >> 15) + (unsigned char)*p++;
+    return s;
+}
+
+unsigned st_sum(p, n)
+char *p;
+unsigned n;
+{
+    return sum_on(0, p, n);
+}
+
+static int st_sum8(p, n)
+char *p;
+int n;
+{
+    unsigned char s = 0;
+    while (n--)
+        s += (unsigned char)*p++;
+    return s;
+}
+
+/* A record's check byte at p[at]: its n bytes add up to 0 mod 256 (so any
+ * one byte changed shows; an all-zero record, a free one, is whole). */
+void st_seal(p, n, at)
+char *p;
+int n;
+int at;
+{
+    p[at] = 0;
+    p[at] = (char)(256 - st_sum8(p, n));
+}
+
+int st_whole(p, n)
+char *p;
+int n;
+{
+    return st_sum8(p, n) == 0;
+}
+
+/* An axis' soft limits (8 bytes) and their check word. */
+unsigned lim_check(a)
+int a;
+{
+    return ~st_sum(LIM(a), 8);
+}
+
+void lim_seal(a)
+int a;
+{
+    put16(LIM(a) + LIM_CHECK, lim_check(a));
+}
+
+void speed_set(v)
+int v;
+{
+    st_word(ST_SPEED, (v & 0xFF) | (~v & 0xFF) << 8);
+}
+
 /* ---- the undo journal ---------------------------------------------------- */
+/* The journal's check: its address, length and old bytes. */
+unsigned undo_check()
+{
+    unsigned n = get16(ST(ST_UNDO + UNDO_LEN));
+    return ~sum_on(st_sum(ST(ST_UNDO + UNDO_ADDR), 4), ST(ST_UNDO + UNDO_DATA), n > UNDO_MAX ? 0 : n);
+}
+
 void st_begin(off, n)
 unsigned off;
 int n;
@@ -46,33 +123,27 @@ int n;
     mem_move(ST(ST_UNDO + UNDO_DATA), ST(off), n);
     st_word(ST_UNDO + UNDO_ADDR, off);
     st_word(ST_UNDO + UNDO_LEN, n);
-    store[ST_UNDO + UNDO_VALID] = 1;
+    st_word(ST_UNDO + UNDO_SUM, undo_check());
+    st_word(ST_UNDO + UNDO_VALID, UNDO_MARK);     /* the copy is whole: the change may begin */
 }
 
 void st_end()
 {
-    store[ST_UNDO + UNDO_VALID] = 0;
+    st_word(ST_UNDO + UNDO_VALID, 0);
 }
 
-/* A 16-bit checksum: rotate left, add the byte. */
-unsigned st_sum(p, n)
-char *p;
-unsigned n;
-{
-    unsigned s = 0;
-    while (n--)
-        s = (s << 1 | s >> 15) + (unsigned char)*p++;
-    return s;
-}
-
-static unsigned dir_sum()
+unsigned dir_sum()
 {
     return st_sum(ST(ST_DIR), NPROGS * DIR_SIZE);
 }
 
-/* The directory's checksum brought up to date (inside a journaled change). */
-static void dir_seal()
+/* Every directory entry's check and the directory's checksum brought up
+ * to date (inside a journaled change). */
+void dir_seal()
 {
+    int i;
+    for (i = 0; i < NPROGS; i++)
+        st_seal(DIRENT(i), DIR_SIZE, DIR_CHECK);
     st_word(ST_DIRSUM, dir_sum());
 }
 
@@ -81,26 +152,29 @@ static void format_tables()
 {
     int i;
     mem_set(ST(ST_SPEED), 0, ST_HEAP - ST_SPEED);
-    for (i = 0; i < 8; i++)
-        put32(ST(ST_LIMITS + 4 * i), default_limits[i]);
-    store[ST_SPEED] = 100;
+    for (i = 0; i < 4; i++) {
+        put32(LIM(i), default_limits[2 * i]);
+        put32(LIM(i) + 4, default_limits[2 * i + 1]);
+        lim_seal(i);
+    }
+    speed_set(100);
     dir_seal();
 }
 
 /* The store's mark ("SC86" and the layout), the formatting mark cleared. */
-static void put_mark()
+void put_mark()
 {
     store[0] = 'S';
     store[1] = 'C';
     store[2] = '8';
     store[3] = '6';
     store[4] = ST_VERSION;
-    store[ST_FORMATTING] = 0;
+    st_word(ST_FORMATTING, 0);
 }
 
 void store_format()
 {
-    store[ST_FORMATTING] = 1;                /* from here on, power-on finishes it */
+    st_word(ST_FORMATTING, FMT_MARK);        /* from here on, power-on finishes it */
     format_tables();
     put_mark();
 }
@@ -144,10 +218,19 @@ static unsigned heap_end()
     return end;
 }
 
+/* The move record's check, for a move of directory slot + 1 `slot`: the
+ * slot, source, destination and length. */
+unsigned move_check(slot)
+unsigned slot;
+{
+    return ~sum_on(slot, ST(ST_MOVE + MV_SRC), 6);
+}
+
 /* The move under way (ST_MOVE), to its end: the rest copied in pieces no
  * longer than the gap, the directory pointed at the new place, the
- * record cleared.  Also what power-on does with a move cut short. */
-static void move_finish()
+ * record cleared (its slot first: then no move is under way).  Also what
+ * power-on does with a move cut short. */
+void move_finish()
 {
     char *m = ST(ST_MOVE);
     unsigned src = get16(m + MV_SRC), dst = get16(m + MV_DST), len = get16(m + MV_LEN);
@@ -164,6 +247,7 @@ static void move_finish()
     dir_seal();
     st_end();
     st_word(ST_MOVE + MV_SLOT, 0);
+    mem_set(ST(ST_MOVE + MV_SRC), 0, MV_CHECK + 2 - MV_SRC);
 }
 
 /* Pack the heap: each image, lowest first, moved down onto the end of the
@@ -190,6 +274,7 @@ static void compact()
             st_word(ST_MOVE + MV_DST, pos);
             st_word(ST_MOVE + MV_LEN, get16(DIRENT(slot) + DIR_BYTES));
             st_word(ST_MOVE + MV_DONE, 0);
+            st_word(ST_MOVE + MV_CHECK, move_check(slot + 1));
             st_word(ST_MOVE + MV_SLOT, slot + 1);    /* the move begins */
             move_finish();
         }
@@ -246,175 +331,4 @@ int bytes;
     st_end();
     compact();                               /* the old copy's room, free again */
     return 0;
-}
-
-/* ---- power-on ------------------------------------------------------------- */
-static int magic_ok()
-{
-    return store[0] == 'S' && store[1] == 'C' && store[2] == '8' && store[3] == '6' &&
-           store[4] == ST_VERSION;
-}
-
-static int blank()
-{
-    int i;
-    for (i = 0; i < ST_HEAP; i++)
-        if (store[i])
-            return 0;
-    return 1;
-}
-
-/* A change the power cut short: undone, or (a move, a format) finished. */
-static void recover()
-{
-    if (store[ST_FORMATTING]) {
-        store_format();
-        con_puts("CMOS store: INITIAL had been cut short by a power cut: finished\n");
-        return;
-    }
-    if (store[ST_UNDO + UNDO_VALID]) {
-        unsigned n = get16(ST(ST_UNDO + UNDO_LEN));
-        unsigned off = get16(ST(ST_UNDO + UNDO_ADDR));
-        if (n <= UNDO_MAX && off < ST_HEAP && off + n <= ST_HEAP)
-            mem_move(ST(off), ST(ST_UNDO + UNDO_DATA), n);
-        st_end();
-        con_puts("CMOS store: a change had been cut short by a power cut: undone\n");
-    }
-    if (get16(ST(ST_MOVE + MV_SLOT))) {
-        move_finish();
-        con_puts("CMOS store: a program being moved when the power went: moved\n");
-    }
-}
-
-static int name_ok(d)
-char *d;
-{
-    int n = 0;
-    while (n < NAME_MAX && is_letter(d[n]))
-        n++;
-    return n > 0 && !d[n];
-}
-
-/* Directory entry i whole: its name, its image inside the heap and not
- * overlapping an earlier whole one's (`drop`: the entries found broken). */
-static int entry_ok(i, drop)
-int i;
-char *drop;
-{
-    char *d = DIRENT(i);
-    unsigned off = get16(d + DIR_OFFSET), n = get16(d + DIR_BYTES), o2;
-    int k;
-    if (!name_ok(d) || off < ST_HEAP || n < IMG_LINES || n > EDIT_MAX || n > ST_END - off ||
-        get16(ST(off)) != get16(d + DIR_LINES))
-        return 0;
-    for (k = 0; k < i; k++)
-        if (DIRENT(k)[0] && drop[k] != 1) {
-            o2 = get16(DIRENT(k) + DIR_OFFSET);
-            if (off < o2 + get16(DIRENT(k) + DIR_BYTES) && o2 < off + n)
-                return 0;
-        }
-    return 1;
-}
-
-static void told(what, name, why)
-char *what;
-char *name;
-char *why;
-{
-    con_puts("CMOS store: ");
-    con_puts(what);
-    if (name) {
-        con_puts(" ");
-        con_puts(name);
-    }
-    con_puts(why);
-    con_puts("\n");
-}
-
-/* What is damaged, said and set aside; what is whole, kept; values out of
- * range put back to their defaults.  The store is written only when
- * something must change (journaled, as every change). */
-static void check()
-{
-    char what[NPROGS];                  /* per entry: 0 whole, 1 to drop, 2 damaged */
-    int i, a, change = get16(ST(ST_DIRSUM)) != dir_sum();
-    char *d;
-    long lo, hi;
-    if (change)
-        told("the directory's checksum is wrong;", 0, " each entry checked");
-    for (i = 0; i < NPROGS; i++) {
-        d = DIRENT(i);
-        what[i] = 0;
-        if (!d[0])
-            continue;
-        if (!entry_ok(i, what)) {
-            what[i] = 1;
-            told("directory entry", name_ok(d) ? d : "(a garbled name)", " is damaged: dropped");
-        } else if (st_sum(ST(get16(d + DIR_OFFSET)), get16(d + DIR_BYTES)) != get16(d + DIR_SUM)) {
-            what[i] = 2;
-            told("program", d, " is damaged (its checksum): EDIT and RUN refuse it; FDEL it");
-        }
-        if (what[i] == 1 || (what[i] == 2 && !(d[DIR_FLAGS] & DIR_DAMAGED)))
-            change = 1;
-    }
-    if (change) {
-        st_begin(ST_DIR, DIRJ);
-        for (i = 0; i < NPROGS; i++)
-            if (what[i] == 1)
-                mem_set(DIRENT(i), 0, DIR_SIZE);
-            else if (what[i] == 2)
-                DIRENT(i)[DIR_FLAGS] |= DIR_DAMAGED;
-        dir_seal();
-        st_end();
-    }
-    if (!store[ST_SPEED] || (unsigned char)store[ST_SPEED] > 100) {
-        store[ST_SPEED] = 100;
-        told("SPEED was out of range:", 0, " 100 again");
-    }
-    for (a = 0; a < 4; a++) {
-        lo = get32(ST(ST_LIMITS + 8 * a));
-        hi = get32(ST(ST_LIMITS + 8 * a + 4));
-        if (lo >= hi || lo < default_limits[2 * a] || hi > default_limits[2 * a + 1]) {
-            st_begin(ST_LIMITS + 8 * a, 8);
-            put32(ST(ST_LIMITS + 8 * a), default_limits[2 * a]);
-            put32(ST(ST_LIMITS + 8 * a + 4), default_limits[2 * a + 1]);
-            st_end();
-            told("the soft limits of", axis_names[a], " were out of range: the mechanical range again");
-        }
-    }
-}
-
-/* At power-on: keep what the battery kept, finish or undo what a power
- * cut interrupted, say what is damaged; format only a blank store, or
- * one the operator agrees to lose. */
-void store_open()
-{
-    int i, n = 0;
-    if (!magic_ok()) {
-        if (blank()) {
-            store_format();
-            con_puts("CMOS store: blank, formatted\n");
-            return;
-        }
-        con_puts(store[0] == 'S' && store[1] == 'C' && store[2] == '8' && store[3] == '6'
-                 ? "CMOS store: laid out by another ROM version" : "CMOS store: its mark is damaged");
-        if (ask_yes("; format it, erasing everything? (Y/N) ")) {
-            store_format();
-            con_puts("CMOS store: formatted\n");
-            return;
-        }
-        con_puts("CMOS store: kept; checking what it holds\n");
-        put_mark();
-        st_end();
-        st_word(ST_MOVE + MV_SLOT, 0);
-    } else
-        recover();
-    check();
-    con_puts("CMOS store: kept, ");
-    for (i = 0; i < NPROGS; i++)
-        if (DIRENT(i)[0])
-            n++;
-    con_putdec(n);
-    con_puts(n == 1 ? " program\n" : " programs\n");
-    store_sweep();
 }

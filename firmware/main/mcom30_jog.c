@@ -140,8 +140,8 @@ int dir;
     }
     t_righty = t_j[1] >= 0;
     for (a = 0; a < NAXES; a++) {
-        t_lo[a] = get32(ST(ST_LIMITS + 8 * a));            /* the store's 0.01 units */
-        t_hi[a] = get32(ST(ST_LIMITS + 8 * a + 4));
+        t_lo[a] = get32(LIM(a));            /* the store's 0.01 units */
+        t_hi[a] = get32((LIM(a) + 4));
         if (a != 2) {
             t_lo[a] *= 100;
             t_hi[a] *= 100;

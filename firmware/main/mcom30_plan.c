@@ -119,8 +119,8 @@ long *j;
     long v, lo, hi;
     for (a = 0; a < NAXES; a++) {
         v = a == 2 ? j[a] : j[a] / 100;                        /* the store's 0.01 units */
-        lo = get32(ST(ST_LIMITS + 8 * a));
-        hi = get32(ST(ST_LIMITS + 8 * a + 4));
+        lo = get32(LIM(a));
+        hi = get32((LIM(a) + 4));
         if (v < lo || v > hi) {
             limit_axis = a;
             limit_upper = v > hi;

@@ -38,6 +38,7 @@ unsigned v;
 {
     put16(VAR(i) + VAR_VALUE, v);
     VAR(i)[VAR_SET] = 1;
+    VAR_SEAL(i);
 }
 
 static int jump_label(idx)
@@ -265,9 +266,11 @@ int ifs_ser()
 int set_ser()
 {
     if (!loc_defined(REC[4]))
-        return x_fail_name("SET: location not set: ", LOC(REC[4]));
+        return x_fail_name(loc_damaged(REC[4]) ? "SET: location damaged (LSET it again): "
+                                               : "SET: location not set: ", LOC(REC[4]));
     mem_move(LOC(REC[3]) + LOC_POSE, LOC(REC[4]) + LOC_POSE, 16);
-    LOC(REC[3])[LOC_FLAGS] |= 1;
+    LOC(REC[3])[LOC_FLAGS] = 1;
+    LOC_SEAL(REC[3]);
     return X_NEXT;
 }
 
@@ -278,7 +281,8 @@ int sht_ser()
     unsigned v;
     int k;
     if (!loc_defined(REC[3]))
-        return x_fail_name("SHIFT: location not set: ", l);
+        return x_fail_name(loc_damaged(REC[3]) ? "SHIFT: location damaged (LSET it again): "
+                                               : "SHIFT: location not set: ", l);
     for (k = 0; k < 3; k++) {
         if (x_val(REC + 5 + 3 * k, &v))
             return X_ERROR;
@@ -292,6 +296,7 @@ int sht_ser()
         return x_fail_name("SHIFT would take it out of the workspace: ", l);
     for (k = 0; k < 3; k++)
         put32(l + LOC_POSE + 4 * k, p[k]);
+    LOC_SEAL(REC[3]);
     return X_NEXT;
 }
 
@@ -362,7 +367,8 @@ static int target()
 {
     int k;
     if (!loc_defined(REC[3])) {
-        x_fail_name("location not set: ", LOC(REC[3]));
+        x_fail_name(loc_damaged(REC[3]) ? "location damaged (LSET it again): " : "location not set: ",
+                    LOC(REC[3]));
         return -1;
     }
     for (k = 0; k < 4; k++)
@@ -412,7 +418,8 @@ int get_ser()
     arm_pose();
     for (k = 0; k < 4; k++)
         put32(LOC(REC[3]) + LOC_POSE + 4 * k, kin_pose[k]);
-    LOC(REC[3])[LOC_FLAGS] |= 1;
+    LOC(REC[3])[LOC_FLAGS] = 1;
+    LOC_SEAL(REC[3]);
     return X_NEXT;
 }
 

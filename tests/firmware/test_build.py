@@ -24,6 +24,7 @@ def test_rebuild_is_byte_identical(tmp_path):
         assert (fw / "images" / image).read_bytes() == committed.read_bytes(), image
         built_map = json.loads((fw / "images" / image).with_suffix(".map.json").read_text())
         assert built_map == json.loads(committed.with_suffix(".map.json").read_text()), image
+    assert (fw / "images" / "main.elf").read_bytes() == MAIN_ROM.with_suffix(".elf").read_bytes(), "main.elf"
 
 
 def test_servo_image_is_sealed_and_starts_at_reset():

@@ -117,8 +117,10 @@ def test_runtime_errors():
     assert "? line 1: RETURN without GOSUB" in s.script(["RUN BADR"])
     s.program("BADD", ["SETI A = 1", "SETI B = A / 0"])
     assert "? line 2: SETI: division by zero" in s.script(["RUN BADD"])
-    s.program("BADG", ["GOTO 99"])
+    saved = s.program("BADG", ["GOTO 99"])
+    assert "BADG saved: 1 line" in saved and "(no line has label 99: RUN stops at a jump to it)" in saved
     assert "? line 1: that label is on no line of the program" in s.script(["RUN BADG"])
+    assert "no line has label" not in s.program("GOODG", ["99 SIGNAL 1", "GOTO 99"]).split("GOODG saved")[1]
     assert "? RUN: no program NOPE" in s.script(["RUN NOPE"])
 
 
@@ -134,7 +136,7 @@ def test_step_mode_waits_for_return_and_esc_stops():
     s = Session()
     s.program("STEP", ["SIGNAL 1", "SIGNAL 2", "SIGNAL 3"])
     t = s.script(["RUN STEP, S"])
-    assert t.endswith("  1  SIGNAL 1\n") and s.pulses == {}      # shown, waiting
+    assert t.endswith("RUN STEP: one line a RETURN, ESC stops\n  1  SIGNAL 1\n") and s.pulses == {}   # shown, waiting
     t = s.script([""])
     assert s.pulses == {1: 1} and t.endswith("  2  SIGNAL 2\n")
     s.s.type(b"\x1b")
@@ -150,6 +152,7 @@ def test_ctrl_c_aborts_a_delay():
     s.m.run(s.m.clock.now + MASTER_HZ // 5)
     s.s.type(b"\x03")
     t = s.script([], seconds=5)
+    assert "RUN WAIT: running, ESC stops\n" in t                  # (said before the long work)
     assert "RUN WAIT aborted at line 2" in t and s.pulses == {1: 1}
     assert s.m.clock.now < 30 * MASTER_HZ        # did not sit out the 300 s
 

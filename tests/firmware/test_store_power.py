@@ -35,7 +35,7 @@ def state(m) -> tuple:
     """The store's meaning: programs (name -> image), locations, limits, SPEED."""
     st = icode.store_bytes(m.main)
     locs = tuple((e["name"], tuple(e["pose_mm"]) if e["pose_mm"] else None) for e in icode.locations(st))
-    limits = st[LAY["ST_LIMITS"]:LAY["ST_LIMITS"] + 32]
+    limits = st[LAY["ST_LIMITS"]:LAY["ST_LIMITS"] + 4 * LAY["LIM_SIZE"]]
     return tuple(sorted(icode.programs(st).items())), locs, limits, st[LAY["ST_SPEED"]]
 
 
@@ -131,7 +131,7 @@ def test_a_corrupt_directory_entry_is_dropped_not_followed():
     st[d + LAY["DIR_BYTES"] + 1] = 0x7F                     # its byte count: 32 KB and more
     m2, s2 = boot(bytes(st), ["FDIR", "EDIT ABC", "Q", "RUN XY"])
     t = s2.transcript
-    assert "the directory's checksum is wrong" in t and "directory entry ABC is damaged: dropped" in t
+    assert "the directory's checksum is wrong" in t and "directory entry ABC is damaged (its check): dropped" in t
     assert "EDIT ABC: new program" in t and "RUN XY: done" in t and not m2.faults
 
 
@@ -147,11 +147,46 @@ def test_a_damaged_mark_asks_before_formatting():
 
 
 def test_values_out_of_range_are_put_back():
+    """(whole records -- their checks right -- with values no command sets)"""
     m, s = boot(lines=SETUP)
     st = bytearray(m.main.nvram.data)
-    st[LAY["ST_SPEED"]] = 0
+    st[LAY["ST_SPEED"]:LAY["ST_SPEED"] + 2] = bytes([0, 0xFF])     # SPEED 0, and its complement
     lim = LAY["ST_LIMITS"]
     st[lim:lim + 8] = st[lim + 4:lim + 8] + st[lim:lim + 4]   # J1's lower and upper swapped
+    st[lim + LAY["LIM_CHECK"]:lim + LAY["LIM_CHECK"] + 2] = (~icode.st_sum(st[lim:lim + 8]) & 0xFFFF).to_bytes(2, "little")
     t = boot(bytes(st), ["SPEED", "LLIMIT"])[1].transcript
     assert "SPEED was out of range: 100 again" in t and "SPEED 100" in t.replace("SPEED: ", "SPEED ")
     assert "the soft limits of J1 were out of range" in t
+
+
+def _entry_at(st, table: str, name: str) -> int:
+    base, size = {"vars": (LAY["ST_VARS"], LAY["VAR_SIZE"]), "locs": (LAY["ST_LOCS"], LAY["LOC_SIZE"])}[table]
+    return base + icode.names(bytes(st), table).index(name) * size
+
+
+def test_a_damaged_location_is_said_by_name_and_refused_for_motion_until_lset():
+    m, s = boot(lines=SETUP + ["EDIT MV", "MOVE P", "E"])
+    st = bytearray(m.main.nvram.data)
+    st[_entry_at(st, "locs", "P") + LAY["LOC_POSE"]] ^= 0x10        # P's x moves by 1.60 mm
+    m2, s2 = boot(bytes(st), ["LDIR", "RUN MV", "LSET P = 500, 300, 50, 0", "LDIR"])
+    t = s2.transcript
+    assert "CMOS store: location P is damaged (its check): refused for motion until LSET again" in t
+    assert "(damaged: its check failed at power-on; LSET it again)" in t
+    assert "? line 1: location damaged (LSET it again): P" in t
+    assert "X  500.00 mm  Y  300.00 mm" in t.split("LSET P")[-1]
+    # (set again: whole, and the next power-on says nothing of it)
+    t3 = boot(bytes(m2.main.nvram.data), ["LDIR"])[1].transcript
+    assert "damaged" not in t3 and "500.00" in t3
+
+
+def test_a_damaged_entry_named_as_another_is_not_said_under_that_name():
+    """A corrupted name byte can turn one variable's name into another's:
+    the damaged entry must neither blame nor shadow the intact one."""
+    m, s = boot(lines=SETUP + ["EDIT V", "10 SETI K = 7", "20 SETI J = 300", "E", "RUN V"])
+    st = bytearray(m.main.nvram.data)
+    j = _entry_at(st, "vars", "J")
+    st[j] = ord("K")                                             # J's entry now says K
+    m2, s2 = boot(bytes(st))
+    t = s2.transcript
+    assert "CMOS store: variable (a garbled name) is damaged" in t and "variable K is damaged" not in t
+    assert [(v["name"], v["value"]) for v in icode.variables(icode.store_bytes(m2.main))] == [("K", 7)]
