@@ -2,7 +2,7 @@
 emulator, as a Python API (`scara86 boot --debug` is its command line).
 
     dbg = Debugger(machine)
-    dbg.break_at("mlib_ik")              # a symbol (bcc's _ optional), SEG:OFF or 1234h
+    dbg.break_at("mlib_ik")              # a symbol (bcc's _ optional, +offh), SEG:OFF or linear FB312h
     dbg.watch("_kin_joint", 4)           # writes into these bytes (or reads: access="r")
     dbg.watch_port(0x20, "w", 0x20)      # the 8259A's EOI written
     dbg.break_on_interrupt(0x20)         # an 8086 vector (INT 20h: the 10 ms tick)
@@ -32,7 +32,7 @@ from __future__ import annotations
 import collections
 
 import capstone
-from unicorn import UC_HOOK_BLOCK, UC_HOOK_MEM_READ, UC_HOOK_MEM_WRITE, UC_MEM_WRITE
+from unicorn import UC_HOOK_BLOCK, UC_HOOK_MEM_READ, UC_HOOK_MEM_WRITE, UC_MEM_WRITE, UcError
 
 from . import board as B
 from .clock import MASTER_HZ
@@ -262,7 +262,16 @@ class Debugger:
         return total & 0xFFFF
 
     def read(self, where, n: int) -> bytes:
-        return bytes(self.cpu.uc.mem_read(self._linear(where), n))
+        lin = self._linear(where)
+        if not 0 < n <= 0x10000:
+            raise ValueError(f"{n} bytes: give 1 to 65536")
+        if lin + n > 0x100000:
+            raise ValueError(f"{lin:05X}h + {n}: beyond the 8086's 1 MB")
+        try:
+            return bytes(self.cpu.uc.mem_read(lin, n))
+        except UcError:
+            raise ValueError(f"{lin:05X}h..{lin + n - 1:05X}h: nothing is there (no memory on the board's "
+                             "map: docs/board.md)") from None
 
     def word(self, where) -> int:
         return int.from_bytes(self.read(where, 2), "little")
@@ -296,7 +305,9 @@ class Debugger:
     def disassemble(self, where=None, count: int = 8) -> list:
         """[(linear, "label: mnemonic operands")] from `where` (default: here)."""
         lin = self.linear_ip() if where is None else self._linear(where)
-        code = self.read(lin, count * 6)
+        if count < 1:
+            raise ValueError(f"{count} instructions: give 1 or more")
+        code = self.read(lin, min(count * 6, 0x100000 - lin))
         out = []
         for ins in self._cs.disasm(code, lin & 0xFFFF):
             a = (lin & ~0xFFFF) + ins.address

@@ -20,8 +20,9 @@ next waits for input, and directives, carried out in emulated time:
 
 A directive takes effect as soon as the script reaches it, without waiting
 for a prompt: `RUN PICK` then `@input 1 on at 5` turns the input on while
-the program runs.  Blank lines and lines starting `@#` are comments; other
-lines are typed as they are (a program line may start with anything but @).
+the program runs.  Lines starting `@#` are comments; every other line is
+typed as it is, a blank one as a bare RETURN (what step mode waits for;
+a program line may start with anything but @).
 """
 from __future__ import annotations
 

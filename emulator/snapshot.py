@@ -140,9 +140,19 @@ def walk(roots: dict) -> dict:
     return objs
 
 
+def _empty_slot(name: str, v) -> bool:
+    """An `on_*` callback slot left empty: the host's wiring (an instrument's,
+    a debugger's) not made in this run -- no state.  So a run saved without
+    an instrument loads into one with it (its callback there, no state
+    either), and the other way round.  (A slot holding one of the
+    machine's own parts is that part: state.)"""
+    return v is None and name.startswith("on_")
+
+
 def _state(obj) -> dict:
     skip = getattr(type(obj), "SNAPSHOT_SKIP", ())
-    return {name: _plain(v) for name, v in vars(obj).items() if name not in skip and _is_state(v)}
+    return {name: _plain(v) for name, v in vars(obj).items()
+            if name not in skip and not _empty_slot(name, v) and _is_state(v)}
 
 
 def _class_name(cls) -> str:
@@ -626,6 +636,8 @@ def _plan(doc: dict, area: bytes, objs: dict, dropped: set, new_roots: set) -> d
         skip = getattr(type(obj), "SNAPSHOT_SKIP", ())
         state = {}
         for name, node in rec["state"].items():
+            if isinstance(name, str) and _empty_slot(name, node) and name not in current:
+                continue                # (an empty slot, as files saved before they were left out hold)
             # (an attribute the object makes only as it runs is state too;
             # a skipped one, a callback, a method or a property never)
             if name not in current and (not isinstance(name, str) or not name.isidentifier()

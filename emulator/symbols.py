@@ -7,6 +7,17 @@ import json
 import os
 
 
+def _hex(text: str, where) -> int:
+    """A hex number: "B312h", "0xB312" or "B312"."""
+    t = text.strip()
+    t = t[2:] if t.lower().startswith("0x") else t[:-1] if t[-1:] in "hH" else t
+    try:
+        return int(t, 16)
+    except ValueError:
+        raise KeyError(f"{where!r}: no such symbol or address (a name from the map, a linear hex address "
+                       "as FB312h, or SEG:OFF)") from None
+
+
 class SymbolMap:
     SNAPSHOT = False          # the image's, not the machine's state
 
@@ -55,21 +66,25 @@ class SymbolMap:
         return f"{code[k][1]}+{off:X}h" if off else code[k][1]
 
     def resolve(self, where) -> int:
-        """A linear address from an int, "SEG:OFF", a hex number ("B312h",
-        "0xB312": an offset in the EPROM's segment F000) or a symbol, with
-        or without bcc's leading underscore (mlib_ik, _mlib_ik)."""
+        """A linear address (20 bits) from each form the tools print: an int,
+        a hex number -- linear, as `bt`, `dis` and gdb show it: "FB312h",
+        "0xFB312", "FB312" --, "SEG:OFF" ("F000:B312"), or a symbol with or
+        without bcc's leading underscore and an offset ("mlib_ik",
+        "_mcom_lset+12Bh")."""
         if isinstance(where, int):
-            return where
+            return self._in_range(where, where)
         text = where.strip()
-        for name in (text, "_" + text):
+        base, plus, off = text.partition("+")
+        for name in (base, "_" + base):
             if name in self.entries:
-                return self.linear(name)
-        try:
-            if ":" in text:
-                seg, off = (int(x.rstrip("hH"), 16) for x in text.split(":"))
-                return (seg << 4) + off
-            if text.lower().startswith("0x") or text[-1:] in "hH":
-                return 0xF0000 + int(text.rstrip("hH"), 16)
-        except ValueError:
-            pass
-        raise KeyError(f"{where!r}: no such symbol or address (give a name from the map, SEG:OFF or 1234h)")
+                return self._in_range(self.linear(name) + (_hex(off, where) if plus else 0), where)
+        if ":" in text:
+            seg, _, off = text.partition(":")
+            return self._in_range((_hex(seg, where) << 4) + _hex(off, where), where)
+        return self._in_range(_hex(text, where), where)
+
+    @staticmethod
+    def _in_range(lin: int, where) -> int:
+        if not 0 <= lin <= 0xFFFFF:
+            raise KeyError(f"{where!r}: {lin:X}h is beyond the 8086's 1 MB (a linear address is 5 hex digits)")
+        return lin

@@ -233,6 +233,14 @@ def _stopped_by_signal(machine, session) -> int:
     return 128 + signum
 
 
+def _begin_sinks(probe) -> None:
+    """A run resumed from a state file: the instruments that start from the
+    machine as it stands (--vcd's waveforms) start now."""
+    for sink in probe.sinks if probe is not None else ():
+        if hasattr(sink, "begin"):
+            sink.begin()
+
+
 def _attach(args, machine):
     """A scripted run's instruments (--trace, --vcd), console session and
     output log on a machine."""
@@ -363,6 +371,7 @@ def run_script(args, lines, summary=None) -> int:
             loaded = _load_state(args, machine, extra)
         except StateFileError as e:
             return _fail(str(e))
+        _begin_sinks(probe)
     limit = args.seconds if args.seconds is not None else head["emulated_s"] + 60.0
     if getattr(args, "record", None):
         machine.inputs.record(args.record)
@@ -519,6 +528,7 @@ def run_interactive(args) -> int:
             _load_state(args, machine, {"session": session})
         except StateFileError as e:
             return _fail(str(e))
+        _begin_sinks(probe)
         out.write(bytes(session.out[session.out.rfind(b"\n") + 1:]))   # the prompt it stood at
         out.flush()
     saver = StateSaver(args, machine, {"session": session})
@@ -564,6 +574,16 @@ def run_interactive(args) -> int:
 CONSOLE_STEP = MASTER_HZ // 100     # the interactive loop's stride: 10 ms of emulated time
 
 
+def _status(session, text: str) -> None:
+    """A status line of the host's between the console's lines, and the
+    console's line as it stood (its prompt, what was typed) drawn again."""
+    print(f"\r\n{text}\r", file=sys.stderr)
+    tail = bytes(session.out[session.out.rfind(b"\n") + 1:])
+    if tail:
+        sys.stdout.buffer.write(tail)
+        sys.stdout.buffer.flush()
+
+
 def _console_loop(machine, session, fd, limit, each=None) -> None:
     """run_interactive's loop: the terminal's keys in, 10 ms of emulation,
     paced; until Ctrl-], a signal, the CPU stopping or `limit`; `each()`
@@ -589,15 +609,14 @@ def _console_loop(machine, session, fd, limit, each=None) -> None:
             for b in data:
                 if b == PENDANT_KEY:
                     on_pendant = not on_pendant
-                    print(f"\r\n[keys to the {'pendant: 1-4 axis, + - jog, s speed, m mode, r record, d delete, x exit; Ctrl-P back' if on_pendant else 'console'}]\r",
-                          file=sys.stderr)
+                    _status(session, f"[keys to the {'pendant: 1-4 axis, + - jog, s speed, m mode, r record, d delete, x exit; Ctrl-P back' if on_pendant else 'console'}]")
                 elif on_pendant:
                     pendant_key(machine, b)
                 elif prefix:
                     prefix = False
                     status = world_key(machine, b)
                     if status:
-                        print(f"\r\n{status}\r", file=sys.stderr)
+                        _status(session, status)
                 elif b == WORLD_KEY:
                     prefix = True
                 else:
@@ -618,7 +637,7 @@ def _console_loop(machine, session, fd, limit, each=None) -> None:
             # (the display changes ten times a second; a console line is not cut in two)
             shown["changed"] = False
             shown["at"] = now
-            print(f"\r\n{pendant_status(machine)}\r", file=sys.stderr)
+            _status(session, pendant_status(machine))
         ahead = (machine.clock.now - e0) / MASTER_HZ - (time.perf_counter() - t0)
         if ahead > 0:
             time.sleep(ahead)
@@ -830,7 +849,8 @@ def _machine_args(p, nvram_default=DEFAULT_NVRAM):
     p.add_argument("--rom", help="main board EPROM image (raw 64 KB or Intel HEX); "
                    "default: the committed firmware/images/main.rom")
     p.add_argument("--nvram", default=nvram_default,
-                   help=(f"battery-backed RAM file (default ./{nvram_default}; " if nvram_default != "none" else
+                   help=(f"battery-backed RAM file (default ./{nvram_default}, in the directory it is run "
+                         "from: two runs there share it, and the second is refused; " if nvram_default != "none" else
                          "battery-backed RAM file (default none: a blank store, not kept; ")
                    + "'none' = blank, not kept)")
     p.add_argument("--servo-rom", help="servo board EPROM image (raw 8 KB or Intel HEX); default: the "
@@ -896,9 +916,9 @@ def main(argv=None) -> int:
             signal.signal(sig, _early_signal)
     # The tools with their own command lines get theirs whole (so that
     # `scara86 asm85 --help` and `scara86 asm85 -o x.bin t.asm` reach them).
-    if argv and argv[0] in ("asm85", "dis85", "trace", "plot"):
+    if argv and argv[0] in ("asm85", "dis85", "trace", "plot", "symbols"):
         from importlib import import_module
-        return import_module(f"tools.{argv[0]}").main(argv[1:])
+        return import_module(f"tools.{'elfsyms' if argv[0] == 'symbols' else argv[0]}").main(argv[1:])
     ap = argparse.ArgumentParser(prog="scara86", description="SCARA robot controller emulator")
     sub = ap.add_subparsers(dest="cmd", required=True)
     from tools.trace import FILTER_HELP
@@ -906,9 +926,10 @@ def main(argv=None) -> int:
                        epilog="trace " + FILTER_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     _machine_args(p)
     _instrument_args(p)
-    p.add_argument("--script", help="type each line of FILE when the firmware waits for input; lines "
-                   "starting with @ are directives in emulated time: @input N on|off [at T], @estop on|off "
-                   "[at T], @wait S, @expect TEXT (see README)")
+    p.add_argument("--script", help="type each line of FILE when the firmware waits for input (a blank "
+                   "line: a bare RETURN); lines starting with @ are directives in emulated time: @input N "
+                   "on|off [at T], @estop on|off [at T], @pendant KEY [hold S], @part [at T], @wait S, "
+                   "@expect TEXT, @# a comment (see README)")
     p.add_argument("--seconds", type=_seconds, default=None,
                    help="emulated time to run to at most, counted from power-on (script default 60 s; "
                    "after --load-state, 60 s more)")
@@ -940,7 +961,7 @@ def main(argv=None) -> int:
                    help="after the script, read program NAME's records from emulated memory (with --json)")
     p.set_defaults(fn=cmd_boot)
     p = sub.add_parser("icode", help="a stored program's intermediate code, decoded")
-    p.add_argument("name")
+    p.add_argument("name", help="the program's name, as FDIR lists it (read from the --nvram store)")
     p.add_argument("--rom", help=argparse.SUPPRESS)
     p.add_argument("--servo-rom", default="none", help=argparse.SUPPRESS)
     p.add_argument("--nvram", default=DEFAULT_NVRAM, help=f"the CMOS RAM file (default ./{DEFAULT_NVRAM})")
@@ -961,6 +982,9 @@ def main(argv=None) -> int:
     p = sub.add_parser("plot", help="each joint's setpoint, position, following error and DAC volts "
                        "over time, from a --vcd or --trace file (see scara86 plot --help)", add_help=False)
     p.add_argument("rest", nargs=argparse.REMAINDER)
+    p = sub.add_parser("symbols", help="write GDB's symbol file (an ELF: the map's symbols, bcc's frames) for "
+                       "a main EPROM image (see scara86 symbols --help)", add_help=False)
+    p.add_argument("rest", nargs=argparse.REMAINDER)
     p = sub.add_parser("trace", help="print an I/O trace as readable lines, or --summary", add_help=False)
     p.add_argument("rest", nargs=argparse.REMAINDER)
     p.set_defaults(fn=lambda a: __import__("tools.trace", fromlist=["main"]).main(a.rest))
@@ -975,7 +999,8 @@ def main(argv=None) -> int:
     p.add_argument("--plot", metavar="OUT.png", help="draw the histograms and the per-tick timeline (matplotlib)")
     p.set_defaults(fn=_servo_timing)
     p = sub.add_parser("lint", help="report instructions an 8086 does not have")
-    p.add_argument("image")
+    p.add_argument("image", help="a main-board EPROM image (raw 64 KB or Intel HEX), its .map.json beside it "
+                   "for the functions' names")
     p.add_argument("--no-checksum", action="store_true")
     p.set_defaults(fn=cmd_lint)
     args = ap.parse_args(argv)

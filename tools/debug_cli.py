@@ -5,7 +5,8 @@ terminal (or a pipe), one a line; the console's output is shown as it
 comes, and its input is the --script's lines (typed at the prompts, as in a
 scripted run) or what `type` gives.
 
-    b WHERE          break at a symbol (mlib_ik or _mlib_ik), SEG:OFF or 1234h
+    b WHERE          break at a symbol (mlib_ik, _mlib_ik, _mcom_lset+12Bh), SEG:OFF (F000:BC52)
+                     or a linear hex address (FBC52h, 0xFBC52, FBC52: as bt and dis print it)
     d WHERE          delete that breakpoint
     w WHERE [N] [r|w|rw] [=V]   watch N bytes (default 1, writes; =V: that value)
     wp PORT [r|w|rw] [=V]       watch an 8086 I/O port (hex)
@@ -15,7 +16,7 @@ scripted run) or what `type` gives.
     r                registers and flags;  r85  the 8085's
     b85 WHERE / d85 WHERE / s85   the 8085: break at a servo.map.json label or hex address, delete, one instruction
     x WHERE [N]      N bytes from WHERE (ds:si+4, ss:sp, a symbol ...);  dis [WHERE] [N];  dis85 [ADDR] [N]
-    bt               backtrace (bcc's BP chain);  last  the last instructions run
+    bt               backtrace (bcc's BP chain);  last [N]  the last N instructions run (32 kept)
     type TEXT        type TEXT and Enter at the console
     q                leave (the run ends there)
 """
@@ -72,6 +73,16 @@ class DebugCLI:
         for a, text in self.dbg.disassemble(count=1):
             self.say(f"  {a:05X}  {text}")
 
+    def step_report(self) -> None:
+        """One instruction, and what it cost."""
+        before = self.m.main.cpu.cycles
+        stop = self.dbg.step()
+        self.console()
+        self.say(f"[step: {self.m.main.cpu.cycles - before} clocks] {self.where()}")
+        for a, text in self.dbg.disassemble(count=1):
+            self.say(f"  {a:05X}  {text}")
+        return stop
+
     def run(self, lines) -> int:
         self.say(f"scara86 debugger: stopped at power-on, {self.where()}; 'help' lists the commands")
         for line in lines:
@@ -84,6 +95,8 @@ class DebugCLI:
                     break
             except (KeyError, ValueError) as e:
                 self.say(f"? {e.args[0] if e.args else e}")
+            except IndexError:
+                self.say(f"? {line.split()[0]}: an argument is missing ('help' lists the forms)")
         self.console()
         return 0
 
@@ -117,13 +130,22 @@ class DebugCLI:
             v = d.break_on_interrupt(int(hexa, 16) if hexa is not None else arg)
             self.say(f"break at the handler of INT {v:02X}h")
         elif cmd == "until":
-            d.break_at_time(float(rest[0]))
+            t = float(rest[0])
+            now = self.m.main.cpu.time / MASTER_HZ
+            if not now < t <= 1e8:
+                raise ValueError(f"until {rest[0]}: give a time after now ({now:.6f} s) in emulated seconds")
+            d.break_at_time(t)
+            self.say(f"will stop at {t:.6f} s (now {now:.6f} s)")
         elif cmd == "cycles":
-            d.break_after_cycles(int(rest[0]))
+            n = int(rest[0], 0)
+            if n < 1:
+                raise ValueError(f"cycles {rest[0]}: give 1 or more 8086 clocks")
+            d.break_after_cycles(n)
+            self.say(f"will stop after {n} more 8086 clocks (at clock {self.m.main.cpu.cycles + n})")
         elif cmd in ("c", "continue"):
             self.report(d.cont(**cont))
         elif cmd in ("s", "step"):
-            self.report(d.step())
+            self.step_report()
         elif cmd in ("n", "next"):
             here = d.disassemble(count=2)
             if here and here[0][1].split(": ")[-1].startswith("call") and len(here) > 1:
@@ -136,7 +158,7 @@ class DebugCLI:
                     if fresh:
                         d.delete(nxt)
             else:
-                self.report(d.step())
+                self.step_report()
         elif cmd in ("f", "finish"):
             self.report(d.finish(self.limit_s))
         elif cmd == "r":
@@ -169,7 +191,10 @@ class DebugCLI:
             for k, (a, name) in enumerate(d.backtrace()):
                 self.say(f"  #{k} {a:05X}h {name}")
         elif cmd == "last":
-            for a in d.history():
+            n = int(rest[0], 0) if rest else 32
+            if n < 1:
+                raise ValueError(f"last {rest[0]}: give 1 or more")
+            for a in d.history()[-n:]:
                 self.say(f"  {a & 0xFFFFF:05X}  {d.disassemble(a, 1)[0][1]}")
         elif cmd == "type":
             self.session.type((" ".join(rest) + "\r").encode("latin-1"))

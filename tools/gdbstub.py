@@ -5,8 +5,8 @@
 
 GDB's i8086 is its i386 in 16-bit code: registers as eax ... gs, 32 bits
 each.  Addresses are linear (20 bits): `$pc` (eip) is CS x 16 + IP, `x
-0x8d110` reads that linear byte, and `break *0xfb34e` (an address from the
-symbol map: F000:B34E) stops there; cs and the other segment registers
+0x8d110` reads that linear byte, and `break *0xfbdde` (an address from the
+symbol map: F000:BDDE) stops there; cs and the other segment registers
 hold their real values.  The machine runs under emulator/debugger.py, so a
 run that GDB stops and continues is the run that never stopped.
 

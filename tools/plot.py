@@ -9,7 +9,9 @@ its records -- the 8085's writes of AX_ACTUAL (four bytes) and AX_SETPT
 (two) into the dual-port RAM, and of the DAC's two bytes into the servo
 I/O block -- so a trace filtered down to other devices has nothing to plot
 (the error says so).  Position and setpoint are in encoder counts, as the
-servo loop sees them; the error is setpoint - position.
+servo loop sees them, with degrees (mm for Z) on the right at the drive's
+counts per unit; the error is setpoint - position.  A window (--from,
+--to) with no samples in it is an error that says where the file runs.
 """
 from __future__ import annotations
 
@@ -132,24 +134,70 @@ def tracking(series: dict, axis: str) -> tuple:
     return ts, sps, errs
 
 
+def units(axis: str) -> tuple:
+    """(counts per unit, unit) of a joint: its encoder's counts a motor
+    turn through the gear or the ball screw (sim/params.py) -- degrees for
+    a hinge, mm for the quill."""
+    from sim.params import DEG, DRIVES
+    d = next(d for d in DRIVES if d.name == axis)
+    return (d.counts_per_unit * DEG, "deg") if d.kind == "hinge" else (d.counts_per_unit / 1000, "mm")
+
+
+def span(series: dict, axes) -> tuple:
+    """The first and last time any of these axes' signals has."""
+    ts = [t for (a, _), (times, _) in series.items() if a in axes for t in times[:1] + times[-1:]]
+    if not ts:
+        raise PlotError(f"no samples of {', '.join(axes)} in it")
+    return min(ts), max(ts)
+
+
+def in_window(series: dict, axes, t0=None, t1=None) -> int:
+    """The samples of these axes between t0 and t1 (an error if none: a
+    window outside the run draws nothing)."""
+    if t0 is not None and t1 is not None and t0 >= t1:
+        raise PlotError(f"--from {t0:g} is not before --to {t1:g}")
+    n = sum(1 for (a, _), (times, _) in series.items() if a in axes
+            for t in times if (t0 is None or t >= t0) and (t1 is None or t <= t1))
+    if not n:
+        lo, hi = span(series, axes)
+        raise PlotError(f"no samples from {'the start' if t0 is None else f'{t0:g} s'} to "
+                        f"{'the end' if t1 is None else f'{t1:g} s'}: the file runs from {lo:.3f} s to {hi:.3f} s")
+    return n
+
+
 def draw(series: dict, out: str, axes, t0=None, t1=None) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    lo, hi = span(series, axes)
+    lo, hi = max(lo, t0) if t0 is not None else lo, min(hi, t1) if t1 is not None else hi
+
     def window(ts, vs):
-        keep = [(t, v) for t, v in zip(ts, vs) if (t0 is None or t >= t0) and (t1 is None or t <= t1)]
+        # (a signal holds its value between changes: the one before the
+        # window starts it, and the last is drawn on to the window's end)
+        before = [v for t, v in zip(ts, vs) if t < lo]
+        keep = ([(lo, before[-1])] if before else []) + [(t, v) for t, v in zip(ts, vs) if lo <= t <= hi]
+        if keep and keep[-1][0] < hi:
+            keep.append((hi, keep[-1][1]))
         return [t for t, _ in keep], [v for _, v in keep]
     fig, grid = plt.subplots(len(axes), 3, figsize=(15, 3.2 * len(axes)), squeeze=False, sharex=True)
     for row, axis in zip(grid, axes):
         ts, sps, errs = tracking(series, axis)
         pos, sp = window(*series.get((axis, "position"), ([], []))), window(ts, sps)
-        row[0].step(*sp, where="post", label="setpoint", color="tab:orange")
-        row[0].step(*pos, where="post", label="position", color="tab:blue", alpha=0.8)
+        per, unit = units(axis)
+        # (the position wide and pale beneath, the setpoint thin and dashed
+        # on top: where they agree, both are seen)
+        row[0].step(*pos, where="post", label="position", color="tab:blue", linewidth=3.0, alpha=0.45, zorder=2)
+        row[0].step(*sp, where="post", label="setpoint", color="tab:orange", linewidth=1.2, linestyle="--",
+                    zorder=3)
         row[0].set_ylabel(f"{axis}\ncounts")
         row[0].legend(loc="best", fontsize=8)
         row[1].step(*window(ts, errs), where="post", color="tab:red")
         row[1].set_ylabel("following error, counts")
+        for a in row[:2]:
+            side = a.secondary_yaxis("right", functions=(lambda c, k=per: c / k, lambda u, k=per: u * k))
+            side.set_ylabel(f"{unit} ({per:.5g} counts/{unit})", fontsize=8)
         row[2].step(*window(*series.get((axis, "dac"), ([], []))), where="post", color="tab:green")
         row[2].set_ylabel("DAC, V")
         for a in row:
@@ -179,6 +227,7 @@ def main(argv=None) -> int:
         return 2
     try:
         series = load(args.file)
+        n = in_window(series, axes, args.t0, args.t1)
         draw(series, args.output, axes, args.t0, args.t1)
     except OSError as e:
         print(f"scara86 plot: {e.filename}: {e.strerror}", file=sys.stderr)
@@ -186,8 +235,8 @@ def main(argv=None) -> int:
     except PlotError as e:
         print(f"scara86 plot: {e}", file=sys.stderr)
         return 2
-    n = sum(len(v[0]) for k, v in series.items() if k[0] in axes)
-    print(f"scara86 plot: {args.output}: {', '.join(axes)} from {args.file} ({n} samples)")
+    print(f"scara86 plot: {args.output}: {', '.join(axes)} from {args.file} ({n} samples"
+          f"{'' if args.t0 is None and args.t1 is None else ' in the window'})")
     return 0
 
 

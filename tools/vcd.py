@@ -47,32 +47,11 @@ class VCDSink:
     needs = {"io", "mmio", "irq", "ack", "ret"}
 
     def __init__(self, path: str, machine):
-        from vcd import VCDWriter
         self.machine = machine
         self._f = open(path, "w")
-        self.w = VCDWriter(self._f, timescale="1 ns", date="emulated", version="scara86")
-        reg = self.w.register_var
+        self.w = None                    # (made at the first record: its time and values are the run's there)
         self.vars = {}
         self.last = {}
-        for axis in B.AXIS_NAMES:
-            self.vars[f"{axis}.dac"] = reg(f"servo.{axis}", "dac", "real", init=0.0)
-            self.vars[f"{axis}.position"] = reg(f"servo.{axis}", "position", "integer", size=32, init=0)
-            self.vars[f"{axis}.setpoint"] = reg(f"servo.{axis}", "setpoint", "integer", size=16, init=0)
-        for line, name in _PINS.items():
-            self.vars[line] = reg("servo", name, "wire", size=1, init=0)
-        for line, name in _SERVO_SPANS.items():
-            self.vars[("span", "i8085", line)] = reg("servo", name, "wire", size=1, init=0)
-        self.vars["gripper"] = reg("servo", "gripper", "wire", size=1, init=0)
-        self.vars["brake"] = reg("servo", "brake", "wire", size=1, init=1)
-        for irq in B.MAIN_IRQS:
-            self.vars[f"IRQ{irq.n}"] = reg("main", f"IRQ{irq.n}", "wire", size=1, init=0)
-        for line, name in _MAIN_SPANS.items():
-            self.vars[("span", "i8086", line)] = reg("main", name, "wire", size=1, init=0)
-        for dev, d in (("console", "tx"), ("console", "rx"), ("pendant", "tx"), ("pendant", "rx")):
-            self.vars[(dev, d)] = reg(dev, d, "reg", size=8, init="z")
-        self.vars["ppi.A"] = reg("ppi", "inputs", "reg", size=8, init=0)
-        self.vars["ppi.B"] = reg("ppi", "outputs", "reg", size=8, init=0)
-        self.vars["ppi.C"] = reg("ppi", "port_c", "reg", size=8, init=0)
         self._dac_low = [0] * len(SIO.AXES)
         self._raised = {}
         self._later = []                 # (t, seq, var key, value): changes drawn after their cause
@@ -80,6 +59,62 @@ class VCDSink:
         self._dp = B.DPRAM_LAYOUT["DP_AXIS"]
         self._ax = B.DPRAM_AXIS
         self._t = 0
+
+    def _now_values(self) -> dict:
+        """The signals' values as the machine holds them now -- a run
+        resumed from a state file starts with its axes, DACs, gripper,
+        brake and ports where they stand, not at power-on's zeros."""
+        m, out = self.machine, {}
+        if m.servo is not None:
+            io, dp = m.servo.io, m.servo.dpram
+            for n, axis in enumerate(B.AXIS_NAMES):
+                base = self._dp + n * self._ax["AX_SIZE"]
+                a, sp = base + self._ax["AX_ACTUAL"], base + self._ax["AX_SETPT"]
+                out[f"{axis}.dac"] = io.dac_volts(n)
+                out[f"{axis}.position"] = int.from_bytes(dp[a:a + 4], "little", signed=True)
+                out[f"{axis}.setpoint"] = int.from_bytes(dp[sp:sp + 2], "little", signed=True)
+            out["gripper"] = int(io.amp[SIO.AXES.index("GRIP")]) & 1
+            out["brake"] = 0 if int(io.amp[SIO.AXES.index("Z")]) & 2 else 1
+        ppi = m.main.ppi
+        out["ppi.A"], out["ppi.B"], out["ppi.C"] = ppi.pins["A"], ppi.latch["B"], ppi.latch["C"]
+        return out
+
+    def begin(self) -> None:
+        """The run goes on from a state file (--load-state): the waveforms
+        start here, with the machine's values (called once it is loaded)."""
+        if self.w is None:
+            self._open(self.machine.clock.now * 1_000_000_000 // MASTER_HZ)
+
+    def _open(self, t: int) -> None:
+        from vcd import VCDWriter
+        self.w = VCDWriter(self._f, timescale="1 ns", date="emulated", version="scara86", init_timestamp=t)
+        now = self._now_values() if t > 0 else {}
+        reg = self.w.register_var
+
+        def var(key, scope, name, kind, size, init):
+            init = now.get(key, init)
+            self.vars[key] = reg(scope, name, kind, size=size, init=init) if size else reg(scope, name, kind, init=init)
+            self.last[key] = init
+        for axis in B.AXIS_NAMES:
+            var(f"{axis}.dac", f"servo.{axis}", "dac", "real", None, 0.0)
+            var(f"{axis}.position", f"servo.{axis}", "position", "integer", 32, 0)
+            var(f"{axis}.setpoint", f"servo.{axis}", "setpoint", "integer", 16, 0)
+        for line, name in _PINS.items():
+            var(line, "servo", name, "wire", 1, 0)
+        for line, name in _SERVO_SPANS.items():
+            var(("span", "i8085", line), "servo", name, "wire", 1, 0)
+        var("gripper", "servo", "gripper", "wire", 1, 0)
+        var("brake", "servo", "brake", "wire", 1, 1)
+        for irq in B.MAIN_IRQS:
+            var(f"IRQ{irq.n}", "main", f"IRQ{irq.n}", "wire", 1, 0)
+        for line, name in _MAIN_SPANS.items():
+            var(("span", "i8086", line), "main", name, "wire", 1, 0)
+        for dev, d in (("console", "tx"), ("console", "rx"), ("pendant", "tx"), ("pendant", "rx")):
+            var((dev, d), dev, d, "reg", 8, "z")
+        var("ppi.A", "ppi", "inputs", "reg", 8, 0)
+        var("ppi.B", "ppi", "outputs", "reg", 8, 0)
+        var("ppi.C", "ppi", "port_c", "reg", 8, 0)
+        self._t = t
 
     def _set(self, t: int, key, value) -> None:
         if self.last.get(key, None) == value:
@@ -108,6 +143,8 @@ class VCDSink:
 
     def record(self, rec: dict) -> None:
         t = rec["t_ns"]
+        if self.w is None:
+            self._open(0)
         self._catch_up(t)
         k = rec["kind"]
         if k == "mem" and rec["cpu"] == "i8085" and rec["dir"] == "w" and rec["dev"].startswith("servo I/O "):
@@ -163,6 +200,8 @@ class VCDSink:
         self._t = t
 
     def close(self) -> None:
+        if self.w is None:
+            self._open(0)
         self._catch_up(1 << 62)
         self.w.close(self._t)
         self._f.close()

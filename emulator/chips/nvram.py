@@ -29,6 +29,16 @@ import fcntl
 import os
 
 
+def _process(pid: str) -> str:
+    """"pid N: its command line" where the system says (Linux's /proc)."""
+    try:
+        with open(f"/proc/{int(pid)}/cmdline", "rb") as f:
+            cmd = f.read(300).replace(b"\0", b" ").decode("utf-8", "replace").strip()
+    except (OSError, ValueError):
+        return f"pid {pid}"
+    return f"pid {pid}: {cmd}" if cmd else f"pid {pid}"
+
+
 class NVRAMError(ValueError):
     pass
 
@@ -102,8 +112,9 @@ class NVRAM:
         except OSError:
             owner = os.read(fd, 32).decode("ascii", "replace").strip() or "?"
             os.close(fd)
-            raise NVRAMError(f"NVRAM file {self.name!r} is in use by another scara86 (pid {owner}); "
-                             "two emulators on one store would lose each other's saves") from None
+            raise NVRAMError(f"NVRAM file {self.name!r} is in use by another scara86 ({_process(owner)}); "
+                             "two emulators on one store would lose each other's saves: give this one "
+                             "its own --nvram FILE, or --nvram none") from None
         try:
             os.ftruncate(fd, 0)
             os.write(fd, f"{os.getpid()}\n".encode())

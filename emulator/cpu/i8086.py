@@ -174,7 +174,7 @@ class I8086(Lines):
     # The code hooks live in this Unicorn instance alone: a loaded machine
     # hooks its addresses again as it decodes its blocks.
     SNAPSHOT_SKIP = ("_blocks", "_insn_info", "regions", "buffers", "_keep", "_special", "_code_hooks", "_after_out",
-                     "_loops", "_split_hook", "breakpoints", "break_pending", "on_break", "_resume_at", "_native",
+                     "_loops", "_split_hook", "breakpoints", "break_pending", "on_break", "_resume_at", "_bp_tail", "_native",
                      "_code_cb", "_py_error", "_small", "_small_native", "_on_mmio", "_dpram_peer")
 
     def __init__(self, clock, domain, regions, buffers, bus, name="i8086"):
@@ -208,6 +208,7 @@ class I8086(Lines):
         # the last one's address and share (fasthook.LOOPSUM's).
         self._loop_sum, self._loop_at, self._loop_d = 0, None, 0
         self._split = None             # (address, index): stop the block before that instruction
+        self._bp_tail = None           # a breakpoint's split: (address, count, last, clocks, branch) of the rest
         self._split_hook = None        # a code hook added for the split alone
         # The interrupt boundary: when INTR / NMI rose (master ticks), whether
         # the last instruction run holds interrupts off (STI, a segment load).
@@ -538,6 +539,7 @@ class I8086(Lines):
                 self._pending = p = None
         a[PY] = 1 if (p is not None or self._stepping is not None or not self.exact_boundary
                       or self.intr or self.nmi or self._split is not None or self.breakpoints
+                      or self._bp_tail is not None
                       or self.break_pending or self._io_raised or self.paused) else 0
 
     def _horizon_out(self, a) -> None:
@@ -681,11 +683,11 @@ class I8086(Lines):
     def step(self) -> None:
         """Execute exactly one instruction (tests and debuggers; slow).
 
-        A REP string instruction or a branch runs with Unicorn's count=1
-        (each REP iteration counts as one; a jump may land where it started).
-        Any other runs until the next instruction's address is reached: a
-        store into the code just ahead of it makes Unicorn drop the
-        translation and start the instruction again, which count=1 would
+        A REP string instruction runs with Unicorn's count=1 (each REP
+        iteration counts as one).  Any other runs until the next
+        instruction's address is reached (a jump to itself: its second
+        start): a store into the code just ahead of it makes Unicorn drop
+        the translation and start the instruction again, which count=1 would
         stop before (it would not run at all), and its block is charged once."""
         cs, ip = self.cs_ip
         start = (cs << 4) + ip
@@ -702,19 +704,30 @@ class I8086(Lines):
                 self.clock.horizon = saved
             self._resolve_pending(self._linear_ip())
             return
-        if not (t.rep or t.branch):
+        # A block translated before the step's hook was added has no call to
+        # it and would run to its end (a "step" from a function's entry
+        # landing at the call ending its block): translated again, hooked.
+        # (Again after, so that a run that goes on runs uninstrumented code.)
+        self.uc.ctl_remove_cache(start, start + t.length)
+        if not t.rep:
             self._stepping, self._step_charged, self._step_len = start, False, t.length
+            seen = [0]
 
             def stop_after(uc, address, size, _):
-                if address != start:
+                # The next instruction (a jump to itself: its second start).
+                # A branch's target block may be an old translation without
+                # this hook: the block hook stops there (_on_block).
+                seen[0] += 1
+                if address != start or (t.branch and seen[0] > 1):
                     uc.emu_stop()
             hook = self.uc.hook_add(UC_HOOK_CODE, stop_after)
             try:
-                self.uc.emu_start(start, 0x7FFFFFFF)
+                self._emu_synced(start)
             except UcError as e:
                 self._halt_cpu(f"Unicorn stopped at {cs:04X}:{ip:04X}: {e}")
             finally:
                 self.uc.hook_del(hook)
+                self.uc.ctl_remove_cache(start, start + t.length)
                 self._stepping = None
                 self.clock.horizon = saved
             self._resolve_pending(self._linear_ip())
@@ -722,7 +735,7 @@ class I8086(Lines):
         try:
             for _ in range(0x10002 if t.rep else 1):
                 try:
-                    self.uc.emu_start((cs << 4) + ip, 0x7FFFFFFF, count=1)
+                    self._emu_synced((cs << 4) + ip, count=1)
                 except UcError as e:
                     self._halt_cpu(f"Unicorn stopped at {cs:04X}:{ip:04X}: {e}")
                     break
@@ -733,6 +746,23 @@ class I8086(Lines):
         finally:
             self.clock.horizon = saved
         self._resolve_pending(self._linear_ip())
+
+    def _emu_synced(self, start: int, count: int = 0) -> None:
+        """Unicorn from `start` with the native hook's shared state handed
+        out and taken back (as run() does): a branch left pending by the
+        Python hook is then settled by this step, not charged to the next."""
+        native = self._native
+        if native is not None:
+            native.ports[PGEN_NOW] += 1
+            self._sync_out()
+        try:
+            self.uc.emu_start(start, 0x7FFFFFFF, count=count)
+        finally:
+            if native is not None:
+                self._sync_in()
+        if native is not None and self._py_error is not None:
+            e, self._py_error = self._py_error, None
+            raise e
 
     def _idle_to(self, horizon: int) -> None:
         target = -(-horizon // self.tpc)
@@ -1005,6 +1035,30 @@ class I8086(Lines):
                 self._held = self._stop_requested = True
                 uc.emu_stop()
                 return
+        if self.breakpoints and stepping is None and self._split is None and blk.count > 1:
+            # A breakpoint inside the block (gdb's `break f` past f's
+            # prologue, `b FB315h`): the block ends before it, so that the
+            # next block starts there and stops (_debug_stop).
+            # The rest of the block, run as a block of its own when the stop
+            # is over, is charged what it costs here (its own translation
+            # would start its prefetch queue afresh): the run is the run
+            # that never stopped.
+            j = next((k for k in range(1, blk.count) if blk.addrs[k] & 0xFFFFF in self.breakpoints), None)
+            if j is not None:
+                starts = self._starts(blk)
+                self._bp_tail = (blk.addrs[j], blk.count - j, blk.addrs[-1], c - starts[j], blk.branch)
+                if self._begin_split(blk, j):
+                    uc.reg_write(U.UC_X86_REG_EIP, (addr - (self._rd(U.UC_X86_REG_CS) << 4)) & 0xFFFF)
+                    return
+        tail = self._bp_tail
+        if tail is not None and self._split is None:
+            self._bp_tail = None
+            if tail[0] == addr and tail[1] == blk.count and tail[2] == blk.addrs[-1]:
+                c, tail_branch = tail[3], tail[4]
+            else:
+                tail_branch = blk.branch
+        else:
+            tail_branch = blk.branch
         self._blk_start = self.cycles
         self._blk = blk
         self._loop_sum, self._loop_at, self._loop_d = 0, None, 0
@@ -1012,8 +1066,8 @@ class I8086(Lines):
             c += self._rep_block(addr, blk)
         else:
             self._rep_active = None
-        if blk.branch is not None:
-            self._pending = ("branch",) + blk.branch
+        if tail_branch is not None:
+            self._pending = ("branch",) + tail_branch
         self.cycles += c
         self.busy_cycles += c
         self.instructions += blk.count

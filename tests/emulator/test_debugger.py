@@ -113,3 +113,91 @@ def test_a_port_watchpoint_stops_after_the_eoi_write():
         pass
     assert len(dbg.watch_hits) > 10                 # an EOI per interrupt handled
     assert signature(m) == signature(plain)
+
+
+def _landing(ins, dbg):
+    """Where an instruction (disassembled at its offset in CS) may go next:
+    the next one, or its target (a direct call or jump's operand, a RET's
+    word at SS:SP)."""
+    base = dbg.regs()["cs"] << 4
+    out = {base + ins.address + ins.size}
+    if ins.mnemonic.startswith(("call", "j", "loop")) and ins.op_str.startswith("0x"):
+        out.add(base + int(ins.op_str, 16))
+    elif ins.mnemonic.startswith("ret"):
+        out.add(base + dbg.word("ss:sp"))
+    return out
+
+
+def test_twenty_steps_from_mlib_ik_each_run_one_instruction():
+    """A step is one instruction: IP by its length (or to a call's, a jump's
+    or a return's target), the clock by that instruction's clocks, the
+    instruction count by one."""
+    import capstone
+    cs = capstone.Cs(capstone.CS_ARCH_X86, capstone.CS_MODE_16)
+    m = machine()
+    dbg = Debugger(m)
+    entry = dbg.break_at("mlib_ik")
+    assert dbg.cont(until_s=UNTIL / MASTER_HZ, poll=ConsoleSession(m).script(SCRIPT).poll).where == entry
+    dbg.delete("mlib_ik")
+    cpu, went, kinds = m.main.cpu, [], set()
+    for _ in range(20):
+        here = dbg.linear_ip()
+        ins = next(cs.disasm(dbg.read(here, 8), here & 0xFFFF))
+        may, c0, n0 = _landing(ins, dbg), cpu.cycles, cpu.instructions
+        stop = dbg.step()
+        assert stop.kind == "step" and stop.where == dbg.linear_ip()
+        assert dbg.linear_ip() in may, f"{here:05X} {ins.mnemonic} {ins.op_str} -> {dbg.linear_ip():05X}"
+        assert cpu.instructions - n0 == 1, f"{here:05X} {ins.mnemonic}: {cpu.instructions - n0} instructions"
+        clocks = cpu.cycles - c0
+        assert 2 <= clocks <= 200, f"{here:05X} {ins.mnemonic} {ins.op_str}: {clocks} clocks"
+        went.append((ins.mnemonic, dbg.linear_ip() != here + ins.size, clocks))
+    assert went[0][:2] == ("push", False)                          # push bp: one byte on, not the block's end
+    jcc = [(taken, c) for mn, taken, c in went if mn.startswith("j") and mn != "jmp"]
+    assert any(mn == "call" for mn, _, _ in went) and jcc
+    # A conditional jump's own clocks, settled in its step (8086: 16 taken,
+    # 4 not, and the prefetch queue's share), not left to the next one.
+    for taken, c in jcc:
+        assert (c >= 16) if taken else (c <= 6), jcc
+
+
+def test_a_step_charges_what_the_run_charges():
+    """Twenty steps, then on to a later stop: the same clocks as a run that
+    never stepped to that stop (a stepped block is split where the steps
+    ended: the only difference is the rest of that block's queue)."""
+    runs = []
+    for stepping in (False, True):
+        m = machine()
+        dbg = Debugger(m)
+        dbg.break_at("mlib_ik")
+        dbg.cont(until_s=UNTIL / MASTER_HZ, poll=ConsoleSession(m).script(SCRIPT).poll)
+        dbg.delete("mlib_ik")
+        if stepping:
+            for _ in range(20):
+                dbg.step()
+        dbg.break_at("mcom_lset+12Bh")                             # (mlib_ik returned)
+        assert dbg.cont(until_s=UNTIL / MASTER_HZ).kind == "breakpoint"
+        runs.append((m.main.cpu.cycles, m.main.cpu.instructions))
+    assert runs[0][1] == runs[1][1]
+    assert abs(runs[0][0] - runs[1][0]) <= 40, runs
+
+
+def test_a_breakpoint_inside_a_block_stops_there_and_the_run_is_the_same():
+    """gdb's `break mlib_ik` lands past the prologue, inside the block
+    that starts at the entry: the block is cut there, and the rest charged
+    what it costs in the whole block -- the same clocks as never stopping."""
+    plain = machine()
+    runner = ConsoleSession(plain).script(SCRIPT)
+    plain.run(UNTIL, stop=lambda: runner.poll() and False)
+    m = machine()
+    dbg = Debugger(m)
+    entry = dbg.address("mlib_ik")
+    inside = [a for a, _ in dbg.disassemble(entry, 6)][4]          # push bp; mov bp, sp; push di; push si; here
+    assert dbg.break_at(f"{inside:05X}h") == inside
+    hits = 0
+    stop = dbg.cont(until_s=UNTIL / MASTER_HZ, poll=ConsoleSession(m).script(SCRIPT).poll)
+    while stop is not None:
+        assert stop.kind == "breakpoint" and dbg.linear_ip() == inside, stop
+        hits += 1
+        stop = dbg.cont(until_s=UNTIL / MASTER_HZ)
+    assert hits >= 2                                            # (LSET A and B)
+    assert signature(m) == signature(plain)

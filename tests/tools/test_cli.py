@@ -315,3 +315,22 @@ WAIT:   DCX D
     servo.write_bytes(assemble(src.replace("LXI D,600", "LXI D,60")).image(size=0x2000, base=0))
     ok = scara86(*args, "--strict")
     assert ok.returncode == 0 and "--strict" not in ok.stderr, ok.stderr
+
+
+def test_the_help_says_what_each_argument_and_directive_is():
+    boot = " ".join(scara86("boot", "--help").stdout.split())
+    for directive in ("@input N", "@estop", "@pendant KEY", "@part", "@wait S", "@expect TEXT", "@#"):
+        assert directive in boot, directive
+    assert "a blank line: a bare RETURN" in boot
+    assert "in the directory it is run from: two runs there share it" in boot
+    for cmd, says in (("lint", "image a main-board EPROM image"), ("icode", "name the program's name, as FDIR")):
+        assert says in " ".join(scara86(cmd, "--help").stdout.split()), cmd
+
+
+def test_a_blank_script_line_is_a_return_as_the_help_says(tmp_path):
+    """(step mode waits for RETURN; an @# line is a comment, never typed)"""
+    s = tmp_path / "s.txt"
+    s.write_text("EDIT ST\nSIGNAL 1\nSIGNAL 2\nE\n@# the next line is typed: a RETURN\nRUN ST, S\n\n\n")
+    r = scara86("boot", "--script", str(s), "--nvram", "none", "--servo-rom", "none", "--seconds", "20")
+    assert "the next line" not in r.stdout
+    assert "  1  SIGNAL 1\n" in r.stdout and "  2  SIGNAL 2\n" in r.stdout and "RUN ST: done" in r.stdout, r.stdout

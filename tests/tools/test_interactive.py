@@ -39,8 +39,12 @@ def test_a_program_waiting_on_an_input_goes_on_when_the_operator_toggles_it():
         os.write(master, b"\x142")                      # Ctrl-T 2: input 2 on
         shown = read_until(master, "RUN W: done")
         assert "[inputs on: 2; E-stop chain closed]" in shown
+        if "\n> " not in shown.split("RUN W: done")[1]:
+            read_until(master, "\n> ")
+        os.write(master, b"LD")                          # (a line begun at the prompt ...)
+        read_until(master, "LD")                         # (echoed)
         os.write(master, b"\x14e")                      # Ctrl-T e: the chain opens
-        read_until(master, "E-stop chain OPEN")
+        read_until(master, "E-stop chain OPEN]\r\n> LD")   # (... drawn again under the status line)
         os.write(master, b"\x1d")                       # Ctrl-] leaves
         assert p.wait(timeout=20) == 0
     finally:

@@ -58,7 +58,8 @@ def test_a_second_emulator_on_the_same_store_is_refused(tmp_path):
     try:
         wait_for(tmp_path / "cmos.nvram.lock", b"\n")
         r = scara86("boot", "--script", str(write(tmp_path, ["FDIR"])), "--nvram", str(nv), "--no-arm")
-        assert r.returncode == 2 and "is in use by another scara86" in r.stderr, r.stderr
+        assert r.returncode == 2 and f"is in use by another scara86 (pid {p.pid}: " in r.stderr, r.stderr
+        assert "tools.cli boot" in r.stderr and "--nvram none" in r.stderr       # (which one, and what to do)
     finally:
         p.kill()
         p.communicate()

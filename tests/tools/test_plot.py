@@ -58,3 +58,24 @@ def test_the_command_draws_a_picture_and_says_what_is_wrong(files, tmp_path):
     empty.write_text('{"kind": "irq", "cpu": "i8086", "t_ns": 1}\n')
     r = scara86("plot", str(empty), "-o", str(out))
     assert r.returncode == 2 and "no servo positions" in r.stderr
+
+
+def test_a_window_outside_the_run_is_an_error_that_says_where_the_run_is(files, tmp_path):
+    out = tmp_path / "w.png"
+    r = scara86("plot", str(files / "a.vcd"), "-o", str(out), "--from", "50", "--to", "60")
+    assert r.returncode == 2 and "no samples from 50 s to 60 s: the file runs from 0.000 s to 2.99" in r.stderr
+    assert not out.exists()
+    r = scara86("plot", str(files / "a.vcd"), "-o", str(out), "--from", "2", "--to", "1")
+    assert r.returncode == 2 and "--from 2 is not before --to 1" in r.stderr
+    r = scara86("plot", str(files / "a.vcd"), "-o", str(out), "--from", "1", "--to", "2")
+    whole = plot.in_window(plot.from_vcd(str(files / "a.vcd")), list(plot.B.AXIS_NAMES))
+    said = int(r.stdout.split("(")[-1].split()[0])
+    assert r.returncode == 0 and 0 < said < whole and "in the window" in r.stdout
+
+
+def test_the_joints_read_in_degrees_and_mm_beside_the_counts():
+    from sim.params import DEG, DRIVES
+    j1, z = plot.units("J1"), plot.units("Z")
+    assert j1[1] == "deg" and j1[0] == pytest.approx(100 * 4000 / 360)         # 1:100, 4000 counts a turn
+    assert z[1] == "mm" and z[0] == pytest.approx(4000 / 20)                    # 20 mm a turn
+    assert {plot.units(d.name)[1] for d in DRIVES} == {"deg", "mm"} and DEG

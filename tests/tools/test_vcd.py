@@ -75,3 +75,27 @@ def test_positions_setpoints_serial_bytes_and_brake(waves):
     rx = [v for _, v in waves["console.rx"] if v != "z"]
     assert bytes(rx) == b"ZERO-RETURN\r"
     assert waves["servo.brake"][-1][1] in (0, 1) and waves["main.IRQ3"] and waves["servo.RST6_5"]
+
+
+def test_a_resumed_run_draws_from_where_the_machine_stands(tmp_path):
+    """A state saved mid-homing without instruments, loaded with --vcd (the
+    probe's hooks in place): the waveforms start at the state's time with
+    the axes' values there, and from then on are the uninterrupted run's."""
+    from tests.tools.test_cli import scara86
+    script = tmp_path / "s.txt"
+    script.write_text("ZERO-RETURN\n")
+    state, resumed, whole = tmp_path / "a.state", tmp_path / "r.vcd", tmp_path / "w.vcd"
+    r = scara86("boot", "--nvram", "none", "--script", str(script), "--save-state", str(state), "--at", "1.0",
+                "--seconds", "1.05")
+    assert state.exists(), r.stderr
+    r = scara86("boot", "--nvram", "none", "--load-state", str(state), "--seconds", "3", "--vcd", str(resumed))
+    assert "no part of a machine's state" not in r.stderr and resumed.exists(), r.stderr
+    scara86("boot", "--nvram", "none", "--script", str(script), "--seconds", "3", "--vcd", str(whole))
+    a, b = read_vcd(str(resumed)), read_vcd(str(whole))
+    moving = [k for k in a if k.endswith(".position") and a[k][0][1] != 0]
+    assert moving, {k: a[k][:1] for k in a if k.endswith(".position")}       # (not power-on's zeros)
+    assert all(sig[0][0] == 1_000_000_000 for sig in a.values())
+    for name in moving + ["servo.tick_handler", "main.tick_handler", "servo.J1.dac"]:
+        later = [(t, v) for t, v in b[name] if t > 1_010_000_000]
+        assert [(t, v) for t, v in a[name] if t > 1_010_000_000] == later, name
+        assert len(later) > 50, name
