@@ -53,8 +53,9 @@ class Result:
     memory: dict            # address -> byte
     symbols: dict           # name -> value
     lines: list
-    origin: int
-    end: int                # one past the highest byte
+    origin: int             # the lowest address a line fills (code, data or DS)
+    end: int                # one past the highest (a trailing DS counts, as in M80's image)
+    data: list = None       # [(address, size)]: what DB, DW and DS lines fill (not code)
 
     def image(self, size: int | None = None, base: int | None = None, fill: int = 0x00) -> bytes:
         """The bytes from `base` (the lowest address) for `size` bytes (to the
@@ -130,7 +131,10 @@ def assemble(text: str, file: str = "<source>", include=()) -> Result:
     symbols = {}
     fixed = set()
 
+    failed = set()        # lines with an error already said (pass 2 says nothing more of them)
+
     def err(ln, msg):
+        failed.add(id(ln))
         errors.append(f"{ln.file}:{ln.number}: error: {msg}")
 
     def define(ln, name, value, redefinable=False):
@@ -243,10 +247,13 @@ def assemble(text: str, file: str = "<source>", include=()) -> Result:
         errors.append(f"{file}: error: {len(conds)} IF without ENDIF")
     # Pass 2: values.
     memory = {}
+    spans, data = [], []
     ended = False
     for ln in lines:
         if ended:
             break
+        if id(ln) in failed:
+            continue
         if ln.op in (None, "EQU", "SET", "ORG"):
             if ln.op in ("SET", "EQU") and ln.operands:
                 # Again, strictly: a name still undefined is an error now.
@@ -294,6 +301,10 @@ def assemble(text: str, file: str = "<source>", include=()) -> Result:
                         code += _word(evaluate(imm, symbols, ln.addr), imm).to_bytes(2, "little")
                 ln.opcode = op
             ln.code = bytes(code)
+            if ln.size or code:
+                spans.append((ln.addr, ln.addr + max(ln.size, len(code))))
+                if ln.op in ("DB", "DW", "DS"):
+                    data.append((ln.addr, max(ln.size, len(code))))
             for i, b in enumerate(code):
                 a = ln.addr + i
                 if a in memory:
@@ -302,10 +313,49 @@ def assemble(text: str, file: str = "<source>", include=()) -> Result:
         except ValueError as e:
             err(ln, str(e))
     if errors:
-        raise AsmError(errors)
-    lo = min(memory) if memory else 0
-    hi = max(memory) + 1 if memory else 0
-    return Result(memory, dict(symbols), lines, lo, hi)
+        raise AsmError(_in_line_order(errors, lines))
+    lo = min(a for a, _ in spans) if spans else 0
+    hi = max(b for _, b in spans) if spans else 0
+    return Result(memory, dict(symbols), lines, lo, hi, _merged(data))
+
+
+def _merged(spans):
+    """Adjacent (address, size) spans as one."""
+    out = []
+    for a, n in sorted(spans):
+        if out and out[-1][0] + out[-1][1] == a:
+            out[-1] = (out[-1][0], out[-1][1] + n)
+        else:
+            out.append((a, n))
+    return out
+
+
+def _in_line_order(errors, lines):
+    """Each error once, in the order of the lines they name (reading,
+    pass 1 and pass 2 find them at different times); an error that names
+    no line (an IF left open) last."""
+    where = {}
+    for i, ln in enumerate(lines):
+        where.setdefault((ln.file, ln.number), i)
+    by_file = {}
+    for (f, n), i in where.items():
+        by_file.setdefault(f, []).append((n, i))
+    for v in by_file.values():
+        v.sort()
+
+    def key(msg):
+        head = msg.split(": error: ", 1)[0]
+        f, _, n = head.rpartition(":")
+        if not n.isdigit():
+            return len(lines) + 1
+        n = int(n)
+        if (f, n) in where:
+            return where[(f, n)]
+        # (a line that made no Line, such as an ENDM: after the last one before it)
+        before = [i for m, i in by_file.get(f, []) if m <= n]
+        return (before[-1] + 0.5) if before else -1
+    unique = list(dict.fromkeys(errors))
+    return sorted(unique, key=key)
 
 
 def _byte(v, text):
@@ -364,7 +414,9 @@ def main(argv=None) -> int:
                 f.write(res.listing())
         if args.map:
             with open(args.map, "w") as f:
-                json.dump({"symbols": {k: {"addr": f"{v & 0xFFFF:04X}"} for k, v in sorted(res.symbols.items())}},
+                json.dump({"symbols": {k: {"addr": f"{v & 0xFFFF:04X}"} for k, v in sorted(res.symbols.items())},
+                           # what DB, DW and DS fill: dis85 writes these as data, not code
+                           "data": [{"addr": f"{a:04X}", "size": n} for a, n in res.data]},
                           f, indent=1)
                 f.write("\n")
     except AsmError as e:

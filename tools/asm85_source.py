@@ -217,7 +217,12 @@ def _process(src, errors, include, depth, mac):
             if got is None:
                 return out
             body, after = got
-            out.append(Line(file, number, t))
+            # A label on the opening line is defined at the block's first
+            # address, as M80 defines it (REPT, IRP, IRPC; a MACRO line's
+            # first word is the macro's name, not a label).
+            head = re.match(r"^\s*([A-Za-z_?@][A-Za-z0-9_?@]*)\s*:", _strip_comment(t))
+            label = head.group(1).upper() if head and kind != "MACRO" else None
+            out.append(Line(file, number, t, label=label))
             out.extend(_repeat(kind, src[i], body, mac, errors, include, depth))
             i = after
             continue

@@ -9,7 +9,10 @@ reads, so that assembling the output gives the image back byte for byte
 image's symbol map (asm85 --map), a symbol at the start of an instruction
 that a jump or call reaches becomes a label there; every other symbol is
 an EQU, and a 16-bit operand is written as the label at its value, or as
-the one symbol with that value (several constants sharing it: the number).  Runs of 16 or more FFh (an erased EPROM) are written as DS; an
+the one symbol with that value (several constants sharing it: the number).
+What the map's "data" spans say DB, DW or DS filled is written as DB (text
+as 'strings'), never decoded as instructions, with its symbol as a label.
+Runs of 16 or more FFh (an erased EPROM) are written as DS; an
 instruction that would run past the image's end is written as DB.
 """
 from __future__ import annotations
@@ -41,13 +44,44 @@ def _decode(img: bytes, pc: int, base: int):
     return op, img[pc + 1] | img[pc + 2] << 8, 3
 
 
-def disassemble(img: bytes, symbols: dict | None = None, base: int = 0) -> str:
-    """The image as asm85 source."""
+def _data_at(data, base: int, size: int) -> dict:
+    """Image offset -> end offset of each data span inside the image."""
+    out = {}
+    for a, n in data or ():
+        lo, hi = max(a - base, 0), min(a + n - base, size)
+        if lo < hi:
+            out[lo] = max(out.get(lo, lo), hi)
+    return out
+
+
+def _db_text(chunk: bytes) -> str:
+    """DB operands for these bytes: printable runs as a 'string'."""
+    parts, run = [], ""
+    for b in chunk:
+        if 0x20 <= b < 0x7F:
+            run += chr(b)
+            continue
+        if run:
+            parts.append("'" + run.replace("'", "''") + "'")
+            run = ""
+        parts.append(_hex(b, 2))
+    if run:
+        parts.append("'" + run.replace("'", "''") + "'")
+    return ", ".join(parts)
+
+
+def disassemble(img: bytes, symbols: dict | None = None, base: int = 0, data=None) -> str:
+    """The image as asm85 source; `data` lists the (address, size) spans
+    that hold data (asm85 --map's "data")."""
     symbols = symbols or {}
+    spans = _data_at(data, base, len(img))
     # Pass 1: where the instructions start, and what jumps and calls reach.
     starts, reached = set(), set()
     pc = 0
     while pc < len(img):
+        if pc in spans:
+            pc = spans[pc]
+            continue
         if img[pc] == 0xFF and img[pc:pc + ERASED_RUN] == b"\xff" * ERASED_RUN:
             while pc < len(img) and img[pc] == 0xFF:
                 pc += 1
@@ -65,7 +99,8 @@ def disassemble(img: bytes, symbols: dict | None = None, base: int = 0) -> str:
     # A label where a jump or call lands on an instruction (the first name,
     # when several share the address); an operand is named by the label, or
     # by the one symbol of its value (never a guess among constants).
-    labels = {v: n[0] for v, n in names.items() if v in starts and v in reached}
+    cuts = _cuts(spans, names, base)          # (a symbol in data labels its place)
+    labels = {v: n[0] for v, n in names.items() if (v in starts and v in reached) or v - base in cuts}
     by_value = {**{v: n[0] for v, n in names.items() if len(n) == 1}, **labels}
     out = ["; disassembled by dis85 from the opcode table (emulator/cpu/i8085_ops.py)"]
     for name, value in sorted(symbols.items(), key=lambda kv: (kv[1], kv[0])):
@@ -83,6 +118,16 @@ def disassemble(img: bytes, symbols: dict | None = None, base: int = 0) -> str:
     pc = 0
     while pc < len(img):
         addr = base + pc
+        if pc in spans:
+            end = spans[pc]
+            while pc < end:
+                # a DB line of up to 8 bytes, cut where a symbol names a place
+                stop = min([end, pc + 8] + [c for c in cuts if pc < c < end])
+                if base + pc in labels:
+                    out.append(f"{labels[base + pc]}:")
+                out.append(f"        DB      {_db_text(img[pc:stop]):<22}; {base + pc:04X}  data")
+                pc = stop
+            continue
         if img[pc] == 0xFF and img[pc:pc + ERASED_RUN] == b"\xff" * ERASED_RUN:
             n = 0
             while pc + n < len(img) and img[pc + n] == 0xFF:
@@ -107,11 +152,23 @@ def disassemble(img: bytes, symbols: dict | None = None, base: int = 0) -> str:
     return "\n".join(out) + "\n"
 
 
-def load_symbols(path: str) -> dict:
+def _cuts(spans, names, base) -> set:
+    """Image offsets inside data spans where a symbol names a place."""
+    return {v - base for v in names for lo, hi in spans.items() if lo <= v - base < hi}
+
+
+def load_map(path: str) -> tuple[dict, list]:
+    """(symbols: name -> value, data: [(address, size)]) from an asm85 map."""
     with open(path) as f:
-        data = json.load(f)
-    entries = data.get("symbols", data)
-    return {name: int(e["addr"] if isinstance(e, dict) else e, 16) for name, e in entries.items()}
+        doc = json.load(f)
+    entries = doc.get("symbols", doc)
+    symbols = {name: int(e["addr"] if isinstance(e, dict) else e, 16) for name, e in entries.items()}
+    data = [(int(d["addr"], 16), int(d["size"])) for d in doc.get("data", [])] if "symbols" in doc else []
+    return symbols, data
+
+
+def load_symbols(path: str) -> dict:
+    return load_map(path)[0]
 
 
 def main(argv=None) -> int:
@@ -124,7 +181,7 @@ def main(argv=None) -> int:
     try:
         with open(args.image, "rb") as f:
             img = f.read()
-        symbols = load_symbols(args.map) if args.map else {}
+        symbols, data = load_map(args.map) if args.map else ({}, [])
     except IsADirectoryError as e:
         print(f"dis85: {e.filename} is a directory", file=sys.stderr)
         return 2
@@ -137,7 +194,7 @@ def main(argv=None) -> int:
     if not img or args.base + len(img) > 0x10000:
         print(f"dis85: {args.image}: {len(img)} bytes at {args.base:04X}h do not fit the 8085's 64 KB", file=sys.stderr)
         return 2
-    text = disassemble(img, symbols, args.base)
+    text = disassemble(img, symbols, args.base, data)
     if args.output:
         with open(args.output, "w") as f:
             f.write(text)

@@ -314,3 +314,38 @@ L&REG&X: DB     LAST+0
     # LOCAL names are the expansions' own: no clash, no leak of LOOP or DONE
     assert "LOOP" not in r.symbols and "DONE" not in r.symbols
     assert len([n for n in r.symbols if n.startswith("??")]) == 4
+
+
+def test_a_label_on_a_rept_or_irp_line_is_defined_at_its_address():
+    r = assemble("""
+        NOP
+ROWS:   REPT 2
+        INX H
+        ENDM
+LIST:   IRP R, <B, C>
+        INR R
+        ENDM
+CHARS:  IRPC CH, AB
+        DB '&CH'
+        ENDM
+        JMP ROWS
+""")
+    assert (r.symbols["ROWS"], r.symbols["LIST"], r.symbols["CHARS"]) == (1, 3, 5)      # as M80 defines them
+    assert r.image()[-3:] == bytes([0xC3, 1, 0])
+
+
+def test_a_trailing_ds_is_part_of_the_image():
+    r = assemble(" ORG 100H\n NOP\nBUF: DS 5\n")
+    assert (r.origin, r.end) == (0x100, 0x106)
+    assert r.image() == b"\0" * 6                     # NOP, then the 5 bytes of BUF (00h: the fill)
+    assert r.image(fill=0xFF) == b"\0" + b"\xff" * 5
+    assert r.data == [(0x101, 5)]
+
+
+def test_each_error_is_said_once_in_line_order():
+    with pytest.raises(AsmError) as e:
+        # line 1 fails in pass 1 (unknown), line 3 in reading (ENDM alone),
+        # line 4 in pass 2 (undefined): said as 1, 3, 4, each once
+        assemble(" FOO 1\n NOP\n ENDM\n JMP NOWHERE\n MOV Q,A\n")
+    lines = [m.split(": error:")[0] for m in e.value.errors]
+    assert lines == ["<source>:1", "<source>:3", "<source>:4", "<source>:5"], e.value.errors

@@ -95,6 +95,6 @@ def test_what_the_forms_made():
     assert at("PRIMES", 5) == bytes([2, 3, 5, 7, 11])                # IRP
     assert at("NAME", 5) == b"SCARA"                                 # IRPC and '&CH'
     assert at("FILLED", 4) == b"\xe5" * 4                            # DS n, fill
-    assert len(img) == sym["TESTNO"] - TPA                           # trailing DS: not in the .COM
+    assert len(img) == sym["STACK"] - TPA                            # trailing DS: in the image, as M80's
     assert sym["CHATTY"] == 0xFFFF and sym["FALSE"] == 0             # DEFL again; NOT
     assert sym["STACK"] - sym["SCRATCH"] == 2 + 32                   # 16 SHL 1

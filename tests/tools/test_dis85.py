@@ -46,3 +46,29 @@ def test_the_command_line(tmp_path):
     (tmp_path / "bad.json").write_text("[1, 2]")
     r = scara86("dis85", str(SERVO_ROM), "--map", str(tmp_path / "bad.json"))
     assert r.returncode == 2 and "not an asm85 symbol map" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_data_the_map_names_is_written_as_data_and_comes_back(tmp_path):
+    from tools.dis85 import load_map
+    src = tmp_path / "hi.asm"
+    src.write_text("""        ORG 0
+        LXI H, WELCOM
+        CALL SHOW
+        HLT
+WELCOM  DB 'HI', 0
+TABLE:  DW 0C3C3H, 1234H
+SHOW:   MOV A, M
+        RET
+""")
+    img, mp = tmp_path / "hi.bin", tmp_path / "hi.map.json"
+    r = scara86("asm85", str(src), "-o", str(img), "--map", str(mp))
+    assert r.returncode == 0, r.stderr
+    symbols, data = load_map(str(mp))
+    assert data == [(7, 7)]                                       # 'HI',0 and the two words
+    text = disassemble(img.read_bytes(), symbols, 0, data)
+    assert "WELCOM:" in text.splitlines() and "TABLE:" in text.splitlines()
+    assert any(line.split(";")[0].split() == ["DB", "'HI',", "00H"] for line in text.splitlines())
+    assert "JMP" not in text                    # C3 C3 in the table is not a jump
+    assert assemble(text).image() == img.read_bytes()
+    # without the map's spans the same bytes are decoded as code
+    assert "JMP" in disassemble(img.read_bytes(), symbols, 0)
