@@ -26,8 +26,8 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from emulator.cpu import biu8086 as B  # noqa: E402
-from emulator.cpu import eu8086 as E  # noqa: E402
+from scara86.emulator.cpu import biu8086 as B  # noqa: E402
+from scara86.emulator.cpu import eu8086 as E  # noqa: E402
 from tests.emulator.cpu.test_timing8086 import model_clocks  # noqa: E402
 
 TESTDATA = os.environ.get("SCARA86_TESTDATA", os.path.join(ROOT, "testdata"))

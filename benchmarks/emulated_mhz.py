@@ -20,10 +20,10 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from emulator.clock import MASTER_HZ  # noqa: E402
-from emulator.console import ConsoleSession  # noqa: E402
-from emulator.machine import Machine  # noqa: E402
-from emulator.symbols import SymbolMap  # noqa: E402
+from scara86.emulator.clock import MASTER_HZ  # noqa: E402
+from scara86.emulator.console import ConsoleSession  # noqa: E402
+from scara86.emulator.machine import Machine  # noqa: E402
+from scara86.emulator.symbols import SymbolMap  # noqa: E402
 from tests.conftest import MAIN_ROM, make_rom  # noqa: E402
 
 

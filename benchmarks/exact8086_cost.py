@@ -18,7 +18,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from benchmarks import ab  # noqa: E402
-from emulator.cpu import sem8086  # noqa: E402
+from scara86.emulator.cpu import sem8086  # noqa: E402
 
 SECONDS = 25
 EXACT = sem8086.special

@@ -19,8 +19,8 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from emulator.cpu.i8085 import I8085  # noqa: E402
-from tools.asm85 import assemble  # noqa: E402
+from scara86.emulator.cpu.i8085 import I8085  # noqa: E402
+from scara86.tools.asm85 import assemble  # noqa: E402
 
 LOOP = """
         ORG 0100H

@@ -23,10 +23,10 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from emulator.clock import Clock  # noqa: E402
-from emulator.cpu import fasthook  # noqa: E402
-from emulator.servoboard import ServoBoard  # noqa: E402
-from tools.asm85 import assemble  # noqa: E402
+from scara86.emulator.clock import Clock  # noqa: E402
+from scara86.emulator.cpu import fasthook  # noqa: E402
+from scara86.emulator.servoboard import ServoBoard  # noqa: E402
+from scara86.tools.asm85 import assemble  # noqa: E402
 
 LOOP = """
         ORG 0

@@ -17,8 +17,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from benchmarks.realtime_factor import machine  # noqa: E402
-from emulator.clock import MASTER_HZ  # noqa: E402
-from emulator.console import ConsoleSession  # noqa: E402
+from scara86.emulator.clock import MASTER_HZ  # noqa: E402
+from scara86.emulator.console import ConsoleSession  # noqa: E402
 
 LOOP = ["ZERO-RETURN", "LSET A = 400, 100, 50, 0", "LSET B = 500, 200, 80, 0", "EDIT L",
         "10 FOR K = 1 TO 5000", "20 MOVE A", "30 MOVES B", "40 NEXT K", "E", "RUN L"]

@@ -19,7 +19,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from benchmarks import ab  # noqa: E402
-from emulator.cpu import fasthook, timing8086  # noqa: E402
+from scara86.emulator.cpu import fasthook, timing8086  # noqa: E402
 
 SECONDS = 25
 BY_OPERANDS = fasthook.loop_at_run

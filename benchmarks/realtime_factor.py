@@ -39,15 +39,15 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from emulator.clock import MASTER_HZ  # noqa: E402
-from emulator.console import ConsoleSession  # noqa: E402
-from emulator.cpu import fasthook  # noqa: E402
-from emulator.machine import Machine  # noqa: E402
-from emulator.romimage import load, load_servo  # noqa: E402
-from emulator.symbols import SymbolMap  # noqa: E402
-from sim.arm import POWER_ON_POSE, Arm  # noqa: E402
+from scara86.emulator.clock import MASTER_HZ  # noqa: E402
+from scara86.emulator.console import ConsoleSession  # noqa: E402
+from scara86.emulator.cpu import fasthook  # noqa: E402
+from scara86.emulator.machine import Machine  # noqa: E402
+from scara86.emulator.romimage import load, load_servo  # noqa: E402
+from scara86.emulator.symbols import SymbolMap  # noqa: E402
+from scara86.sim.arm import POWER_ON_POSE, Arm  # noqa: E402
 from tests.conftest import MAIN_ROM  # noqa: E402
-from tools.demo import DEMO_PROGRAM  # noqa: E402
+from scara86.tools.demo import DEMO_PROGRAM  # noqa: E402
 
 
 def machine(reference: bool = False) -> Machine:

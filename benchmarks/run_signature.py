@@ -21,11 +21,11 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 from benchmarks.realtime_factor import machine  # noqa: E402
-from emulator.clock import MASTER_HZ  # noqa: E402
-from emulator.console import ConsoleSession  # noqa: E402
-from emulator.probe import Probe  # noqa: E402
-from tools.demo import DEMO_PROGRAM  # noqa: E402
-from tools.trace import TraceFilter, as_json  # noqa: E402
+from scara86.emulator.clock import MASTER_HZ  # noqa: E402
+from scara86.emulator.console import ConsoleSession  # noqa: E402
+from scara86.emulator.probe import Probe  # noqa: E402
+from scara86.tools.demo import DEMO_PROGRAM  # noqa: E402
+from scara86.tools.trace import TraceFilter, as_json  # noqa: E402
 
 
 class TraceHash:

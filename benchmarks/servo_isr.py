@@ -16,9 +16,9 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from emulator import board as B  # noqa: E402
+from scara86.emulator import board as B  # noqa: E402
 from tests.firmware.test_servo_loop import every_axis_moving  # noqa: E402
-from tools.servotiming import isr_durations  # noqa: E402
+from scara86.tools.servotiming import isr_durations  # noqa: E402
 
 
 def main() -> int:

@@ -26,7 +26,7 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from emulator.cpu import timing8086 as T  # noqa: E402
+from scara86.emulator.cpu import timing8086 as T  # noqa: E402
 from tests.emulator.cpu.test_timing8086 import CLASSES, class_of, model_clocks  # noqa: E402
 
 TESTDATA = os.environ.get("SCARA86_TESTDATA", os.path.join(ROOT, "testdata"))

@@ -85,7 +85,7 @@ class Debugger:
         self.m = machine
         self.servo_symbols = {}
         if servo_map:
-            from tools.dis85 import load_symbols
+            from scara86.tools.dis85 import load_symbols
             self.servo_symbols = {name.upper(): addr for name, addr in load_symbols(servo_map).items()}
         if machine.servo is not None:
             machine.servo.core.on_break = self._on_break85
@@ -359,7 +359,7 @@ class Debugger:
         return self.stop
 
     def disassemble85(self, pc: int | None = None, count: int = 8) -> list:
-        from emulator.cpu.i8085_ops import OPS
+        from scara86.emulator.cpu.i8085_ops import OPS
         from .strict import disassemble85
         core = self.m.servo.core
         pc = core.pc if pc is None else self.address85(pc)

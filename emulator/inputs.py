@@ -78,7 +78,7 @@ class Inputs:
 
     def part(self) -> None:
         """Upstream drops the next block into the infeed nest."""
-        from emulator.clock import MASTER_HZ
+        from scara86.emulator.clock import MASTER_HZ
         self.machine.cell.deliver(self.machine.clock.now / MASTER_HZ)   # (kept only if it was delivered)
         self._log("part")
 

@@ -208,8 +208,8 @@ class Machine:
         if arm is not None:
             if self.servo is None:
                 raise ValueError("the arm needs the servo board (give a servo ROM)")
-            from sim.bridge import ServoBridge
-            from sim.cell import WorkCell
+            from scara86.sim.bridge import ServoBridge
+            from scara86.sim.cell import WorkCell
             self.bridge = ServoBridge(self.clock, self.servo.io, arm)
             self.cell = WorkCell(arm)              # its part sensor on an external input
             self.bridge.attach_cell(self.cell)

@@ -165,7 +165,7 @@ class ScriptRunner:
         if step.kind == "input":
             inputs.input(step.number, step.on)
         elif step.kind == "part":
-            from sim.cell import CellError
+            from scara86.sim.cell import CellError
             try:
                 inputs.part()
             except CellError as e:

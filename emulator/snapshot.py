@@ -53,6 +53,15 @@ from .inputs import image_hash
 
 FORMAT = "scara86-state-3"
 OURS = ("emulator", "sim")
+# A state names a class by its module without the package (emulator.x.Y,
+# not scara86.emulator.x.Y): the files' names stay what they were before
+# the code moved under the scara86 package, and do not depend on it.
+_PACKAGE = "scara86."
+
+
+def _module(name: str) -> str:
+    """A module's name as a state file writes it."""
+    return name[len(_PACKAGE):] if name.startswith(_PACKAGE) else name
 # The inflated payload's bound: a whole machine is ~0.6 MB; a file that
 # would inflate past this is refused before it is inflated further.
 MAX_STATE_BYTES = 64 << 20
@@ -72,7 +81,7 @@ def _ours(obj) -> bool:
     """An object of the machine (walked, saved by reference), as opposed
     to a value (saved as it is)."""
     t = type(obj)
-    return (t.__module__.split(".")[0] in OURS and hasattr(obj, "__dict__")
+    return (_module(t.__module__).split(".")[0] in OURS and hasattr(obj, "__dict__")
             and getattr(t, "SNAPSHOT", True) is not False
             and not isinstance(obj, (list, dict, BaseException, Event, type))
             and not dataclasses.is_dataclass(obj))
@@ -93,7 +102,7 @@ def _is_state(v, depth: int = 0) -> bool:
     if isinstance(v, dict):
         return all(_is_state(k, depth + 1) and _is_state(x, depth + 1) for k, x in v.items())
     if isinstance(v, BaseException):
-        return type(v).__module__.split(".")[0] in OURS and _is_state(v.args, depth + 1)
+        return _module(type(v).__module__).split(".")[0] in OURS and _is_state(v.args, depth + 1)
     if dataclasses.is_dataclass(v) and not isinstance(v, type):
         return all(_is_state(getattr(v, f.name), depth + 1) for f in dataclasses.fields(v))
     return _ours(v)
@@ -156,7 +165,7 @@ def _state(obj) -> dict:
 
 
 def _class_name(cls) -> str:
-    return f"{cls.__module__}.{cls.__qualname__}"
+    return f"{_module(cls.__module__)}.{cls.__qualname__}"
 
 
 def _events_of(cls) -> tuple:
@@ -288,7 +297,7 @@ class _Reader:
         """A value class by its name: one already loaded, of the machine,
         that declares itself one (nothing is imported for a file)."""
         mod, _, qual = name.rpartition(".") if isinstance(name, str) else ("", "", "")
-        cls = getattr(sys.modules.get(mod), qual, None) if mod.split(".")[0] in OURS else None
+        cls = getattr(sys.modules.get(_PACKAGE + mod), qual, None) if mod.split(".")[0] in OURS else None
         if not isinstance(cls, type) or cls.__dict__.get("SNAPSHOT_VALUE") is not True or (
                 want == "error") != issubclass(cls, BaseException):
             raise SnapshotError(f"it asks for {name!r}, which is no value a snapshot holds")

@@ -25,12 +25,12 @@ all: images/main.rom images/main.elf images/servo.rom
 # (sim/params.py only: the build reads the arm's numbers as data, never MuJoCo.)
 $(BUILD)/board.h $(BUILD)/board.inc $(BUILD)/servo.inc $(BUILD)/arm.h $(BUILD)/arm.inc $(BUILD)/commands.h: $(TOP)/emulator/board.py $(TOP)/tools/genheader.py $(TOP)/sim/params.py main/tokens.h
 	mkdir -p $(BUILD)
-	cd $(TOP) && $(PY) -m tools.genheader firmware/$(BUILD)
+	cd $(TOP) && $(PY) -m scara86.tools.genheader firmware/$(BUILD)
 
 # MLIB-C's tables, generated (tools/gentables.py).
 $(BUILD)/mlibtab.c: $(TOP)/tools/gentables.py
 	mkdir -p $(BUILD)
-	cd $(TOP) && $(PY) -m tools.gentables firmware/$(BUILD)
+	cd $(TOP) && $(PY) -m scara86.tools.gentables firmware/$(BUILD)
 
 $(BUILD)/mlibtab.o: $(BUILD)/mlibtab.c
 	$(BCC) -c $< -o $@
@@ -48,17 +48,17 @@ $(BUILD)/main.bin $(BUILD)/main.ldmap: $(OBJS)
 
 images/main.rom: $(BUILD)/main.bin $(BUILD)/main.ldmap $(TOP)/tools/mkrom.py
 	mkdir -p images
-	cd $(TOP) && $(PY) -m tools.mkrom firmware/$(BUILD)/main.bin firmware/$(BUILD)/main.ldmap firmware/images/main.rom
+	cd $(TOP) && $(PY) -m scara86.tools.mkrom firmware/$(BUILD)/main.bin firmware/$(BUILD)/main.ldmap firmware/images/main.rom
 
 # GDB's symbol file: the image, its map's symbols and bcc's frames (tools/elfsyms.py).
 images/main.elf: images/main.rom $(TOP)/tools/elfsyms.py
-	cd $(TOP) && $(PY) -m tools.elfsyms --rom firmware/images/main.rom -o firmware/images/main.elf
+	cd $(TOP) && $(PY) -m scara86.tools.elfsyms --rom firmware/images/main.rom -o firmware/images/main.elf
 
 # The servo board's 8 KB EPROM, by the project's own 8085 assembler.
 SERVO_SRCS := $(wildcard servo/*.asm)
 images/servo.rom: $(SERVO_SRCS) $(BUILD)/servo.inc $(wildcard $(TOP)/tools/asm85*.py)
 	mkdir -p images
-	cd $(TOP) && $(PY) -m tools.asm85 firmware/servo/servo.asm -I firmware/$(BUILD) \
+	cd $(TOP) && $(PY) -m scara86.tools.asm85 firmware/servo/servo.asm -I firmware/$(BUILD) \
 		-o firmware/images/servo.rom --size 0x2000 --fill 0xFF --checksum \
 		--lst firmware/$(BUILD)/servo.lst --map firmware/images/servo.map.json
 

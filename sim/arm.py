@@ -7,7 +7,7 @@ import math
 import mujoco
 import numpy as np
 
-from emulator import board as B
+from scara86.emulator import board as B
 
 from . import params as P
 from .model import mjcf

@@ -14,9 +14,9 @@ import math
 
 import numpy as np
 
-from emulator import board as B
-from emulator.chips import servo_io as SIO
-from emulator.clock import MASTER_HZ
+from scara86.emulator import board as B
+from scara86.emulator.chips import servo_io as SIO
+from scara86.emulator.clock import MASTER_HZ
 
 from . import params as P
 
@@ -93,7 +93,7 @@ class ServoBridge:
         # steps work on.  They run on the native path only (the reference
         # path steps in Python, the run the native steps must give).
         if native is None:
-            from emulator.cpu import fasthook
+            from scara86.emulator.cpu import fasthook
             native = fasthook.enabled()
         self.native = bool(native and S.advance is not None)
         self._ph = np.zeros(S.NPH, np.int64)

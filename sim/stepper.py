@@ -26,8 +26,8 @@ import math
 
 import numpy as np
 
-from emulator import board as B
-from emulator.chips import servo_io as SIO
+from scara86.emulator import board as B
+from scara86.emulator.chips import servo_io as SIO
 
 from . import params as P
 
@@ -117,7 +117,7 @@ NOT_YET = -1         # `advance`'s answer when it stopped (else: the next step's
 
 
 if numba is not None:
-    from emulator.cpu.fasthook import pointer_to
+    from scara86.emulator.cpu.fasthook import pointer_to
     _f64p = intrinsic(pointer_to(types.float64))      # (an address as a float64 / int64 pointer)
     _i64p = intrinsic(pointer_to(types.int64))
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from tools.film import prepare_gl
+from scara86.tools.film import prepare_gl
 
 prepare_gl()          # offscreen GL for the film's tests, chosen before MuJoCo is first imported
 
@@ -34,7 +34,7 @@ def sst_metadata():
 
 def make_rom(code: bytes, at: int = 0) -> bytes:
     """A valid 64 KB EPROM image: `code` at F000:`at`, reset JMP to it, checksum."""
-    from emulator.romimage import RESET_OFFSET, checksum_fix
+    from scara86.emulator.romimage import RESET_OFFSET, checksum_fix
     img = bytearray(b"\xff" * 0x10000)
     img[at:at + len(code)] = code
     img[RESET_OFFSET:RESET_OFFSET + 5] = bytes([0xEA, at & 0xFF, at >> 8, 0x00, 0xF0])

@@ -33,9 +33,9 @@ import json
 import sys
 from dataclasses import dataclass
 
-from emulator.cpu.i8085_ops import BY_MNEMONIC, OPS
-from tools.asm85_expr import evaluate
-from tools.asm85_source import Line, _read_lines, parse_line  # noqa: F401  (parse_line: for dis85 and tests)
+from scara86.emulator.cpu.i8085_ops import BY_MNEMONIC, OPS
+from scara86.tools.asm85_expr import evaluate
+from scara86.tools.asm85_source import Line, _read_lines, parse_line  # noqa: F401  (parse_line: for dis85 and tests)
 
 REGS8 = {"B", "C", "D", "E", "H", "L", "M", "A"}
 REGS16 = {"B", "D", "H", "SP", "PSW"}

@@ -8,7 +8,7 @@ import os
 import re
 from dataclasses import dataclass, field
 
-from tools.asm85_expr import evaluate
+from scara86.tools.asm85_expr import evaluate
 
 # What ASM80 / M80 sources carry for their listings and their linker, and a
 # flat image does not need: taken and ignored.

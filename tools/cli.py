@@ -21,14 +21,13 @@ import sys
 import threading
 import time
 
-from emulator.clock import MASTER_HZ
-from emulator.romimage import ROMError, load, load_servo
-from emulator.symbols import SymbolMap
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.romimage import ROMError, load, load_servo
+from scara86.emulator.symbols import SymbolMap
+from scara86.resources import EXAMPLES, image, shipped
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-IMAGES = os.path.join(os.path.dirname(HERE), "firmware", "images")
-MAIN_ROM = os.path.join(IMAGES, "main.rom")
-SERVO_ROM = os.path.join(IMAGES, "servo.rom")
+MAIN_ROM = image("main.rom")
+SERVO_ROM = image("servo.rom")
 DEFAULT_NVRAM = "scara86.nvram"
 
 
@@ -38,8 +37,8 @@ def _fail(msg: str) -> int:
 
 
 def _machine(args):
-    from emulator.chips.nvram import NVRAMError
-    from emulator.machine import Machine
+    from scara86.emulator.chips.nvram import NVRAMError
+    from scara86.emulator.machine import Machine
     rom_path = args.rom or MAIN_ROM
     rom = load(rom_path, verify_checksum=not args.no_checksum)
     symbols = SymbolMap.beside(rom_path)
@@ -49,7 +48,7 @@ def _machine(args):
     nvram = None if args.nvram in ("", "none") else args.nvram
     arm = None
     if servo is not None and not getattr(args, "no_arm", False):
-        from sim.arm import Arm, POWER_ON_POSE
+        from scara86.sim.arm import Arm, POWER_ON_POSE
         arm = Arm(initial=POWER_ON_POSE)
     try:
         machine = Machine(rom, nvram_path=nvram, symbols=symbols, servo_rom=servo, arm=arm,
@@ -93,8 +92,8 @@ def _instruments(args, machine, sinks=()):
         raise InstrumentError("--trace-filter needs --trace FILE")
     if not trace and not vcd and not sinks:
         return None
-    from emulator.probe import Probe
-    from tools.trace import FilterError, TraceFilter, TraceWriter
+    from scara86.emulator.probe import Probe
+    from scara86.tools.trace import FilterError, TraceFilter, TraceWriter
     try:
         flt = TraceFilter(args.trace_filter or ())
     except FilterError as e:
@@ -103,7 +102,7 @@ def _instruments(args, machine, sinks=()):
         if trace:
             sinks.append(TraceWriter(trace, flt))
         if vcd:
-            from tools.vcd import VCDSink
+            from scara86.tools.vcd import VCDSink
             sinks.append(VCDSink(vcd, machine))
     except OSError as e:
         for s in sinks:
@@ -152,7 +151,7 @@ def _io(machine, log) -> dict:
 def _store_tables(machine) -> dict:
     if "_store" not in machine.main.symbols:
         return {}
-    from tools import icode
+    from scara86.tools import icode
     store = icode.store_bytes(machine.main)
     return {"variables": icode.variables(store), "locations": icode.locations(store)}
 
@@ -193,7 +192,11 @@ def _early_signal(signum, frame) -> None:
         return
     print(f"\r\nscara86: stopped by {signal.Signals(signum).name} outside the run "
           "(the CMOS store as last saved)\r", file=sys.stderr)
+    _early_stop.append(signum)
     raise SystemExit(128 + signum)
+
+
+_early_stop: list = []     # the signal _early_signal stopped on (see main)
 
 
 def _power_off(machine, whole_only: bool = False) -> None:
@@ -244,10 +247,10 @@ def _begin_sinks(probe) -> None:
 def _attach(args, machine):
     """A scripted run's instruments (--trace, --vcd), console session and
     output log on a machine."""
-    from emulator.console import ConsoleSession
+    from scara86.emulator.console import ConsoleSession
     sinks = []
     if getattr(args, "strict", False) and machine.servo is not None:
-        from emulator.strict import TickWatch
+        from scara86.emulator.strict import TickWatch
         sinks.append(TickWatch(machine))         # (--strict: a servo tick's overrun is a fault)
     probe = _instruments(args, machine, sinks)
     return probe, ConsoleSession(machine), IOLog(machine)
@@ -270,7 +273,7 @@ class StateSaver:
             self._save()
 
     def _save(self) -> None:
-        from emulator import snapshot
+        from scara86.emulator import snapshot
         self.info = snapshot.save(self.path, self.machine, self.extra)
         print(f"\rscara86: state saved in {self.path} at {self.info['emulated_s']:.6f} emulated s: "
               f"{self.info['bytes']} bytes in {1000 * self.info['seconds']:.0f} ms\r", file=sys.stderr)
@@ -326,7 +329,7 @@ def _state_options(args, head=None) -> None:
 
 def _load_state(args, machine, extra):
     """--load-state: the machine and the host objects `extra` as saved."""
-    from emulator import snapshot
+    from scara86.emulator import snapshot
     try:
         info = snapshot.load(args.load_state, machine, extra)
     except snapshot.SnapshotError as e:
@@ -338,7 +341,7 @@ def _load_state(args, machine, extra):
 
 
 def state_header(path: str) -> dict:
-    from emulator import snapshot
+    from scara86.emulator import snapshot
     try:
         return snapshot.read_header(path)[0]
     except snapshot.SnapshotError as e:
@@ -349,7 +352,7 @@ def run_script(args, lines, summary=None) -> int:
     """Type `lines` at the prompts; print the JSON report, or the transcript
     and then `summary(report)`'s text, if given.  `lines` None: go on with
     the script of the state loaded (--load-state)."""
-    from emulator.script import ScriptError, parse
+    from scara86.emulator.script import ScriptError, parse
     name = getattr(args, "script", None) or "script"
     load_path = getattr(args, "load_state", None)
     try:
@@ -377,7 +380,7 @@ def run_script(args, lines, summary=None) -> int:
         machine.inputs.record(args.record)
     strict = None
     if getattr(args, "strict", False):
-        from emulator.strict import Strict
+        from scara86.emulator.strict import Strict
         strict = Strict(machine)
     saver = StateSaver(args, machine, {"session": session, "iolog": iolog, "script": runner})
     try:
@@ -420,7 +423,7 @@ def run_script(args, lines, summary=None) -> int:
     if session.script_error is not None:
         rep["script_error"] = session.script_error
     if getattr(args, "dump_icode", None):
-        from tools import icode
+        from scara86.tools import icode
         try:
             rep["icode"] = icode.dump(machine.main, args.dump_icode.upper())
         except KeyError:
@@ -506,7 +509,7 @@ def run_interactive(args) -> int:
     (Ctrl-], SIGTERM, SIGHUP, SIGINT), with the terminal restored."""
     import termios
     import tty
-    from emulator.console import ConsoleSession
+    from scara86.emulator.console import ConsoleSession
     try:
         head = state_header(args.load_state) if getattr(args, "load_state", None) else None
         _state_options(args, head)
@@ -647,7 +650,7 @@ def run_replay(args) -> int:
     """Run a recording (--record) again: the same inputs at the same
     emulated times, from the CMOS store it began with (no NVRAM file is
     read or written); print what a scripted run prints."""
-    from emulator.inputs import Replay, ReplayError
+    from scara86.emulator.inputs import Replay, ReplayError
     try:
         rec = Replay(args.replay)
     except ReplayError as e:
@@ -682,12 +685,12 @@ def run_replay(args) -> int:
 def _under_control(args):
     """(machine, session, runner) for --debug and --gdb: the --script's
     lines typed at the prompts; or an error message."""
-    from emulator.console import ConsoleSession
-    from emulator.script import ScriptError, script_lines
+    from scara86.emulator.console import ConsoleSession
+    from scara86.emulator.script import ScriptError, script_lines
     lines = []
     if args.script:
         try:
-            lines = script_lines(open(args.script, encoding="latin-1").read())
+            lines = script_lines(open(shipped(args.script, EXAMPLES), encoding="latin-1").read())
         except OSError as e:
             return f"cannot read script {args.script}: {e.strerror}"
     machine = _machine(args)
@@ -700,7 +703,7 @@ def _under_control(args):
 
 def run_debug(args) -> int:
     """--debug: the debugger's command line over a scripted console."""
-    from tools.debug_cli import DebugCLI
+    from scara86.tools.debug_cli import DebugCLI
     got = _under_control(args)
     if isinstance(got, str):
         return _fail(got)
@@ -715,7 +718,7 @@ def run_debug(args) -> int:
 
 def run_gdb(args) -> int:
     """--gdb PORT: GDB drives the 8086; after it detaches the run goes on to --seconds."""
-    from tools.gdbstub import GDBStub
+    from scara86.tools.gdbstub import GDBStub
     got = _under_control(args)
     if isinstance(got, str):
         return _fail(got)
@@ -739,7 +742,7 @@ def run_gdb(args) -> int:
 
 
 def cmd_boot(args) -> int:
-    from emulator.script import script_lines
+    from scara86.emulator.script import script_lines
     if getattr(args, "gdb", None) is not None:
         try:
             return run_gdb(args)
@@ -767,7 +770,7 @@ def cmd_boot(args) -> int:
                 return run_script(args, None)
         if args.script:
             try:
-                lines = script_lines(open(args.script, encoding="latin-1").read())
+                lines = script_lines(open(shipped(args.script, EXAMPLES), encoding="latin-1").read())
             except OSError as e:
                 return _fail(f"cannot read script {args.script}: {e.strerror}")
             return run_script(args, lines)
@@ -779,15 +782,15 @@ def cmd_boot(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    from tools.demo import run_demo
+    from scara86.tools.demo import run_demo
     return run_demo(args)
 
 
 def cmd_icode(args) -> int:
     """Boot the main board with the CMOS file until the monitor waits, then
     decode the program from emulated memory."""
-    from emulator.console import ConsoleSession
-    from tools import icode
+    from scara86.emulator.console import ConsoleSession
+    from scara86.tools import icode
     if not os.path.exists(args.nvram):
         return _fail(f"no CMOS RAM file {args.nvram} (give --nvram)")
     args.nvram_read_only = True
@@ -806,7 +809,7 @@ def cmd_icode(args) -> int:
 
 
 def cmd_lint(args) -> int:
-    from tools.lint import lint_image
+    from scara86.tools.lint import lint_image
     try:
         img = load(args.image, verify_checksum=not args.no_checksum)
     except ROMError as e:
@@ -823,7 +826,7 @@ def cmd_lint(args) -> int:
 def _seconds(text: str) -> float:
     """--seconds: a number of emulated seconds above 0, at most the clock's
     range (emulator/script.py's MAX_SECONDS)."""
-    from emulator.script import MAX_SECONDS
+    from scara86.emulator.script import MAX_SECONDS
     try:
         v = float(text)
     except ValueError:
@@ -863,7 +866,8 @@ def _machine_args(p, nvram_default=DEFAULT_NVRAM):
 def _instrument_args(p):
     p.add_argument("--trace", metavar="FILE.jsonl",
                    help="write every I/O access and interrupt event of both CPUs, one JSON object a line, "
-                   "in emulated time order (read it with `scara86 trace`)")
+                   "in emulated time order (read it with `scara86 trace`); a name ending in .gz is written "
+                   "compressed (about a tenth of the size)")
     p.add_argument("--trace-filter", metavar="EXPR", action="append",
                    help="keep only the records EXPR selects (repeatable; all must hold); see below")
     p.add_argument("--vcd", metavar="FILE.vcd",
@@ -881,11 +885,11 @@ def _film(args, machine, session):
     """The Film for --video / --frames (or the View for --view), or None."""
     video, frames = getattr(args, "video", None), getattr(args, "frames", None)
     if getattr(args, "view", False):
-        from tools.film import View
+        from scara86.tools.film import View
         return View(machine)
     if not video and not frames:
         return None
-    from tools.film import Film
+    from scara86.tools.film import Film
     return Film(machine, video, frames, waiting=session.waiting_for_input)
 
 
@@ -905,11 +909,24 @@ def _film_done(film, rep=None) -> None:
 
 
 def _servo_timing(args) -> int:
-    from tools import servotiming
+    from scara86.tools import servotiming
     return servotiming.main(args)
 
 
 def main(argv=None) -> int:
+    try:
+        return _main(argv)
+    except BaseException:
+        # The SystemExit of a stop while starting up, raised wherever the
+        # signal found the program: inside an extension module's import it
+        # comes out as an ImportError ("initialization failed").  It has
+        # said its line; the exit status is the signal's.
+        if _early_stop:
+            return 128 + _early_stop[0]
+        raise
+
+
+def _main(argv) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if threading.current_thread() is threading.main_thread():
         for sig in _SIGNALS:                 # (first of all: a stop while starting up is one line too)
@@ -918,10 +935,10 @@ def main(argv=None) -> int:
     # `scara86 asm85 --help` and `scara86 asm85 -o x.bin t.asm` reach them).
     if argv and argv[0] in ("asm85", "dis85", "trace", "plot", "symbols"):
         from importlib import import_module
-        return import_module(f"tools.{'elfsyms' if argv[0] == 'symbols' else argv[0]}").main(argv[1:])
+        return import_module(f"scara86.tools.{'elfsyms' if argv[0] == 'symbols' else argv[0]}").main(argv[1:])
     ap = argparse.ArgumentParser(prog="scara86", description="SCARA robot controller emulator")
     sub = ap.add_subparsers(dest="cmd", required=True)
-    from tools.trace import FILTER_HELP
+    from scara86.tools.trace import FILTER_HELP
     p = sub.add_parser("boot", help="boot the controller; the terminal is its console",
                        epilog="trace " + FILTER_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     _machine_args(p)
@@ -973,9 +990,9 @@ def main(argv=None) -> int:
     _instrument_args(p)
     p.add_argument("--seconds", type=_seconds, default=240.0, help="emulated seconds at most (default 240)")
     p.set_defaults(fn=cmd_demo)
-    p = sub.add_parser("asm85", help="the 8085 assembler (see python -m tools.asm85 --help)", add_help=False)
+    p = sub.add_parser("asm85", help="the 8085 assembler (see scara86 asm85 --help)", add_help=False)
     p.add_argument("rest", nargs=argparse.REMAINDER)
-    p.set_defaults(fn=lambda a: __import__("tools.asm85", fromlist=["main"]).main(a.rest))
+    p.set_defaults(fn=lambda a: __import__("scara86.tools.asm85", fromlist=["main"]).main(a.rest))
     p = sub.add_parser("dis85", help="the 8085 disassembler, asm85's inverse (see scara86 dis85 --help)",
                        add_help=False)
     p.add_argument("rest", nargs=argparse.REMAINDER)
@@ -987,14 +1004,14 @@ def main(argv=None) -> int:
     p.add_argument("rest", nargs=argparse.REMAINDER)
     p = sub.add_parser("trace", help="print an I/O trace as readable lines, or --summary", add_help=False)
     p.add_argument("rest", nargs=argparse.REMAINDER)
-    p.set_defaults(fn=lambda a: __import__("tools.trace", fromlist=["main"]).main(a.rest))
-    from tools.servotiming import __doc__ as st_doc
+    p.set_defaults(fn=lambda a: __import__("scara86.tools.trace", fromlist=["main"]).main(a.rest))
+    from scara86.tools.servotiming import __doc__ as st_doc
     p = sub.add_parser("servo-timing", help="both boards' interrupt timing figures, checked against a baseline",
                        description=st_doc.split("\n\n", 2)[2], formatter_class=argparse.RawDescriptionHelpFormatter)
     _machine_args(p, nvram_default="none")
     p.add_argument("--script", help="type each line of FILE at the prompts (default: boot and stay idle)")
     p.add_argument("--seconds", type=_seconds, default=2.0, help="emulated seconds to measure (default 2)")
-    p.add_argument("--baseline", metavar="B.json", help="check the figures against this baseline (exit 1 if any regressed)")
+    p.add_argument("--baseline", metavar="B.json", help="check the figures against this baseline (exit 1 if any regressed); idle or motion: the shipped ones")
     p.add_argument("--update-baseline", action="store_true", help="write the figures as the new baseline B.json")
     p.add_argument("--plot", metavar="OUT.png", help="draw the histograms and the per-tick timeline (matplotlib)")
     p.set_defaults(fn=_servo_timing)
@@ -1008,7 +1025,7 @@ def main(argv=None) -> int:
             args.script or not sys.stdin.isatty()):
         args.seconds = 60.0
     if getattr(args, "video", None) or getattr(args, "frames", None):
-        from tools.film import prepare_gl
+        from scara86.tools.film import prepare_gl
         prepare_gl()                  # (before MuJoCo is imported)
     return args.fn(args)
 

@@ -25,8 +25,8 @@ from __future__ import annotations
 import shlex
 import sys
 
-from emulator.clock import MASTER_HZ
-from emulator.debugger import Debugger
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.debugger import Debugger
 
 
 class DebugCLI:

@@ -7,16 +7,16 @@ block ended up against its pallet cell, measured in MuJoCo.
 from __future__ import annotations
 
 import math
-import os
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-DEMO_PROGRAM = os.path.join(os.path.dirname(HERE), "examples", "palletize.txt")
+from scara86.resources import example
+
+DEMO_PROGRAM = example("palletize.txt")
 
 
 def pallet_targets() -> list:
     """Where each feeder block belongs on the pallet (mm): block k comes from
     feeder row k // 3, column k % 3 and goes to the same cell of the pallet."""
-    from sim import params as P
+    from scara86.sim import params as P
     px, py = P.PALLET
     return [(1000 * (px + (k % 3) * P.PALLET_PITCH), 1000 * (py + (k // 3) * P.PALLET_PITCH)) for k in range(9)]
 
@@ -36,12 +36,12 @@ def demo_summary(rep: dict) -> str:
 
 
 def run_demo(args) -> int:
-    from emulator.romimage import ROMError
-    from tools.cli import _fail, run_script
+    from scara86.emulator.romimage import ROMError
+    from scara86.tools.cli import _fail, run_script
     args.script = None
     try:
         with open(DEMO_PROGRAM) as f:
-            from emulator.script import script_lines
+            from scara86.emulator.script import script_lines
             lines = script_lines(f.read())
     except OSError as e:
         return _fail(f"demo: cannot read its program: {e}")

@@ -21,7 +21,7 @@ import argparse
 import json
 import sys
 
-from emulator.cpu.i8085_ops import OPS
+from scara86.emulator.cpu.i8085_ops import OPS
 
 ERASED_RUN = 16
 _TARGETS = {"jmp", "jcc", "call", "ccc", "jk"}      # families whose a16 is a place in the code

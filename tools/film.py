@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import os
 
-from emulator.clock import MASTER_HZ
+from scara86.emulator.clock import MASTER_HZ
 
 FPS = 25
 SIZE = (640, 480)
@@ -120,7 +120,7 @@ class Film:
 
     def program_line(self) -> str:
         """The line the EXEC is running: its program, number and source."""
-        from tools import icode
+        from scara86.tools import icode
         board = self.machine.main
         if "_exec_rec" not in self._syms or "_store" not in self._syms:
             return ""

@@ -6,7 +6,7 @@ should already sit in the monitor (data segment set up, interrupts on).
 """
 from __future__ import annotations
 
-from emulator.clock import MASTER_HZ
+from scara86.emulator.clock import MASTER_HZ
 
 
 class FirmwareCall:

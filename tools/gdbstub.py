@@ -29,8 +29,8 @@ from __future__ import annotations
 
 import socket
 
-from emulator.clock import MASTER_HZ
-from emulator.debugger import Debugger
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.debugger import Debugger
 
 # GDB's i386 register order ('g' packet), 4 bytes each.
 GDB_REGS = ("eax", "ecx", "edx", "ebx", "esp", "ebp", "esi", "edi", "eip", "eflags",
@@ -307,7 +307,7 @@ class GDBStub:
         if self.runner is not None:
             self.runner.poll()
         if self._interrupted():
-            from emulator.debugger import Stop
+            from scara86.emulator.debugger import Stop
             self.dbg._ask(Stop("interrupted", self.dbg.linear_ip()))
 
 

@@ -14,8 +14,7 @@ import os
 import re
 from dataclasses import dataclass
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-FIRMWARE = os.path.join(os.path.dirname(HERE), "firmware", "main")
+from scara86.resources import FIRMWARE_SOURCE as FIRMWARE
 _DEFINE = re.compile(r"^#define\s+(\w+)\s+(.*?)\s*(?:/\*\s*(.*?)\s*\*/)?\s*$")
 
 
@@ -75,7 +74,7 @@ def store_layout(path=None):
 
 def store_bytes(board) -> bytes:
     """The CMOS store, found through the symbol map's `_store` pointer."""
-    from emulator import board as B
+    from scara86.emulator import board as B
     ptr = int.from_bytes(board.read_symbol("_store", 2), "little")
     seg = B.DATA_SEGMENT
     lay = store_layout()

@@ -23,8 +23,8 @@ from dataclasses import dataclass
 import capstone
 from capstone import x86_const as X
 
-from emulator.cpu.isa8086 import classify
-from emulator.romimage import RESET_OFFSET, ROM_BASE, ROM_SIZE
+from scara86.emulator.cpu.isa8086 import classify
+from scara86.emulator.romimage import RESET_OFFSET, ROM_BASE, ROM_SIZE
 
 ROM_SEG = ROM_BASE >> 4
 

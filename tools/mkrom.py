@@ -17,8 +17,8 @@ import os
 import re
 import sys
 
-from emulator import board as B
-from emulator.romimage import RESET_OFFSET, ROM_SIZE, check, checksum_fix
+from scara86.emulator import board as B
+from scara86.emulator.romimage import RESET_OFFSET, ROM_SIZE, check, checksum_fix
 
 ROM_SEG = B.region("rom").base >> 4
 _LINE = re.compile(r"^\s*(\S+)\s+(\S+)\s+([0-9a-fA-F])\s+([0-9a-fA-F]{8})\s+(\S+)")

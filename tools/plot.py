@@ -19,8 +19,8 @@ import argparse
 import json
 import sys
 
-from emulator import board as B
-from emulator.chips import servo_io as SIO
+from scara86.emulator import board as B
+from scara86.emulator.chips import servo_io as SIO
 
 SIGNALS = ("position", "setpoint", "dac")
 
@@ -138,7 +138,7 @@ def units(axis: str) -> tuple:
     """(counts per unit, unit) of a joint: its encoder's counts a motor
     turn through the gear or the ball screw (sim/params.py) -- degrees for
     a hinge, mm for the quill."""
-    from sim.params import DEG, DRIVES
+    from scara86.sim.params import DEG, DRIVES
     d = next(d for d in DRIVES if d.name == axis)
     return (d.counts_per_unit * DEG, "deg") if d.kind == "hinge" else (d.counts_per_unit / 1000, "mm")
 

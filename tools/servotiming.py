@@ -44,7 +44,8 @@ import math
 import os
 import sys
 
-from emulator import board as B
+from scara86.emulator import board as B
+from scara86.resources import BASELINES, EXAMPLES, shipped
 
 BASELINE_FORMAT = "scara86-servo-timing-baseline/1"
 ACK_RESTART_T = 12                     # 8085A: the RST x.5 / TRAP restart (i8085.ACK_RESTART)
@@ -56,7 +57,7 @@ HIST_BINS = 16
 # the end of the answer's short quantum (docs/dpram.md), so a firmware
 # change that moves the 8086's work around moves these by up to that much.
 def _quantum_clocks() -> int:
-    from emulator.machine import ANSWER_QUANTUM
+    from scara86.emulator.machine import ANSWER_QUANTUM
     return ANSWER_QUANTUM // B.CPU8086.ticks
 
 
@@ -85,7 +86,7 @@ class TimingSink:
     needs = {"irq", "ack", "ret", "doorbell"}
 
     def __init__(self, machine):
-        from emulator.cpu.i8086 import INTR_CLOCKS
+        from scara86.emulator.cpu.i8086 import INTR_CLOCKS
         self.machine = machine
         self.intr_clocks = INTR_CLOCKS
         self.tpc = {"i8086": machine.main.cpu.tpc}
@@ -335,7 +336,7 @@ def plot(sink: TimingSink, figs: dict, path: str) -> None:
         ax.set_title(name, fontsize=10)
         ax.set_xlabel(figs[name]["unit"])
         ax.set_ylabel("count")
-    from emulator.clock import MASTER_HZ
+    from scara86.emulator.clock import MASTER_HZ
     ticks = [tk for tk in sink.ticks if tk[1] is not None]
     ax = fig.add_subplot(grid[1, :])
     ax.plot([tk[0] / MASTER_HZ for tk in ticks], [tk[1] for tk in ticks], ".", ms=2, label="handler duration")
@@ -359,8 +360,8 @@ def plot(sink: TimingSink, figs: dict, path: str) -> None:
 def measure(machine, lines, limit_ticks: int, symbols=None):
     """Run `machine` through the script `lines` (typed at its prompts) for at
     most `limit_ticks`; return (sink, figures)."""
-    from emulator.console import ConsoleSession
-    from emulator.probe import Probe
+    from scara86.emulator.console import ConsoleSession
+    from scara86.emulator.probe import Probe
     sink = TimingSink(machine)
     probe = Probe(machine, [sink])
     session = ConsoleSession(machine)
@@ -378,7 +379,7 @@ def measure(machine, lines, limit_ticks: int, symbols=None):
 def isr_durations(machine, ticks: int) -> list:
     """Run `machine` until `ticks` more servo interrupts have completed;
     return each one's T-states, acknowledge to return."""
-    from emulator.probe import Probe
+    from scara86.emulator.probe import Probe
     sink = TimingSink(machine)
     probe = Probe(machine, [sink])
     try:
@@ -391,15 +392,15 @@ def isr_durations(machine, ticks: int) -> list:
 
 def main(args) -> int:
     """`scara86 servo-timing` (arguments parsed by tools/cli.py)."""
-    from emulator.clock import MASTER_HZ
-    from emulator.romimage import ROMError
-    from tools.cli import _fail, _machine
-    from emulator.script import ScriptError, parse
+    from scara86.emulator.clock import MASTER_HZ
+    from scara86.emulator.romimage import ROMError
+    from scara86.tools.cli import _fail, _machine
+    from scara86.emulator.script import ScriptError, parse
     lines = []
     if args.script:
         try:
-            from emulator.script import script_lines
-            lines = script_lines(open(args.script, encoding="latin-1").read())
+            from scara86.emulator.script import script_lines
+            lines = script_lines(open(shipped(args.script, EXAMPLES), encoding="latin-1").read())
         except OSError as e:
             return _fail(f"servo-timing: cannot read script {args.script}: {e.strerror}")
         try:
@@ -409,7 +410,7 @@ def main(args) -> int:
     baseline = old = None
     if args.baseline and not args.update_baseline:
         try:
-            baseline = load_baseline(args.baseline)
+            baseline = load_baseline(shipped(args.baseline, BASELINES))
         except BaselineError as e:
             return _fail(f"servo-timing: {e}")
     elif args.update_baseline and args.baseline and os.path.exists(args.baseline):

@@ -166,7 +166,7 @@ def as_json(rec: dict) -> str:
     for k in _ORDER:
         if k == "start_ns":
             if "start_tick" in rec:
-                from emulator.probe import ns
+                from scara86.emulator.probe import ns
                 out[k] = ns(rec["start_tick"])
         elif k in rec:
             out[k] = rec[k]

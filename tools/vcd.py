@@ -30,9 +30,9 @@ from __future__ import annotations
 
 import heapq
 
-from emulator import board as B
-from emulator.clock import MASTER_HZ
-from emulator.chips import servo_io as SIO
+from scara86.emulator import board as B
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.chips import servo_io as SIO
 
 PULSE_NS = 1000
 _PINS = {"TRAP": "TRAP", "RST7.5": "RST7_5", "RST6.5": "RST6_5", "RST5.5": "RST5_5"}

@@ -22,8 +22,8 @@ and the caller keeps the timing model's clocks.
 """
 from __future__ import annotations
 
-from emulator.cpu import timing8086 as T
-from emulator.cpu.biu8086 import CLOCKS, FIRST, FLUSH, NEXT, READ, SUSPEND, WRITE, WRITE_LAST
+from scara86.emulator.cpu import timing8086 as T
+from scara86.emulator.cpu.biu8086 import CLOCKS, FIRST, FLUSH, NEXT, READ, SUSPEND, WRITE, WRITE_LAST
 
 # The EA microcode before and after the displacement's bytes, by ModRM r/m
 # (MartyPC cpu_808x/modrm.rs: BX+SI 4, BX+DI 5, BP+SI 5, BP+DI 4, one

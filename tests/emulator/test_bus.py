@@ -1,6 +1,6 @@
 """The port bus: dispatch by the board's port map, faults, watchers."""
-from emulator import board as B
-from emulator.bus import PortBus
+from scara86.emulator import board as B
+from scara86.emulator.bus import PortBus
 
 
 class Reg:
@@ -51,8 +51,8 @@ def test_port_map_has_no_overlaps():
 
 def test_a_quiet_port_is_a_declared_register_of_an_unwatched_bus():
     # (the 8086's native IN hook answers these again without asking the chip)
-    from emulator.clock import Clock
-    from emulator.chips.i8251 import I8251
+    from scara86.emulator.clock import Clock
+    from scara86.emulator.chips.i8251 import I8251
     devs = {p.device: Reg() for p in B.MAIN_PORTS}
     devs["console"] = I8251(Clock(), lambda: None, "console")
     bus = PortBus(B.MAIN_PORTS, devs)

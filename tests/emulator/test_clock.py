@@ -1,6 +1,6 @@
 """The master clock: exact clock domains, ordered events, the horizon."""
-from emulator.board import CPU8085, CPU8086, PIT_CLK
-from emulator.clock import MASTER_HZ, Clock
+from scara86.emulator.board import CPU8085, CPU8086, PIT_CLK
+from scara86.emulator.clock import MASTER_HZ, Clock
 
 
 def test_every_board_clock_is_a_whole_number_of_ticks():

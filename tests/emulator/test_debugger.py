@@ -1,11 +1,11 @@
 """The debugger: stop at a C function by name, read its arguments, step
 out, watch a store write, go on -- and the run is the run that never
 stopped."""
-from emulator.clock import MASTER_HZ
-from emulator.console import ConsoleSession
-from emulator.debugger import Debugger
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.console import ConsoleSession
+from scara86.emulator.debugger import Debugger
 from tests.emulator.test_probe import machine
-from tools import icode
+from scara86.tools import icode
 
 SCRIPT = ["LSET A = 400, 100, 50, 0", "LSET B = 450, -120, 60, 15"]
 UNTIL = 12 * MASTER_HZ
@@ -98,7 +98,7 @@ def test_an_8085_breakpoint_stops_the_servo_board_and_the_run_goes_on_alike():
 
 
 def test_a_port_watchpoint_stops_after_the_eoi_write():
-    from emulator import board as B
+    from scara86.emulator import board as B
     plain = machine()
     plain.run(MASTER_HZ // 2)
     m = machine()

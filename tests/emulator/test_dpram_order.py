@@ -4,18 +4,18 @@ between the boards") -- and the arm's physics, run when its state is
 needed, steps at its own times."""
 import pytest
 
-from emulator import board as B
-from emulator.clock import MASTER_HZ
-from emulator.console import ConsoleSession
-from emulator.cpu import fasthook
-from emulator.cpu import i8085_native as N
-from emulator.machine import Machine
-from emulator.probe import Probe
-from emulator.romimage import load, load_servo
-from emulator.symbols import SymbolMap
+from scara86.emulator import board as B
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.console import ConsoleSession
+from scara86.emulator.cpu import fasthook
+from scara86.emulator.cpu import i8085_native as N
+from scara86.emulator.machine import Machine
+from scara86.emulator.probe import Probe
+from scara86.emulator.romimage import load, load_servo
+from scara86.emulator.symbols import SymbolMap
 from tests.conftest import MAIN_ROM, make_rom
 from tests.emulator import test_probe
-from tools.asm85 import assemble
+from scara86.tools.asm85 import assemble
 
 SERVO_ROM = MAIN_ROM.with_name("servo.rom")
 DP86 = B.region("dpram").base
@@ -27,7 +27,7 @@ class Collect(test_probe.Collect):
 
 
 def demo_machine(reference=False):
-    from sim.arm import POWER_ON_POSE, Arm
+    from scara86.sim.arm import POWER_ON_POSE, Arm
     with fasthook.path(reference):
         return Machine(load(str(MAIN_ROM)), symbols=SymbolMap.beside(str(MAIN_ROM)),
                        servo_rom=load_servo(str(SERVO_ROM)), arm=Arm(initial=POWER_ON_POSE))
@@ -135,7 +135,7 @@ def test_a_write_lands_when_the_8085_reaches_its_time_and_a_read_waits_for_the_8
 
 
 def test_the_pending_writes_are_held_in_a_snapshot():
-    from emulator import snapshot
+    from scara86.emulator import snapshot
     m = poll_machine(10)
     board = m.servo
     board.main_write(10 ** 12, 5, b"\x12\x34")   # (a write the 8085 has not reached)

@@ -3,10 +3,10 @@ docs/pendant.md has them (held jog keys repeated, then released), and the
 display's frames decoded, bad ones counted and ignored."""
 import pytest
 
-from emulator import board as B
-from emulator.chips.i8251 import I8251
-from emulator.clock import MASTER_HZ, Clock
-from emulator.pendant import Pendant, PendantError, key_code
+from scara86.emulator import board as B
+from scara86.emulator.chips.i8251 import I8251
+from scara86.emulator.clock import MASTER_HZ, Clock
+from scara86.emulator.pendant import Pendant, PendantError, key_code
 
 PERIOD = MASTER_HZ // 9600          # a stand-in baud clock: 9600 bits a second, x1
 

@@ -4,13 +4,13 @@ import collections
 
 import pytest
 
-from emulator import board as B
-from emulator.clock import MASTER_HZ
-from emulator.console import ConsoleSession
-from emulator.machine import Machine
-from emulator.probe import SOURCES, Probe, port_label
-from emulator.romimage import load, load_servo
-from emulator.symbols import SymbolMap
+from scara86.emulator import board as B
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.console import ConsoleSession
+from scara86.emulator.machine import Machine
+from scara86.emulator.probe import SOURCES, Probe, port_label
+from scara86.emulator.romimage import load, load_servo
+from scara86.emulator.symbols import SymbolMap
 from tests.conftest import MAIN_ROM
 
 SERVO_ROM = MAIN_ROM.with_name("servo.rom")
@@ -30,7 +30,7 @@ class Collect:
 
 
 def machine():
-    from sim.arm import POWER_ON_POSE, Arm
+    from scara86.sim.arm import POWER_ON_POSE, Arm
     return Machine(load(str(MAIN_ROM)), symbols=SymbolMap.beside(str(MAIN_ROM)),
                    servo_rom=load_servo(str(SERVO_ROM)), arm=Arm(initial=POWER_ON_POSE))
 

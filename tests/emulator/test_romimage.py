@@ -1,7 +1,7 @@
 """EPROM image loading and checks."""
 import pytest
 
-from emulator.romimage import ROMError, check, load
+from scara86.emulator.romimage import ROMError, check, load
 from tests.conftest import MAIN_ROM, make_rom
 
 

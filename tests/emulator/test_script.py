@@ -1,7 +1,7 @@
 """Script directives: parsed with errors that name the line."""
 import pytest
 
-from emulator.script import ScriptError, parse
+from scara86.emulator.script import ScriptError, parse
 
 
 def test_lines_and_directives():
@@ -44,6 +44,6 @@ def test_pendant_and_part_directives():
 
 
 def test_script_files_split_only_at_line_feeds():
-    from emulator.script import script_lines
+    from scara86.emulator.script import script_lines
     assert script_lines("A\x0bB\x0cC\r\nD\x1c\x85E\n") == ["A\x0bB\x0cC", "D\x1c\x85E"]
     assert script_lines("X\n\nY") == ["X", "", "Y"]

@@ -1,13 +1,13 @@
 """Both boards on one clock: the servo board's map, its tick, the doorbell
 both ways through the dual-port RAM, and exact interrupt timing."""
-from emulator import board as B
-from emulator.clock import MASTER_HZ
-from emulator.console import ConsoleSession
-from emulator.machine import Machine
-from emulator.romimage import load, load_servo
-from emulator.symbols import SymbolMap
+from scara86.emulator import board as B
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.console import ConsoleSession
+from scara86.emulator.machine import Machine
+from scara86.emulator.romimage import load, load_servo
+from scara86.emulator.symbols import SymbolMap
 from tests.conftest import MAIN_ROM, make_rom
-from tools.asm85 import assemble
+from scara86.tools.asm85 import assemble
 
 SERVO_ROM = MAIN_ROM.with_name("servo.rom")
 

@@ -4,13 +4,13 @@ import json
 
 import pytest
 
-from emulator import snapshot
-from emulator.clock import MASTER_HZ
-from emulator.console import ConsoleSession
-from emulator.machine import Machine
-from emulator.romimage import load, load_servo
-from emulator.symbols import SymbolMap
-from sim.arm import Arm
+from scara86.emulator import snapshot
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.console import ConsoleSession
+from scara86.emulator.machine import Machine
+from scara86.emulator.romimage import load, load_servo
+from scara86.emulator.symbols import SymbolMap
+from scara86.sim.arm import Arm
 from tests.conftest import MAIN_ROM
 
 
@@ -59,7 +59,7 @@ def test_loading_puts_everything_back_in_place_and_the_runs_go_on_alike(tmp_path
         ss.type(b"FDIR\r")
         mm.run(mm.clock.now + MASTER_HZ // 2)
     assert m2.cycles() == m.cycles() and bytes(s2.out) == bytes(s.out) and m2.main.ram == m.main.ram
-    from tools import icode
+    from scara86.tools import icode
     assert [loc["name"] for loc in icode.locations(icode.store_bytes(m2.main))] == ["A"]   # (the LSET before)
 
 

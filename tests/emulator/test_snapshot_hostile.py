@@ -13,10 +13,10 @@ import zlib
 import numpy as np
 import pytest
 
-from emulator import script as _script  # noqa: F401  (its Step is a value class a state may hold)
-from emulator import snapshot
-from emulator.clock import MASTER_HZ
-from emulator.console import ConsoleSession
+from scara86.emulator import script as _script  # noqa: F401  (its Step is a value class a state may hold)
+from scara86.emulator import snapshot
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.console import ConsoleSession
 from tests.emulator.test_snapshot import booted, machine
 
 MARK = "/tmp/scara86-hostile-ran"

@@ -2,10 +2,10 @@
 a name no device has is an error when the machine is built."""
 import pytest
 
-from emulator import board as B
-from emulator.chips.lines import PinError
-from emulator.machine import Machine
-from emulator.romimage import load, load_servo
+from scara86.emulator import board as B
+from scara86.emulator.chips.lines import PinError
+from scara86.emulator.machine import Machine
+from scara86.emulator.romimage import load, load_servo
 from tests.conftest import MAIN_ROM
 
 
@@ -68,7 +68,7 @@ def test_a_name_no_device_has_is_an_error_at_build_time(monkeypatch, row, says):
 
 
 def test_the_firmware_gets_each_irq_and_its_vector_from_the_description():
-    from tools.genheader import board_h
+    from scara86.tools.genheader import board_h
     h = board_h()
     for irq in B.MAIN_IRQS:
         assert f"#define IRQ_{irq.name:<14} 0x{irq.n:X}" in h
@@ -79,7 +79,7 @@ def test_the_firmware_gets_each_irq_and_its_vector_from_the_description():
 
 
 def test_with_the_arm_the_work_cells_part_sensor_drives_its_external_input():
-    from sim.arm import Arm
+    from scara86.sim.arm import Arm
     m = Machine(load(str(MAIN_ROM)), servo_rom=load_servo(str(MAIN_ROM.with_name("servo.rom"))),
                 arm=Arm(blocks=0))
     assert set(m.wiring) == set(Machine.netlist())

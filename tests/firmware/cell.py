@@ -8,13 +8,13 @@ import json
 import math
 import struct
 
-from emulator import board as B
-from emulator.clock import MASTER_HZ
-from emulator.console import ConsoleSession
-from emulator.machine import Machine
-from emulator.romimage import load, load_servo
-from emulator.symbols import SymbolMap
-from sim.arm import POWER_ON_POSE, Arm
+from scara86.emulator import board as B
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.console import ConsoleSession
+from scara86.emulator.machine import Machine
+from scara86.emulator.romimage import load, load_servo
+from scara86.emulator.symbols import SymbolMap
+from scara86.sim.arm import POWER_ON_POSE, Arm
 from tests.conftest import MAIN_ROM
 
 SERVO_ROM = MAIN_ROM.with_name("servo.rom")

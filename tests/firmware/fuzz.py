@@ -13,13 +13,13 @@ from __future__ import annotations
 import random
 import re
 
-from emulator.clock import MASTER_HZ
-from emulator.console import ConsoleSession
-from emulator.machine import Machine
-from emulator.romimage import load
-from emulator.symbols import SymbolMap
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.console import ConsoleSession
+from scara86.emulator.machine import Machine
+from scara86.emulator.romimage import load
+from scara86.emulator.symbols import SymbolMap
 from tests.conftest import MAIN_ROM, ROOT
-from tools import icode
+from scara86.tools import icode
 
 DOC = (ROOT / "docs" / "icode.md").read_text()
 PROGRAM_LINES = [src for src, _ in re.findall(r"^\| `([^`]+)` \| `([0-9A-F ]+)` \|$", DOC, re.M)]

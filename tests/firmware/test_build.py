@@ -28,7 +28,7 @@ def test_rebuild_is_byte_identical(tmp_path):
 
 
 def test_servo_image_is_sealed_and_starts_at_reset():
-    from emulator.romimage import load_servo
+    from scara86.emulator.romimage import load_servo
     img = load_servo(str(MAIN_ROM.with_name("servo.rom")))
     assert len(img) == 0x2000 and sum(img) % 256 == 0
     assert img[0] == 0xC3                     # JMP START at the 8085's reset address
@@ -46,7 +46,7 @@ def test_symbol_map_names_the_console_driver_and_entry():
     # INTER-COM's code generators keep the paper's names (Table 2).
     for gen in ("_inter_line", "_inter_commit", "_editor", "_store", "_edit_buf"):
         assert gen in syms
-    from tools.icode import tokens
+    from scara86.tools.icode import tokens
     table, _ = tokens()
     for cmd in table.values():
         assert "_" + cmd.generator in syms, cmd.generator
@@ -58,7 +58,7 @@ def test_every_function_has_a_checked_prototype(tmp_path):
     its module's header before use and defined to match it."""
     assert shutil.which("gcc"), "gcc is missing: `make test` installs it"
     fw = ROOT / "firmware"
-    gen = subprocess.run([sys.executable, "-m", "tools.genheader", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
+    gen = subprocess.run([sys.executable, "-m", "scara86.tools.genheader", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
     assert gen.returncode == 0, gen.stderr
     sources = sorted((fw / "main").glob("*.c"))
     assert len(sources) >= 14

@@ -14,7 +14,7 @@ from tests.conftest import ROOT
 def boot(folder, text):
     script = folder / "home.txt"
     script.write_text(text)
-    r = subprocess.run([sys.executable, "-m", "tools.cli", "boot", "--script", str(script), "--json",
+    r = subprocess.run([sys.executable, "-m", "scara86.tools.cli", "boot", "--script", str(script), "--json",
                         "--nvram", "none"], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout)

@@ -5,13 +5,13 @@ import re
 
 import pytest
 
-from emulator.clock import MASTER_HZ
-from emulator.console import ConsoleSession
-from emulator.machine import Machine
-from emulator.romimage import load
-from emulator.symbols import SymbolMap
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.console import ConsoleSession
+from scara86.emulator.machine import Machine
+from scara86.emulator.romimage import load
+from scara86.emulator.symbols import SymbolMap
 from tests.conftest import MAIN_ROM, ROOT
-from tools import icode
+from scara86.tools import icode
 
 DOC = (ROOT / "docs" / "icode.md").read_text()
 EXAMPLES = re.findall(r"^\| `([^`]+)` \| `([0-9A-F ]+)` \|$", DOC, re.M)
@@ -248,7 +248,7 @@ def test_icode_command_prints_a_decoded_table(tmp_path):
     import sys
     nv = str(tmp_path / "cmos.bin")
     run(["EDIT PICK", "FOR I = 1 TO 10", "10 MOVE PICK", "E"], nv)
-    r = subprocess.run([sys.executable, "-m", "tools.cli", "icode", "PICK", "--nvram", nv],
+    r = subprocess.run([sys.executable, "-m", "scara86.tools.cli", "icode", "PICK", "--nvram", nv],
                        capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stderr
     assert "09 08 F0 00 00 01 00 0A 00" in r.stdout and re.search(r"FOR\s+I 1 10", r.stdout)

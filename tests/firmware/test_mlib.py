@@ -5,13 +5,13 @@ import random
 
 import pytest
 
-from emulator.clock import MASTER_HZ
-from emulator.console import ConsoleSession
-from emulator.machine import Machine
-from emulator.romimage import load
-from emulator.symbols import SymbolMap
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.console import ConsoleSession
+from scara86.emulator.machine import Machine
+from scara86.emulator.romimage import load
+from scara86.emulator.symbols import SymbolMap
 from tests.conftest import MAIN_ROM
-from tools.fwcall import FirmwareCall
+from scara86.tools.fwcall import FirmwareCall
 
 L1, L2 = 450.0, 400.0
 TARGET_MM = 0.05

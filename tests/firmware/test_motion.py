@@ -5,7 +5,7 @@ import math
 
 import pytest
 
-from emulator import board as B
+from scara86.emulator import board as B
 from tests.firmware.cell import Cell, deviation_from_line
 
 SERVO_TICK = 0.002

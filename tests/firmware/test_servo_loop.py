@@ -5,14 +5,14 @@ import struct
 
 import pytest
 
-from emulator import board as B
-from emulator.clock import MASTER_HZ
-from emulator.machine import Machine
-from emulator.romimage import load_servo
-from sim import params as P
-from sim.arm import Arm
+from scara86.emulator import board as B
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.machine import Machine
+from scara86.emulator.romimage import load_servo
+from scara86.sim import params as P
+from scara86.sim.arm import Arm
 from tests.conftest import MAIN_ROM, make_rom
-from tools.servotiming import isr_durations
+from scara86.tools.servotiming import isr_durations
 
 L = B.DPRAM_LAYOUT
 A = B.DPRAM_AXIS

@@ -14,7 +14,7 @@ import os
 import pytest
 
 from tests.firmware.test_store_power import FULL, LAY, SETUP, boot
-from tools import icode
+from scara86.tools import icode
 
 POPULATED = SETUP + ["EDIT V", "10 SETI K = 7", "20 SETI J = 300", "E", "RUN V", "SPEED 40",
                      "LLIMIT 2, -100", "ULIMIT 3, 150"]

@@ -9,14 +9,14 @@ import os
 import pytest
 import unicorn
 
-from emulator import board as B
-from emulator.clock import MASTER_HZ
-from emulator.console import ConsoleSession
-from emulator.machine import Machine
-from emulator.romimage import load
-from emulator.symbols import SymbolMap
+from scara86.emulator import board as B
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.console import ConsoleSession
+from scara86.emulator.machine import Machine
+from scara86.emulator.romimage import load
+from scara86.emulator.symbols import SymbolMap
 from tests.conftest import MAIN_ROM
-from tools import icode
+from scara86.tools import icode
 
 NV = B.region("nvram")
 LAY = icode.store_layout()

@@ -4,11 +4,11 @@ import random
 
 import pytest
 
-from emulator.chips.servo_io import ServoIO
-from emulator.clock import MASTER_HZ, Clock
-from sim import params as P
-from sim.arm import Arm
-from sim.bridge import ServoBridge
+from scara86.emulator.chips.servo_io import ServoIO
+from scara86.emulator.clock import MASTER_HZ, Clock
+from scara86.sim import params as P
+from scara86.sim.arm import Arm
+from scara86.sim.bridge import ServoBridge
 
 
 def test_tip_follows_the_scara_geometry():
@@ -70,7 +70,7 @@ def test_volts_turn_the_joint_and_the_encoder_counts_it():
 def test_the_bridge_applies_each_drives_effort_for_its_dac_code_exactly(code):
     # The bridge's kernel and Drive.joint_effort: the same floats, bit for bit
     # (the kernel keeps the formula's order of operations).
-    from emulator.chips.servo_io import code_volts
+    from scara86.emulator.chips.servo_io import code_volts
     clock, io, arm, br = bridged(blocks=0)
     for axis in range(4):
         io.write(16 * axis + 0x05, 0x03)          # amplifier on, brake released
@@ -215,8 +215,8 @@ def test_the_committed_feedforward_gains_are_what_mujoco_gives():
     """sim/params.py keeps the planner's feed-forward gains as data (the
     firmware build reads them without MuJoCo); they must be what the drives
     and MuJoCo's inertia give today."""
-    from sim.arm import feedforward_gains
-    from sim.params import FF_GAINS
+    from scara86.sim.arm import feedforward_gains
+    from scara86.sim.params import FF_GAINS
     assert tuple(tuple(g) for g in feedforward_gains()) == FF_GAINS, \
         "the arm changed: put sim.arm.feedforward_gains() into sim/params.py FF_GAINS and rebuild the firmware"
 

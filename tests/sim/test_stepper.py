@@ -5,14 +5,14 @@ import random
 
 import numpy as np
 
-from emulator import board as B
-from emulator.chips import servo_io as SIO
-from emulator.clock import MASTER_HZ, Clock
-from sim import params as P
-from sim import stepper as S
-from sim.arm import POWER_ON_POSE, Arm
-from sim.bridge import ServoBridge
-from sim.cell import WorkCell
+from scara86.emulator import board as B
+from scara86.emulator.chips import servo_io as SIO
+from scara86.emulator.clock import MASTER_HZ, Clock
+from scara86.sim import params as P
+from scara86.sim import stepper as S
+from scara86.sim.arm import POWER_ON_POSE, Arm
+from scara86.sim.bridge import ServoBridge
+from scara86.sim.cell import WorkCell
 
 
 def rig(native: bool):

@@ -6,10 +6,10 @@ import sys
 
 import pytest
 
-from emulator.cpu.i8085 import I8085
-from emulator.cpu.i8085_ops import OPS
+from scara86.emulator.cpu.i8085 import I8085
+from scara86.emulator.cpu.i8085_ops import OPS
 from tests.conftest import ROOT
-from tools.asm85 import AsmError, assemble
+from scara86.tools.asm85 import AsmError, assemble
 
 
 def code(src):
@@ -96,12 +96,12 @@ def test_command_line_outputs(tmp_path):
     src.write_text(" ORG 0\nGO: MVI A,1\n JNZ GO\n INCLUDE 'inc.asm'\n")
     (tmp_path / "inc.asm").write_text("EXTRA: HLT\n")
     out = tmp_path / "p.bin"
-    r = subprocess.run([sys.executable, "-m", "tools.asm85", str(src), "-o", str(out), "--hex",
+    r = subprocess.run([sys.executable, "-m", "scara86.tools.asm85", str(src), "-o", str(out), "--hex",
                         str(tmp_path / "p.hex"), "--lst", str(tmp_path / "p.lst"), "--map",
                         str(tmp_path / "p.map.json"), "--size", "16"], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert out.read_bytes() == bytes([0x3E, 1, 0xC2, 0, 0, 0x76]) + b"\0" * 10     # padded with 00h
-    r = subprocess.run([sys.executable, "-m", "tools.asm85", str(src), "-o", str(out), "--size", "16",
+    r = subprocess.run([sys.executable, "-m", "scara86.tools.asm85", str(src), "-o", str(out), "--size", "16",
                         "--fill", "0xFF"], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0 and out.read_bytes()[6:] == b"\xff" * 10                  # an EPROM's
     lst = (tmp_path / "p.lst").read_text()
@@ -113,7 +113,7 @@ def test_command_line_outputs(tmp_path):
 def test_command_line_error_exit(tmp_path):
     src = tmp_path / "bad.asm"
     src.write_text(" NOP\n MOV Q,A\n")
-    r = subprocess.run([sys.executable, "-m", "tools.asm85", str(src), "-o", str(tmp_path / "x")],
+    r = subprocess.run([sys.executable, "-m", "scara86.tools.asm85", str(src), "-o", str(tmp_path / "x")],
                        cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 1 and "bad.asm:2: error:" in r.stderr
 
@@ -188,7 +188,7 @@ def test_macro_errors(src, message):
 
 
 def test_the_asm80_operators_with_their_precedence():
-    from tools.asm85 import evaluate
+    from scara86.tools.asm85 import evaluate
     cases = {"5 AND 3": 1, "1 SHL 4": 16, "25 MOD 8": 1, "NOT 0": 0xFFFF, "3 EQ 3": 0xFFFF, "2 LT 1": 0,
              "1 + 2 SHL 3": 17,                  # SHL binds as * does
              "1 OR 2 AND 0": 1,                  # AND before OR
@@ -202,13 +202,13 @@ def test_the_asm80_operators_with_their_precedence():
     assert evaluate("-1 SHR 1", {}) & 0xFFFF == 0                  # -(1 SHR 1)
     assert evaluate("5+(-30*-2)", {}) == ord("A")                   # the Intel manual's example
     assert evaluate("(0-7)/2", {}) == 0x7FFC                       # 16-bit unsigned: FFF9h / 2
-    from tools.asm85 import assemble
+    from scara86.tools.asm85 import assemble
     img = assemble("        DB (2 LE 3) AND 7, 100 MOD 7, LOW (-7/2)\n").image(size=3, base=0)
     assert img == bytes([0x07, 0x02, 0xFD])
 
 
 def test_asm80_and_m80_forms_labels_without_colons_defl_ds_fill_and_listing_directives():
-    from tools.asm85 import AsmError, assemble
+    from scara86.tools.asm85 import AsmError, assemble
     src = """
         TITLE   'a classic source'
         .8085
@@ -238,7 +238,7 @@ N       DEFL    N + 1
 
 
 def test_conditional_assembly_if_else_endif():
-    from tools.asm85 import AsmError, assemble
+    from scara86.tools.asm85 import AsmError, assemble
     src = """
 FAST    EQU     1
         IF      FAST
@@ -265,7 +265,7 @@ SLOW:   MVI     A,4
 
 
 def test_repeat_blocks_local_names_concatenation_and_argument_groups():
-    from tools.asm85 import assemble
+    from scara86.tools.asm85 import assemble
     src = """
 COUNT   EQU     3
         ORG     0

@@ -7,9 +7,9 @@ checks itself, run under a CP/M stub on the project's 8085 core and on the
 committed beside it (cpucheck.com), byte for byte."""
 import z80
 
-from emulator.cpu.i8085 import I8085
+from scara86.emulator.cpu.i8085 import I8085
 from tests.conftest import ROOT
-from tools.asm85 import assemble
+from scara86.tools.asm85 import assemble
 
 SOURCE = ROOT / "testdata" / "asm85" / "cpucheck.mac"
 IMAGE = ROOT / "testdata" / "asm85" / "cpucheck.com"

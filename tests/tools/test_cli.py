@@ -9,7 +9,7 @@ from tests.conftest import MAIN_ROM, ROOT, make_rom
 
 
 def scara86(*args, stdin=None):
-    return subprocess.run([sys.executable, "-m", "tools.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "scara86.tools.cli", *args], capture_output=True,
                           text=True, cwd=ROOT, input=stdin)
 
 
@@ -185,7 +185,7 @@ def test_demo_palletizes_nine_blocks_within_2_mm(demo):
     cells computed, not taught) moves the 9 blocks from the feeder to the
     pallet; where they ended up is measured in MuJoCo."""
     import math
-    from tools.demo import pallet_targets
+    from scara86.tools.demo import pallet_targets
     c = demo["console"]
     assert "ZERO-RETURN: all axes homed" in c and "RUN PALT: done, 1 time" in c
     robot = demo["robot"]
@@ -198,7 +198,7 @@ def test_demo_palletizes_nine_blocks_within_2_mm(demo):
 
 
 def test_demo_reports_where_each_block_ended_up(demo):
-    from tools.demo import block_report
+    from scara86.tools.demo import block_report
     rows = [l for l in block_report(demo["robot"]).splitlines() if l.strip()[:1].isdigit()]
     assert len(rows) == 9 and all(l.endswith(" mm") and float(l.split()[-2]) < 2.0 for l in rows)
 
@@ -267,7 +267,7 @@ def test_an_instruction_the_8086_lacks_is_a_fault_and_strict_stops_before_it(tmp
 
 
 def test_strict_stops_at_a_servo_tick_over_its_period(tmp_path):
-    from tools.asm85 import assemble
+    from scara86.tools.asm85 import assemble
     # The 8155's timer at the real tick (6144 T-states), and a tick handler
     # that takes ~14,400 T-states: it is still running at the next edge.
     src = """

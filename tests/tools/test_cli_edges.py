@@ -31,14 +31,17 @@ def test_a_run_that_reaches_seconds_before_its_script_ends_says_why_in_both(tmp_
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-@pytest.mark.parametrize("mode", [[], ["--debug"]])
-def test_a_stop_signal_while_starting_up_or_debugging_is_one_line_and_its_status(tmp_path, sig, mode):
+# (starting up at two moments -- the later one mostly inside MuJoCo's import,
+# where the stop once came out as an ImportError's traceback; with --debug:
+# at its prompt)
+@pytest.mark.parametrize("mode,wait", [([], 0.2), ([], 0.6), (["--debug"], 6.0)])
+def test_a_stop_signal_while_starting_up_or_debugging_is_one_line_and_its_status(tmp_path, sig, mode, wait):
     s = tmp_path / "s.txt"
     s.write_text("FDIR\n")
-    p = subprocess.Popen([sys.executable, "-m", "tools.cli", "boot", "--script", str(s), "--nvram", "none",
+    p = subprocess.Popen([sys.executable, "-m", "scara86.tools.cli", "boot", "--script", str(s), "--nvram", "none",
                           *mode], cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                          stderr=subprocess.PIPE, text=True)
-    time.sleep(0.4 if not mode else 6.0)        # (starting up; with --debug: at its prompt)
+    time.sleep(wait)
     p.send_signal(sig)
     out, err = p.communicate(timeout=60)
     assert p.returncode == 128 + sig, (p.returncode, err)

@@ -1,7 +1,7 @@
 """scara86 boot --debug: the debugger's command line, driven through a pipe."""
 import re
 
-from emulator.symbols import SymbolMap
+from scara86.emulator.symbols import SymbolMap
 from tests.conftest import MAIN_ROM
 from tests.tools.test_cli import scara86
 

@@ -2,8 +2,8 @@
 again is the same image, byte for byte; its symbol map names the places."""
 from tests.conftest import MAIN_ROM
 from tests.tools.test_cli import scara86
-from tools.asm85 import assemble
-from tools.dis85 import disassemble, load_symbols
+from scara86.tools.asm85 import assemble
+from scara86.tools.dis85 import disassemble, load_symbols
 
 SERVO_ROM = MAIN_ROM.with_name("servo.rom")
 SERVO_MAP = MAIN_ROM.with_name("servo.map.json")
@@ -49,7 +49,7 @@ def test_the_command_line(tmp_path):
 
 
 def test_data_the_map_names_is_written_as_data_and_comes_back(tmp_path):
-    from tools.dis85 import load_map
+    from scara86.tools.dis85 import load_map
     src = tmp_path / "hi.asm"
     src.write_text("""        ORG 0
         LXI H, WELCOM

@@ -5,9 +5,9 @@ import struct
 
 import pytest
 
-from emulator.symbols import SymbolMap
+from scara86.emulator.symbols import SymbolMap
 from tests.conftest import MAIN_ROM
-from tools import elfsyms
+from scara86.tools import elfsyms
 
 
 def _sections(elf: bytes) -> dict:

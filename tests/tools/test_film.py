@@ -4,8 +4,8 @@ import json
 import imageio.v2 as imageio
 from PIL import Image
 
-from emulator.clock import MASTER_HZ
-from emulator.console import ConsoleSession
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.console import ConsoleSession
 from tests.emulator.test_probe import machine
 from tests.tools.test_cli import scara86
 
@@ -33,7 +33,7 @@ def test_a_filmed_run_is_the_same_run_and_the_film_has_every_frame(tmp_path):
 
 
 def test_the_overlay_names_the_program_line_running():
-    from tools.film import Film
+    from scara86.tools.film import Film
     m = machine()
     s = ConsoleSession(m)
     s.run_script(SCRIPT[:3], 20 * MASTER_HZ)
@@ -57,6 +57,6 @@ def test_view_without_a_display_says_so_and_what_to_use_instead():
     import sys
     from tests.conftest import ROOT
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    r = subprocess.run([sys.executable, "-m", "tools.cli", "boot", "--nvram", "none", "--view", "--seconds", "1"],
+    r = subprocess.run([sys.executable, "-m", "scara86.tools.cli", "boot", "--nvram", "none", "--view", "--seconds", "1"],
                        cwd=ROOT, capture_output=True, text=True, input="", env=env)
     assert r.returncode == 2 and "--view needs a display" in r.stderr and "--video" in r.stderr

@@ -5,9 +5,9 @@ import shutil
 import subprocess
 import sys
 
-from emulator.console import ConsoleSession
-from emulator.debugger import Debugger
-from emulator.symbols import SymbolMap
+from scara86.emulator.console import ConsoleSession
+from scara86.emulator.debugger import Debugger
+from scara86.emulator.symbols import SymbolMap
 from tests.conftest import MAIN_ROM, ROOT
 from tests.emulator.test_probe import machine
 
@@ -30,7 +30,7 @@ def _gdb_batch(tmp_path, commands: list, before: list = ()) -> str:
     assert gdb, "gdb is installed by the test set-up (make toolchain)"
     script = tmp_path / "s.txt"
     script.write_text(SCRIPT)
-    emu = subprocess.Popen([sys.executable, "-m", "tools.cli", "boot", "--nvram", "none", "--gdb", "0",
+    emu = subprocess.Popen([sys.executable, "-m", "scara86.tools.cli", "boot", "--nvram", "none", "--gdb", "0",
                             "--script", str(script), "--seconds", "3"], cwd=ROOT, stdout=subprocess.PIPE,
                            stderr=subprocess.PIPE, text=True)
     try:

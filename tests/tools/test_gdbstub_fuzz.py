@@ -102,7 +102,7 @@ def test_ten_thousand_bad_packets_then_gdb_as_usual(tmp_path):
     assert gdb, "gdb is installed by the test set-up (make toolchain)"
     script = tmp_path / "s.txt"
     script.write_text("LSET A = 400, 100, 50, 0\n")
-    emu = subprocess.Popen([sys.executable, "-m", "tools.cli", "boot", "--nvram", "none", "--gdb", "0",
+    emu = subprocess.Popen([sys.executable, "-m", "scara86.tools.cli", "boot", "--nvram", "none", "--gdb", "0",
                             "--script", str(script), "--seconds", "2", "--no-arm"], cwd=ROOT,
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

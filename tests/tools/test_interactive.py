@@ -27,7 +27,7 @@ def read_until(fd, text, seconds=30):
 
 def test_a_program_waiting_on_an_input_goes_on_when_the_operator_toggles_it():
     master, slave = pty.openpty()
-    p = subprocess.Popen([sys.executable, "-m", "tools.cli", "boot", "--nvram", "none", "--servo-rom", "none"],
+    p = subprocess.Popen([sys.executable, "-m", "scara86.tools.cli", "boot", "--nvram", "none", "--servo-rom", "none"],
                          stdin=slave, stdout=slave, stderr=slave, cwd=ROOT, close_fds=True)
     os.close(slave)
     try:
@@ -55,7 +55,7 @@ def test_a_program_waiting_on_an_input_goes_on_when_the_operator_toggles_it():
 
 def test_the_operator_teaches_from_the_terminal_through_ctrl_p():
     master, slave = pty.openpty()
-    p = subprocess.Popen([sys.executable, "-m", "tools.cli", "boot", "--nvram", "none"],
+    p = subprocess.Popen([sys.executable, "-m", "scara86.tools.cli", "boot", "--nvram", "none"],
                          stdin=slave, stdout=slave, stderr=slave, cwd=ROOT, close_fds=True)
     os.close(slave)
     try:

@@ -1,8 +1,8 @@
 """ROM lint: the committed image is clean; 186/386/8087 code is caught."""
-from emulator.romimage import load
-from emulator.symbols import SymbolMap
+from scara86.emulator.romimage import load
+from scara86.emulator.symbols import SymbolMap
 from tests.conftest import MAIN_ROM, make_rom
-from tools.lint import lint_image
+from scara86.tools.lint import lint_image
 
 
 def test_committed_image_lints_clean():

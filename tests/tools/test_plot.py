@@ -3,7 +3,7 @@ joint, from a VCD or a trace of the same run."""
 import pytest
 
 from tests.tools.test_cli import scara86
-from tools import plot
+from scara86.tools import plot
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +74,7 @@ def test_a_window_outside_the_run_is_an_error_that_says_where_the_run_is(files, 
 
 
 def test_the_joints_read_in_degrees_and_mm_beside_the_counts():
-    from sim.params import DEG, DRIVES
+    from scara86.sim.params import DEG, DRIVES
     j1, z = plot.units("J1"), plot.units("Z")
     assert j1[1] == "deg" and j1[0] == pytest.approx(100 * 4000 / 360)         # 1:100, 4000 counts a turn
     assert z[1] == "mm" and z[0] == pytest.approx(4000 / 20)                    # 20 mm a turn

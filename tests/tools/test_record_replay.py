@@ -2,7 +2,7 @@
 again: the same transcript, cycle counts and I/O trace, byte for byte."""
 import json
 
-from emulator.romimage import checksum_fix
+from scara86.emulator.romimage import checksum_fix
 from tests.conftest import MAIN_ROM
 from tests.tools.test_cli import scara86
 

@@ -5,17 +5,17 @@ import sys
 
 import pytest
 
-from emulator import board as B
-from emulator.machine import ANSWER_QUANTUM
+from scara86.emulator import board as B
+from scara86.emulator.machine import ANSWER_QUANTUM
 from tests.conftest import ROOT
-from tools import servotiming as ST
+from scara86.tools import servotiming as ST
 
 BASELINES = ROOT / "tests" / "baselines"
 SERVO_DIR = ROOT / "firmware" / "servo"
 
 
 def timing(*args):
-    r = subprocess.run([sys.executable, "-m", "tools.cli", "servo-timing", *map(str, args)],
+    r = subprocess.run([sys.executable, "-m", "scara86.tools.cli", "servo-timing", *map(str, args)],
                        capture_output=True, text=True, cwd=ROOT)
     return r
 
@@ -79,10 +79,10 @@ def slow_servo_rom(tmp_path_factory):
     src = tick.read_text()
     assert src.count("TICKX:  POP     H") == 1
     tick.write_text(src.replace("TICKX:  POP     H", "TICKX:  NOP\n" + "        NOP\n" * 49 + "        POP     H"))
-    gen = subprocess.run([sys.executable, "-m", "tools.genheader", str(d)], capture_output=True, text=True, cwd=ROOT)
+    gen = subprocess.run([sys.executable, "-m", "scara86.tools.genheader", str(d)], capture_output=True, text=True, cwd=ROOT)
     assert gen.returncode == 0, gen.stderr
     rom = d / "slow.rom"
-    r = subprocess.run([sys.executable, "-m", "tools.asm85", str(d / "servo.asm"), "-I", str(d),
+    r = subprocess.run([sys.executable, "-m", "scara86.tools.asm85", str(d / "servo.asm"), "-I", str(d),
                         "-o", str(rom), "--size", "0x2000", "--checksum"], capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0, r.stdout + r.stderr
     return rom

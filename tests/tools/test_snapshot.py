@@ -5,7 +5,7 @@ a new script may take over from a saved state; bad files and options are
 refused with what is wrong, before anything runs."""
 import json
 
-from emulator.romimage import checksum_fix
+from scara86.emulator.romimage import checksum_fix
 from tests.conftest import MAIN_ROM
 from tests.tools.test_cli import scara86
 
@@ -124,7 +124,7 @@ def test_the_interactive_console_saves_at_its_end_and_goes_on_from_the_state(tmp
 
     def console(*extra):
         master, slave = pty.openpty()
-        p = subprocess.Popen([sys.executable, "-m", "tools.cli", "boot", "--nvram", "none", "--servo-rom", "none",
+        p = subprocess.Popen([sys.executable, "-m", "scara86.tools.cli", "boot", "--nvram", "none", "--servo-rom", "none",
                               *extra], stdin=slave, stdout=slave, stderr=slave, cwd=ROOT, close_fds=True)
         os.close(slave)
         return p, master

@@ -7,8 +7,8 @@ import subprocess
 
 import pytest
 
-from emulator.chips import nvram as nvram_mod
-from emulator.chips.nvram import NVRAM, NVRAMError
+from scara86.emulator.chips import nvram as nvram_mod
+from scara86.emulator.chips.nvram import NVRAM, NVRAMError
 from tests.tools.test_cli import scara86
 
 SIZE = 32768

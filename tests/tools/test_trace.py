@@ -4,7 +4,7 @@ import json
 import pytest
 
 from tests.tools.test_cli import homing, scara86
-from tools.trace import FilterError, TraceFilter
+from scara86.tools.trace import FilterError, TraceFilter
 
 
 @pytest.fixture(scope="module")

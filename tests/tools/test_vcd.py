@@ -3,9 +3,9 @@ import bisect
 
 import pytest
 
-from emulator import board as B
+from scara86.emulator import board as B
 from tests.tools.test_cli import homing
-from tools.vcd import read_vcd
+from scara86.tools.vcd import read_vcd
 
 TICK_NS = 2_000_000                      # 6144 T-states of 3.072 MHz
 T_NS = 1e9 / B.CPU8085.hz

@@ -1,9 +1,9 @@
 """8155: ports, the 14-bit timer in its four modes, status latch."""
 import pytest
 
-from emulator.board import CPU8085
-from emulator.chips.i8155 import I8155, I8155ModeError
-from emulator.clock import Clock
+from scara86.emulator.board import CPU8085
+from scara86.emulator.chips.i8155 import I8155, I8155ModeError
+from scara86.emulator.clock import Clock
 
 TPC = CPU8085.ticks
 
@@ -174,8 +174,8 @@ WORK:   MOV A,B
 def ticking(handed: bool, native: bool, watched: bool = False, mode: int = 3, n: int = 1500):
     """An 8085 running a servo-like loop on the chip's RST 7.5: the chip's
     OUT wired to the core's pin, its rises handed to the core or events."""
-    from emulator.cpu.i8085 import I8085
-    from tools.asm85 import assemble
+    from scara86.emulator.cpu.i8085 import I8085
+    from scara86.tools.asm85 import assemble
     clock = Clock()
     chip = I8155(clock, TPC)
     mem = bytearray(0x10000)

@@ -1,9 +1,9 @@
 """8251A: mode/command words, status bits, real character timing, RX IRQ."""
 import pytest
 
-from emulator.board import PIT_CLK
-from emulator.chips.i8251 import OE, RXRDY, TXEMPTY, TXRDY, I8251
-from emulator.clock import MASTER_HZ, Clock
+from scara86.emulator.board import PIT_CLK
+from scara86.emulator.chips.i8251 import OE, RXRDY, TXEMPTY, TXRDY, I8251
+from scara86.emulator.clock import MASTER_HZ, Clock
 
 DIV = 130                      # the board's divisor: 1.25 MHz / 130 = 9615 baud, x1
 

@@ -1,7 +1,7 @@
 """8253: modes 0-5, read/write order, latch, on the board's 1.25 MHz clock."""
-from emulator.board import PIT_CLK
-from emulator.chips.i8253 import I8253
-from emulator.clock import Clock
+from scara86.emulator.board import PIT_CLK
+from scara86.emulator.chips.i8253 import I8253
+from scara86.emulator.clock import Clock
 
 TPC = PIT_CLK.ticks          # master ticks per 8253 clock
 

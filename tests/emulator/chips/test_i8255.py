@@ -1,7 +1,7 @@
 """8255A mode 0: directions, latches, bit set/reset, unsupported modes."""
 import pytest
 
-from emulator.chips.i8255 import I8255, PPIModeError
+from scara86.emulator.chips.i8255 import I8255, PPIModeError
 
 
 def test_reset_state_all_inputs():

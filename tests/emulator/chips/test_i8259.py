@@ -1,5 +1,5 @@
 """8259A: initialisation, masks, priorities, EOI forms, register reads."""
-from emulator.chips.i8259 import I8259
+from scara86.emulator.chips.i8259 import I8259
 
 
 def pic(icw4=0x01, base=0x20, level=False):

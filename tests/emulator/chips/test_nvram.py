@@ -1,8 +1,8 @@
 """Battery-backed RAM file and the doorbell latch."""
 import pytest
 
-from emulator.chips.doorbell import Doorbell
-from emulator.chips.nvram import NVRAM, NVRAMError
+from scara86.emulator.chips.doorbell import Doorbell
+from scara86.emulator.chips.nvram import NVRAM, NVRAMError
 
 
 def test_contents_survive_a_power_cycle(tmp_path):

@@ -1,7 +1,7 @@
 """The servo I/O block: encoder latching, DAC volts, switches, doorbell."""
 import pytest
 
-from emulator.chips.servo_io import ServoIO
+from scara86.emulator.chips.servo_io import ServoIO
 
 
 def test_low_byte_read_latches_the_count():
@@ -72,7 +72,7 @@ def test_holes_are_reported():
 
 
 def test_register_names_are_the_slot_table():
-    from emulator.chips.servo_io import SLOT, SLOT_REGS, ServoIO
+    from scara86.emulator.chips.servo_io import SLOT, SLOT_REGS, ServoIO
     assert ServoIO.register_name(1 * SLOT + 3) == ("servo I/O J2", "DAC high")
     assert ServoIO.register_name(4 * SLOT + 5) == ("servo I/O GRIP", "amplifier")
     assert ServoIO.register_name(0xF1) == ("servo I/O", "IRQ3 to the main board")
@@ -82,7 +82,7 @@ def test_register_names_are_the_slot_table():
 
 def test_the_native_loop_may_touch_only_registers_without_effects_beyond_the_block():
     # (cpu/i8085_native.py reads and writes these in `regs` itself)
-    from emulator.chips import servo_io as S
+    from scara86.emulator.chips import servo_io as S
     io = ServoIO()
     reads, writes = io.native_offsets()
     slot = [(a * S.SLOT) for a in range(len(S.AXES))]
@@ -99,7 +99,7 @@ def test_the_native_loop_may_touch_only_registers_without_effects_beyond_the_blo
 
 
 def test_the_registers_are_one_array_that_the_named_rows_view():
-    from emulator.chips import servo_io as S
+    from scara86.emulator.chips import servo_io as S
     io = ServoIO()
     io.write(0x25, 0x03)                    # Z (slot 2): amplifier on, brake released
     io.set_encoder(3, 0x4321)

@@ -3,10 +3,10 @@ the 8085's loop (emulator/cpu/i8085_native.py) -- against the Python ones,
 the reference: the same firmware, the same inputs, the same run."""
 import hashlib
 
-from emulator.clock import MASTER_HZ
-from emulator.console import ConsoleSession
-from emulator.cpu import fasthook
-from emulator.script import script_lines
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.console import ConsoleSession
+from scara86.emulator.cpu import fasthook
+from scara86.emulator.script import script_lines
 from tests.conftest import ROOT
 from tests.emulator.test_probe import machine
 

@@ -6,8 +6,8 @@ import re
 import pytest
 import z80
 
-from emulator.cpu.i8085 import I8085
-from emulator.cpu.i8085_ops import OPS
+from scara86.emulator.cpu.i8085 import I8085
+from scara86.emulator.cpu.i8085_ops import OPS
 from tests.conftest import TESTDATA
 
 TIMING_MD = TESTDATA / "i8085" / "timing.md"
@@ -315,7 +315,7 @@ def test_ana_sets_ac_on_the_8085():
 
 # --- self-modifying code: a store into the block being run ----------------------
 def _run_source(src, limit, native=False):
-    from tools.asm85 import assemble
+    from scara86.tools.asm85 import assemble
     mem = bytearray(0x10000)
     img = assemble(src).image(size=0x100, base=0)
     mem[:0x100] = img

@@ -3,7 +3,7 @@ on the native loop and on the reference core alike (run(); step() is the
 reference's on both)."""
 import pytest
 
-from emulator.cpu.i8085 import I8085
+from scara86.emulator.cpu.i8085 import I8085
 
 VECTORS = {0x24: "trap", 0x3C: "rst75", 0x34: "rst65", 0x2C: "rst55", 0x38: "intr"}
 NATIVE = True

@@ -6,10 +6,10 @@ import random
 
 import pytest
 
-from emulator.chips.servo_io import ServoIO
-from emulator.cpu import i8085_native as N
-from emulator.cpu.i8085 import I8085
-from emulator.cpu.i8085_ops import OPS
+from scara86.emulator.chips.servo_io import ServoIO
+from scara86.emulator.cpu import i8085_native as N
+from scara86.emulator.cpu.i8085 import I8085
+from scara86.emulator.cpu.i8085_ops import OPS
 
 MMIO = 0xC0            # the servo I/O block's page, as on the board
 DEVICE = 0xD0          # a page of some other device: every access goes to Python
@@ -178,7 +178,7 @@ def test_a_store_into_its_own_block_ends_the_block_there():
     # after that store (the patched bytes are fetched again by a new block),
     # and the interrupt is taken at that boundary, before any INR B: the
     # native loop must stop there too, not run on by the old block's count.
-    from tools.asm85 import assemble
+    from scara86.tools.asm85 import assemble
     src = """
         EI
         NOP
@@ -245,7 +245,7 @@ def test_the_servo_loops_interrupts_are_taken_in_the_native_loop():
     # loop -- no boundary handed back to Python -- and give the reference's
     # run; with an observer on the acknowledges (the probe) they go through
     # Python, the same run again.
-    from tools.asm85 import assemble
+    from scara86.tools.asm85 import assemble
     src = """
         LXI SP,4000H
         MVI A,08H

@@ -3,8 +3,8 @@ import pytest
 clock counting, each shown by a small hand-assembled ROM."""
 import time
 
-from emulator.clock import MASTER_HZ
-from emulator.machine import Machine
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.machine import Machine
 from tests.conftest import make_rom
 
 # Common prologue: DS = SS = 0, SP = 1000h.
@@ -19,7 +19,7 @@ def machine(code: bytes, extra=None) -> Machine:
     rom = bytearray(make_rom(code))
     for at, blob in (extra or {}).items():
         rom[at:at + len(blob)] = blob
-    from emulator.romimage import checksum_fix
+    from scara86.emulator.romimage import checksum_fix
     checksum_fix(rom)
     return Machine(bytes(rom))
 
@@ -135,7 +135,7 @@ def test_dual_port_ram_window_and_its_unmapped_rest(reference):
     code = bytes([0xB8, 0x00, 0xE0, 0x8E, 0xD8, 0xC6, 0x06, 0xFF, 0x07, 0x3C,
                   0xC6, 0x06, 0x00, 0x08, 0x01, 0xA1, 0xFE, 0x07, 0xA3, 0x10, 0x00,
                   0x8A, 0x1E, 0x00, 0x09, 0xF4])
-    from emulator.cpu import fasthook
+    from scara86.emulator.cpu import fasthook
     with fasthook.path(reference):
         m = machine(code)
     assert m.main.cpu._small_native == (not reference)      # (native: the page's callbacks in numba)
@@ -221,7 +221,7 @@ def test_forms_unicorn_lacks_run_as_on_an_8086_in_the_middle_of_a_block():
     assert cpu.reg("sp") == 0x1000 and cpu.halted and not cpu.stopped
     assert cpu.reg("flags") & 0xF000 == 0xF000           # bits 12-15 read 1 on an 8086
     # The block's clocks end at each such instruction, so every one is charged once:
-    from emulator.cpu import timing8086
+    from scara86.emulator.cpu import timing8086
     expected, at = FAR_JMP_CLOCKS, 0
     while at < len(code) - 1:                            # (the RET alias at the end runs once, via the CALL)
         t = timing8086.decode(code[at:at + 8])
@@ -233,9 +233,9 @@ def test_forms_unicorn_lacks_run_as_on_an_8086_in_the_middle_of_a_block():
 
 def bare_cpu():
     """An 8086 with 1 MB of RAM and nothing on its ports: (cpu, memory)."""
-    from emulator.board import Region
-    from emulator.clock import Clock, Domain
-    from emulator.cpu.i8086 import I8086
+    from scara86.emulator.board import Region
+    from scara86.emulator.clock import Clock, Domain
+    from scara86.emulator.cpu.i8086 import I8086
 
     class NoPorts:
         def read(self, port):
@@ -259,7 +259,7 @@ def test_step_runs_an_instruction_that_stores_into_the_code_just_ahead():
 
 
 def timing8086_static(code):
-    from emulator.cpu import timing8086
+    from scara86.emulator.cpu import timing8086
     return timing8086.decode(code).static
 
 

@@ -4,7 +4,7 @@ block they fall in), not after STI or a segment-register load, and the
 single-step trap follows every instruction while TF is set."""
 import pytest
 
-from emulator.cpu import fasthook, timing8086
+from scara86.emulator.cpu import fasthook, timing8086
 
 IRET = timing8086.decode(b"\xCF").static      # (silicon's, with the queue's refill)
 from tests.emulator.cpu.test_i8086 import bare_cpu

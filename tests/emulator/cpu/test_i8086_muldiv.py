@@ -5,7 +5,7 @@ on it: fasthook.loop_hook, I8086._on_loop), a DIV/IDIV as sem8086
 carries it out."""
 import pytest
 
-from emulator.cpu import fasthook, timing8086 as T
+from scara86.emulator.cpu import fasthook, timing8086 as T
 from tests.emulator.cpu.test_i8086 import bare_cpu
 from tests.emulator.cpu.test_i8086_interrupts import run
 

@@ -4,8 +4,8 @@ bus costs what it does on silicon, and instruction boundaries (interrupts,
 the trace) fall where the queue puts them."""
 import pytest
 
-from emulator.cpu import biu8086, eu8086, fasthook, timing8086
-from emulator.cpu.i8086 import I8086
+from scara86.emulator.cpu import biu8086, eu8086, fasthook, timing8086
+from scara86.emulator.cpu.i8086 import I8086
 from tests.emulator.cpu.test_i8086 import FAR_JMP_CLOCKS, machine, run_ms
 from tests.emulator.cpu.test_i8086_interrupts import Controller, run, word
 

@@ -1,9 +1,9 @@
 """Unicorn's translation buffer is bounded (a long run's memory stays flat:
 benchmarks/motion_memory.py), which means it is flushed whole when full.
 A flush must not change the run: the same blocks are translated again."""
-from emulator.clock import MASTER_HZ
-from emulator.console import ConsoleSession
-from emulator.cpu import i8086
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.console import ConsoleSession
+from scara86.emulator.cpu import i8086
 from tests.emulator.test_snapshot import machine
 
 

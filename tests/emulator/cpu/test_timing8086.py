@@ -3,8 +3,8 @@
 Every vector runs through `timing8086`; each opcode is held to the
 tolerance below (clocks, either way), and the model's exact share overall.
 """
-from emulator.cpu import biu8086, eu8086
-from emulator.cpu import timing8086 as T
+from scara86.emulator.cpu import biu8086, eu8086
+from scara86.emulator.cpu import timing8086 as T
 
 # Every opcode, one tolerance: what is left is INT n at an odd IP, LOOPZ /
 # LOOPNZ taken (3 clocks) and single clocks of the queue's interplay.

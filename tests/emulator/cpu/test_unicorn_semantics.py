@@ -8,9 +8,9 @@ list docs/timing.md publishes.  The forms the CPU carries out itself
 FLAGS, SETMO) are held to silicon here like every other.  A listed opcode must really differ (so the
 list stays honest), and every other one must match all 50 vectors.
 """
-from emulator.board import Region
-from emulator.clock import Clock, Domain
-from emulator.cpu.i8086 import I8086
+from scara86.emulator.board import Region
+from scara86.emulator.clock import Clock, Domain
+from scara86.emulator.cpu.i8086 import I8086
 
 # Every form whose 386 result is not the 8086's is carried out by the CPU
 # itself (sem8086): nothing is left to list.  A form found to differ goes
