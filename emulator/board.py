@@ -8,6 +8,8 @@ description; the decisions it left open are in docs/board.md.
 """
 from __future__ import annotations
 
+import functools
+
 from dataclasses import dataclass
 
 from .clock import Domain
@@ -319,6 +321,7 @@ def _field(layout: dict, offset: int):
     return best
 
 
+@functools.lru_cache(maxsize=None)     # (a pure function of the offset: a trace asks it per access)
 def dpram_field(offset: int) -> str:
     """The dual-port RAM field an offset falls in, by the names of
     DPRAM_LAYOUT / DPRAM_AXIS / RING_LAYOUT (docs/dpram.md): 'DP_RHEAD',

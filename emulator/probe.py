@@ -23,7 +23,12 @@ layout of `board.py`: no second table here.
 Sinks (the trace file, the VCD, the servo-timing figures) say which kinds
 they need (`needs`, a set of the names in `SOURCES`); only those taps are
 installed, each by replacing a callback, so a machine without a probe runs
-exactly the code it runs without instruments.  Records are produced out of
+exactly the code it runs without instruments.  A sink may also say, by
+`may_keep(fields)`, whether a record with those fields (the others not yet
+known) could be one it keeps: the probe asks it for each CPU, port,
+register and interrupt line before tapping, and taps only those (a trace
+filtered to `cpu=8085 dev=DAC` leaves every other access to the native
+loops, and records nothing it would throw away).  Records are produced out of
 order (the 8086 runs its quantum before the 8085 runs the same one) and
 handed to the sinks sorted, once no CPU or event can produce an earlier one.
 """
@@ -76,6 +81,7 @@ class Probe:
         self.clock = machine.clock
         self.main = machine.main
         self.servo = machine.servo
+        self._asked = {}
         self._tpc86 = machine.main.cpu.tpc
         self._tpc85 = machine.servo.cpu.tpc if machine.servo is not None else 1
         self._attach()
@@ -138,12 +144,28 @@ class Probe:
         return f"{pc:04X}"
 
     # --- installing the taps ------------------------------------------------
+    def _keeps(self, source: str, fields: dict) -> bool:
+        """Whether any sink that needs `source` may keep a record with these
+        fields (a sink without `may_keep` keeps all it needs)."""
+        key = (source, tuple(sorted(fields.items())))
+        got = self._asked.get(key)
+        if got is None:
+            got = self._asked[key] = self._wanted(source, fields)
+        return got
+
+    def _wanted(self, source: str, fields: dict) -> bool:
+        return any(source in s.needs and (not hasattr(s, "may_keep") or s.may_keep(fields)) for s in self.sinks)
+
+    def _lines(self, source: str, cpu: str, kind: str, lines) -> set:
+        """The interrupt lines of `lines` some sink may keep a `kind` record of."""
+        return {ln for ln in lines if self._keeps(source, {"cpu": cpu, "kind": kind, "line": ln})}
+
     def _attach(self) -> None:
         need = self.needs
         if "io" in need:
-            self._tap_bus(self.main.bus, "i8086")
+            self._tap_bus(self.main.bus, "i8086", 0x10000)
             if self.servo is not None:
-                self._tap_bus(self.servo.bus, "i8085")
+                self._tap_bus(self.servo.bus, "i8085", 0x100)
         elif "doorbell" in need:
             self._tap_doorbell()
         if "dpram86" in need:
@@ -153,13 +175,43 @@ class Probe:
         if "irq" in need:
             self._tap_irq_lines()
         if need & {"ack", "ret"}:
-            self._tap_acks("ack" in need, "ret" in need)
-        if "eoi" in need:
+            self._tap_acks()
+        if "eoi" in need and self._lines("eoi", "i8086", "eoi", [f"IRQ{n}" for n in range(8)]):
             self.main.pic.on_eoi = self._eoi
 
-    def _tap_bus(self, bus, cpu_name: str) -> None:
+    def _tap_bus(self, bus, cpu_name: str, ports: int) -> None:
         read, write = bus.read, bus.write
         main = cpu_name == "i8086"
+        kept = {}             # (port, "r") or (port, value written) -> a sink may keep its record
+
+        def keeps(port, direction, value):
+            key = (port, direction if direction == "r" else value)
+            got = kept.get(key)
+            if got is None:
+                dev, reg = port_label(bus, port, direction, value)
+                got = kept[key] = self._keeps("io", {"cpu": cpu_name, "kind": "io", "addr": port,
+                                                     "dir": direction, "dev": dev, "reg": reg})
+            return got
+
+        def any_kept():
+            if not self._keeps("io", {"cpu": cpu_name, "kind": "io"}):
+                return False
+            for port in range(ports):
+                if port not in bus.table:
+                    # (no device: one name whatever the value; not cached, 64 K of them)
+                    dev, reg = port_label(bus, port, "r", 0)
+                    if any(self._wanted("io", {"cpu": cpu_name, "kind": "io", "addr": port, "dir": d,
+                                               "dev": dev, "reg": reg}) for d in "rw"):
+                        return True
+                    continue
+                if keeps(port, "r", 0):
+                    return True
+                # (a register's name may depend on the value written: every byte)
+                if any(keeps(port, "w", value) for value in range(256)):
+                    return True
+            return False
+        if not any_kept():
+            return
 
         def where():
             if main:
@@ -168,6 +220,8 @@ class Probe:
             return t, self._pc85(t)
 
         def traced_read(port):
+            if not keeps(port, "r", 0):
+                return read(port)
             dev, reg = port_label(bus, port, "r", 0)
             value = read(port)
             cycle, pc = where()
@@ -177,6 +231,9 @@ class Probe:
             return value
 
         def traced_write(port, value):
+            if not keeps(port, "w", value & 0xFF):
+                write(port, value)
+                return
             dev, reg = port_label(bus, port, "w", value)
             cycle, pc = where()
             self.emit(self.clock.now, {"cpu": cpu_name, "cycle": cycle, "pc": pc, "kind": "io", "space": "io",
@@ -199,18 +256,32 @@ class Probe:
             write(offset, value)
         bell.write = traced_write
 
+    def _dpram_kept(self, cpu: str, dp) -> set:
+        """(offset, direction) of the dual-port RAM's bytes some sink may keep
+        `cpu`'s access records of."""
+        return {(off, d) for off in range(dp.size) for d in "rw"
+                if self._keeps("dpram86" if cpu == "i8086" else "dpram85",
+                               {"cpu": cpu, "kind": "mem", "addr": dp.base + off, "dir": d,
+                                "dev": "dual-port RAM", "reg": B.dpram_field(off)})}
+
     def _tap_dpram86(self) -> None:
         from unicorn import UC_HOOK_MEM_READ, UC_HOOK_MEM_WRITE
         cpu = self.main.cpu
         dp = B.region("dpram")
         base = dp.base
+        kept = self._dpram_kept("i8086", dp)
+        if not kept:
+            return
+        lo, hi = min(o for o, _ in kept), max(o for o, _ in kept)
         # Unicorn brings IP up to date for an access only where a memory hook
         # covers it: this empty one makes the MMIO callback see the very
         # instruction (and so its clock), not its block's start.
-        cpu.uc.hook_add(UC_HOOK_MEM_READ | UC_HOOK_MEM_WRITE, lambda *a: None, None, dp.base, dp.end - 1)
+        cpu.uc.hook_add(UC_HOOK_MEM_READ | UC_HOOK_MEM_WRITE, lambda *a: None, None, base + lo, base + hi)
         cpu.uc.ctl_remove_cache(0, 0x110000)
 
         def access(direction, linear, size, value):
+            if not any((linear - base + i, direction) in kept for i in range(size)):
+                return
             cpu._sync_clock()
             cycle, pc = self._at86()
             self.emit(self.clock.now, {"cpu": "i8086", "cycle": cycle, "pc": pc, "kind": "mem", "space": "mem",
@@ -224,15 +295,29 @@ class Probe:
         dp = B.region("dpram", B.SERVO_MEMORY)
         io = B.region("servo_io", B.SERVO_MEMORY)
         read, write = core.on_read, core.on_write
-        if mmio:
-            core.native_mmio = None      # (every access of the I/O block through the tap below)
-        if dpram:
-            self.servo.traced = True     # (the board's pending writes land through its _read / _write)
+        io_kept = {(off, d) for off in range(io.size) for d in "rw" if mmio and self._keeps(
+            "mmio", {"cpu": "i8085", "kind": "mem", "addr": io.base + off, "dir": d,
+                     "dev": ServoIO.register_name(off)[0], "reg": ServoIO.register_name(off)[1]})}
+        dp_kept = self._dpram_kept("i8085", dp) if dpram else set()
+        if not io_kept and not dp_kept:
+            return
+        if io_kept:
+            # Those registers' accesses through the tap below; the native
+            # loop keeps the rest of the block.
+            self.servo.io.observed = frozenset(io_kept)
+            core._nat = None
+        if dp_kept:
+            # (all its pages: the board's pending writes then land through
+            # its _read / _write, which a page left native would miss)
+            self.servo.traced = True
             for page in range(dp.base >> 8, dp.end >> 8):
                 core.rk[page] = 1
                 core.wk[page] = 1
 
         def rec(direction, addr, value, t):
+            off = addr - (dp.base if dp.base <= addr < dp.end else io.base)
+            if (off, direction) not in (dp_kept if dp.base <= addr < dp.end else io_kept):
+                return
             if dp.base <= addr < dp.end:
                 dev, reg = "dual-port RAM", B.dpram_field(addr - dp.base)
             else:
@@ -247,7 +332,7 @@ class Probe:
                 rec("r", addr, value, t)
                 return value
             value = read(addr, t)
-            if mmio and io.base <= addr < io.end:
+            if io_kept and io.base <= addr < io.end:
                 rec("r", addr, value, t)
             return value
 
@@ -256,7 +341,7 @@ class Probe:
                 rec("w", addr, value, t)
                 write(addr, value, t)
                 return
-            if mmio and io.base <= addr < io.end:
+            if io_kept and io.base <= addr < io.end:
                 rec("w", addr, value, t)
             write(addr, value, t)
 
@@ -266,11 +351,11 @@ class Probe:
         pic = self.main.pic
         set_irq = pic.set_irq
         tpc86 = self._tpc86
-
         cpu86 = self.main.cpu
+        kept86 = self._lines("irq", "i8086", "irq", [f"IRQ{n}" for n in range(8)])
 
         def traced_set_irq(n, level):
-            if bool(pic._pins >> n & 1) != bool(level):
+            if bool(pic._pins >> n & 1) != bool(level) and f"IRQ{n}" in kept86:
                 now = self.clock.now
                 # `cycle`: where the 8086's own clock stands as the line changes
                 # (ahead of the record's time when it ran on in its quantum).
@@ -278,28 +363,36 @@ class Probe:
                 self.emit(now, {"cpu": "i8086", "cycle": cycle, "pc": None, "kind": "irq",
                                 "line": f"IRQ{n}", "level": 1 if level else 0})
             set_irq(n, level)
-        pic.set_irq = traced_set_irq
+        if kept86:
+            pic.set_irq = traced_set_irq
         if self.servo is None:
             return
         core = self.servo.core
         set_pin = core.set_pin
         tpc85 = self._tpc85
+        kept85 = self._lines("irq", "i8085", "irq", PIN_LINES.values())
+        if not kept85:
+            return
 
         def traced_set_pin(name, level):
-            if core.pins[name] != bool(level):
+            if core.pins[name] != bool(level) and PIN_LINES[name] in kept85:
                 now = self.clock.now
                 self.emit(now, {"cpu": "i8085", "cycle": max(core.t, now // tpc85), "pc": None, "kind": "irq",
                                 "line": PIN_LINES[name], "level": 1 if level else 0})
             set_pin(name, level)
         core.set_pin = traced_set_pin
-        self.servo.i8155.watch_edges(True)      # (the timer's falls at their own times, as records)
+        if PIN_LINES["rst75"] in kept85:
+            self.servo.i8155.watch_edges(True)      # (the timer's falls at their own times, as records)
 
-    def _tap_acks(self, acks: bool, rets: bool) -> None:
+    def _tap_acks(self) -> None:
         from unicorn import UC_HOOK_BLOCK
         from unicorn import x86_const as U
         cpu = self.main.cpu
         pic = self.main.pic
         tpc86 = self._tpc86
+        lines86 = [f"IRQ{n}" for n in range(8)] + [f"INT {v:02X}h" for v in range(256)]
+        acks86 = self._lines("ack", "i8086", "ack", lines86)
+        rets86 = self._lines("ret", "i8086", "ret", lines86)
 
         def line86(vector):
             n = vector - (pic.vector_base & 0xF8)
@@ -313,27 +406,29 @@ class Probe:
             sp, ss = rd(U.UC_X86_REG_SP), rd(U.UC_X86_REG_SS)
             while frames and frames[-1][0] == lin and frames[-1][2] == sp and frames[-1][1] == ss:
                 _, _, _, line, start, pc = frames.pop()
-                self.emit(at * tpc86, {"cpu": "i8086", "cycle": at, "pc": pc, "kind": "ret", "line": line,
-                                       "start_tick": start})
+                if line in rets86:
+                    self.emit(at * tpc86, {"cpu": "i8086", "cycle": at, "pc": pc, "kind": "ret", "line": line,
+                                           "start_tick": start})
 
         def ack86(vector):
             cs, ip = cpu.cs_ip
-            if rets and frames:
+            if rets86 and frames:
                 # A handler's IRET can end the run just before the block it
                 # returns to (the clock hook stops there, and the hooks after
                 # it are not called): the return is seen here instead.
                 returned86((cs << 4) + ip, cpu.cycles)
             tick = cpu.cycles * tpc86
             line = line86(vector)
-            if acks:
+            if line in acks86:
                 self.emit(tick, {"cpu": "i8086", "cycle": cpu.cycles, "pc": f"{cs:04X}:{ip:04X}", "kind": "ack",
                                  "line": line, "vector": vector})
-            if rets:
+            if rets86:
                 rd = cpu._rd
                 self._frames86.append(((cs << 4) + ip, rd(U.UC_X86_REG_SS), rd(U.UC_X86_REG_SP), line, tick,
                                        f"{cs:04X}:{ip:04X}"))
-        cpu.on_ack = ack86
-        if rets:
+        if acks86 or rets86:
+            cpu.on_ack = ack86
+        if rets86:
             def block86(uc, addr, size, _):
                 if frames and addr == frames[-1][0]:
                     # The clock hook ran first: the block's start is where the return ended.
@@ -345,25 +440,37 @@ class Probe:
         core = self.servo.core
         tpc85 = self._tpc85
         frames85 = self._frames85
+        acks85 = self._lines("ack", "i8085", "ack", PIN_LINES.values())
+        rets85 = self._lines("ret", "i8085", "ret", PIN_LINES.values())
+
+        def rewatch():
+            # (the core calls block85 at the boundary where the innermost
+            # open handler returns -- natively watched, no Python per block)
+            core.watch_pc, core.watch_sp = frames85[-1][:2] if frames85 else (-1, -1)
 
         def block85():
             while frames85 and core.pc == frames85[-1][0] and core.sp == frames85[-1][1]:
                 pc, sp, line, start = frames85.pop()
-                self.emit(core.t * tpc85, {"cpu": "i8085", "cycle": core.t, "pc": f"{pc:04X}",
-                                           "kind": "ret", "line": line, "start_tick": start})
+                if line in rets85:
+                    self.emit(core.t * tpc85, {"cpu": "i8085", "cycle": core.t, "pc": f"{pc:04X}",
+                                               "kind": "ret", "line": line, "start_tick": start})
+            rewatch()
 
         def ack85(which):
             tick = core.t * tpc85
             line = PIN_LINES[which]
-            if acks:
+            if line in acks85:
                 self.emit(tick, {"cpu": "i8085", "cycle": core.t, "pc": f"{core.pc:04X}", "kind": "ack",
                                  "line": line, "vector": PIN_VECTORS.get(which)})
-            if rets:
+            if rets85:
                 block85()                    # a return just before this acknowledge
                 frames85.append((core.pc, core.sp, line, tick))
-        core.on_ack = ack85
-        if rets:
-            core.on_block = block85
+                rewatch()
+        if acks85 or rets85:
+            core.on_ack = ack85
+        if rets85:
+            core.on_watch = block85
+            rewatch()
 
     def _eoi(self, level: int) -> None:
         cycle, pc = self._at86()

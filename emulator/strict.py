@@ -104,7 +104,7 @@ class Strict:
         self.last85 = []
         if machine.servo is not None:
             core = machine.servo.core
-            before = core.on_block          # (the probe's return watch, when it is attached)
+            before = core.on_block          # (another watcher of the blocks, if any)
             ring = self._ring85
 
             def block85():

@@ -18,9 +18,11 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import zlib
 
 from scara86.emulator import board as B
 from scara86.emulator.chips import servo_io as SIO
+from scara86.tools.trace import open_text
 
 SIGNALS = ("position", "setpoint", "dac")
 
@@ -69,7 +71,7 @@ def from_trace(path: str) -> dict:
     """The same series, rebuilt from a --trace file's records."""
     out, fields, dac_low = {}, {}, {}
     fmt = {"AX_ACTUAL": ("position", 4), "AX_SETPT": ("setpoint", 2)}
-    with open(path, encoding="utf-8") as f:
+    with open_text(path) as f:
         for number, line in enumerate(f, 1):
             try:
                 rec = json.loads(line)
@@ -110,9 +112,9 @@ def _add(out, key, t, v) -> None:
 
 
 def load(path: str) -> dict:
-    with open(path, "rb") as f:
+    with open_text(path) as f:
         head = f.read(64).lstrip()
-    return from_trace(path) if head.startswith(b"{") else from_vcd(path)
+    return from_trace(path) if head.startswith("{") else from_vcd(path)
 
 
 def tracking(series: dict, axis: str) -> tuple:
@@ -229,8 +231,12 @@ def main(argv=None) -> int:
         series = load(args.file)
         n = in_window(series, axes, args.t0, args.t1)
         draw(series, args.output, axes, args.t0, args.t1)
+    except (EOFError, zlib.error):
+        print(f"scara86 plot: {args.file}: the compressed trace ends short (the run was stopped before "
+              "it closed the file)", file=sys.stderr)
+        return 2
     except OSError as e:
-        print(f"scara86 plot: {e.filename}: {e.strerror}", file=sys.stderr)
+        print(f"scara86 plot: {e.filename or args.file}: {e.strerror or e}", file=sys.stderr)
         return 2
     except PlotError as e:
         print(f"scara86 plot: {e}", file=sys.stderr)

@@ -23,14 +23,20 @@ when it passes every term (and every `--trace-filter` given):
                          or h, else decimal)
     dir=w                reads (r) or writes (w)
 
-Values within a term are alternatives (comma-separated).  Kinds and CPUs
-left out of a filter are not even tapped, so a narrow filter costs less.
+Values within a term are alternatives (comma-separated).  What a filter
+cannot keep is not even tapped, down to single registers and lines:
+`cpu=8085 dev=DAC` taps the 8085's writes of the three DAC registers and
+nothing else, so a narrow filter costs little (docs/instruments.md has
+the figures).  A FILE ending in .gz is written gzip-compressed (a tenth of
+the size), and read back as it is by `scara86 trace` and `scara86 plot`.
 """
 from __future__ import annotations
 
 import argparse
+import gzip
 import json
 import sys
+import zlib
 
 KINDS = ("io", "mem", "irq", "ack", "eoi", "ret")
 FIELDS = ("cpu", "kind", "dev", "line", "addr", "dir")
@@ -120,6 +126,31 @@ class TraceFilter:
                     return False
         return True
 
+    def may_keep(self, rec: dict) -> bool:
+        """Whether a record with these fields (the others not known yet: a
+        port, register or line the probe is about to tap) can pass."""
+        kind = rec.get("kind")
+        for field, alts in self.terms:
+            if field in ("cpu", "kind", "dir"):
+                if field in rec and rec[field] not in alts:
+                    return False
+                if field == "dir" and kind is not None and kind not in ("io", "mem"):
+                    return False
+            elif field == "line":
+                if kind in ("io", "mem") or ("line" in rec and rec["line"].upper() not in alts):
+                    return False
+            elif field == "addr":
+                if kind is not None and kind not in ("io", "mem"):
+                    return False
+                a = rec.get("addr")
+                if a is not None and not any(lo <= a <= hi for lo, hi in alts):
+                    return False
+            elif ("dev" in rec and "reg" in rec) or "line" in rec:
+                text = label(rec).lower()
+                if not any(v in text for v in alts):
+                    return False
+        return True
+
     def _allowed(self, field, universe):
         out = set(universe)
         for f, alts in self.terms:
@@ -161,16 +192,19 @@ _ORDER = ("t_ns", "cpu", "cycle", "pc", "kind", "space", "addr", "value", "width
           "line", "level", "vector", "start_ns")
 
 
+_FIELDS = tuple(k for k in _ORDER if k != "start_ns")
+# one encoder for every record (json.dumps with separators builds a new one
+# at each call, a tenth of a full trace's time)
+_encode = json.JSONEncoder(separators=(",", ":")).encode
+
+
 def as_json(rec: dict) -> str:
-    out = {}
-    for k in _ORDER:
-        if k == "start_ns":
-            if "start_tick" in rec:
-                from scara86.emulator.probe import ns
-                out[k] = ns(rec["start_tick"])
-        elif k in rec:
-            out[k] = rec[k]
-    return json.dumps(out, separators=(",", ":"))
+    """A record as one line of JSON, its fields in _ORDER."""
+    out = {k: rec[k] for k in _FIELDS if k in rec}
+    if "start_tick" in rec:
+        from scara86.emulator.probe import ns
+        out["start_ns"] = ns(rec["start_tick"])
+    return _encode(out)
 
 
 class TraceWriter:
@@ -179,9 +213,15 @@ class TraceWriter:
     def __init__(self, path: str, flt: TraceFilter | None = None):
         self.filter = flt or TraceFilter()
         self.needs = self.filter.needs
+        self.may_keep = self.filter.may_keep
         self.path = path
         self.count = 0
-        self._f = open(path, "w", encoding="ascii", buffering=1 << 20)
+        if path.endswith(".gz"):
+            # level 1: most of the size gone for little of the time (the
+            # records repeat their field names and devices)
+            self._f = gzip.open(path, "wt", encoding="ascii", compresslevel=1)
+        else:
+            self._f = open(path, "w", encoding="ascii", buffering=1 << 20)
 
     def record(self, rec: dict) -> None:
         if self.filter(rec):
@@ -198,11 +238,31 @@ class TraceFormatError(ValueError):
     pass
 
 
+def open_text(path: str):
+    """A trace (or any text file) for reading, gzip-compressed or not (by
+    its first bytes, whatever its name)."""
+    with open(path, "rb") as f:
+        magic = f.read(2)
+    if magic == b"\x1f\x8b":
+        return gzip.open(path, "rt", encoding="ascii", errors="replace")
+    return open(path, encoding="ascii", errors="replace")
+
+
 def read(path: str):
     """The records of a trace file, one dict each; a line that is not a
     record is an error naming the file and line."""
-    with open(path, encoding="ascii", errors="replace") as f:
-        for n, line in enumerate(f, 1):
+    with open_text(path) as f:
+        n = 0
+        lines = iter(f)
+        while True:
+            try:
+                line = next(lines)
+            except StopIteration:
+                return
+            except (EOFError, zlib.error):
+                raise TraceFormatError(f"{path}: the compressed trace ends short after line {n} (the run "
+                                       "was stopped before it closed the file): the records above are all") from None
+            n += 1
             if not line.strip():
                 continue
             try:
@@ -281,7 +341,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="scara86 trace", description="print an I/O trace (scara86 boot --trace) "
                                  "as readable lines, or its summary", epilog=FILTER_HELP,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("file", help="a trace written by --trace")
+    ap.add_argument("file", help="a trace written by --trace (FILE.jsonl, or FILE.jsonl.gz compressed)")
     ap.add_argument("filters", nargs="*", metavar="FIELD=VALUES",
                     help="keep records passing every term (below)")
     ap.add_argument("--summary", action="store_true",
@@ -300,7 +360,7 @@ def main(argv=None) -> int:
         print(f"scara86 trace: {e}", file=sys.stderr)
         return 2
     except OSError as e:
-        print(f"scara86 trace: cannot read {args.file}: {e.strerror}", file=sys.stderr)
+        print(f"scara86 trace: cannot read {args.file}: {e.strerror or e}", file=sys.stderr)
         return 2
     except BrokenPipeError:
         return 0

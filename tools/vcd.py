@@ -60,6 +60,23 @@ class VCDSink:
         self._ax = B.DPRAM_AXIS
         self._t = 0
 
+    _SERVO_REGS = frozenset(SIO.SLOT_REGS[r] for r in (SIO.DAC_LO, SIO.DAC_HI, SIO.AMP))
+
+    def may_keep(self, rec: dict) -> bool:
+        """Which accesses the waveforms are drawn from (the probe taps only
+        those): the servo I/O block's DAC and amplifier writes, the UARTs'
+        data registers and the 8255's ports; every interrupt record.  (A
+        field not known yet may be anything.)"""
+        kind = rec.get("kind")
+        dev, reg = rec.get("dev"), rec.get("reg")
+        if kind == "mem":
+            if rec.get("cpu", "i8085") != "i8085" or rec.get("dir", "w") != "w":
+                return False
+            return dev is None or (dev.startswith("servo I/O ") and reg in self._SERVO_REGS)
+        if kind == "io":
+            return dev is None or (dev, reg) in _UART_PORTS or (dev == "8255A ppi" and reg.startswith("port "))
+        return True
+
     def _now_values(self) -> dict:
         """The signals' values as the machine holds them now -- a run
         resumed from a state file starts with its axes, DACs, gripper,
@@ -203,7 +220,8 @@ class VCDSink:
         if self.w is None:
             self._open(0)
         self._catch_up(1 << 62)
-        self.w.close(self._t)
+        # (the waveforms run to where the run stopped, not to its last record)
+        self.w.close(max(self._t, self.machine.clock.now * 1_000_000_000 // MASTER_HZ))
         self._f.close()
 
 

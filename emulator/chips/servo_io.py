@@ -89,6 +89,11 @@ class ServoIO(Lines):
         self.on_irq_main = None                # callback(level): a pulse (True, then False) on the main board's IRQ3
         self.on_dac = None                     # callback(axis, code)
         self.on_fault = None                   # callback(offset, detail)
+        # (offset, "r" | "w") an instrument watches: left to `read` / `write`
+        # (the probe's tap) rather than the native loop (a tap's, not state)
+        self.observed = frozenset()
+
+    SNAPSHOT_SKIP = ("observed",)
 
     # The rows by name (views of `regs`: the array is the state).
     count = property(lambda self: self.regs[ROW_COUNT])       # the quadrature counters (16 bits, wrapping)
@@ -106,7 +111,10 @@ class ServoIO(Lines):
 
     def native_offsets(self) -> tuple:
         """The offsets the 8085's native loop may carry out (see `_native_offsets`)."""
-        return _native_offsets(self.on_dac is not None)
+        r, w = _native_offsets(self.on_dac is not None)
+        for offset, direction in self.observed:
+            (r if direction == "r" else w)[offset] = 0
+        return r, w
 
     # --- the physics side -------------------------------------------------
     def set_encoder(self, axis: int, count: int) -> None:

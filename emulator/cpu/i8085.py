@@ -548,7 +548,7 @@ class I8085(Lines):
     # routes the dual-port RAM's reads through its tap): a snapshot leaves
     # them out, the loading board sets its own and the core compiles again.
     SNAPSHOT_SKIP = ("_blocks", "_singles", "_code_pages", "code_map", "rk", "wk", "breakpoints", "on_break",
-                     "_bp_resume", "_nat", "native_mmio", "pending", "on_physics")
+                     "_bp_resume", "_nat", "native_mmio", "pending", "on_physics", "watch_pc", "watch_sp")
     # What a state file may set these to: the native loop indexes the
     # memory with them, unchecked.
     SNAPSHOT_RANGES = {**{r: (0, 0xFF) for r in ("a", "f", "b", "c", "d", "e", "h", "l")},
@@ -572,6 +572,11 @@ class I8085(Lines):
         self.on_ack = None           # callback(pin): an interrupt acknowledged, before the push
         self.on_block = None         # callback(): after every block or single step while set
         self.on_edge = None          # callback(level, T-state): the handed timer's edges, watched (the probe)
+        # on_watch() at the first block boundary where pc and sp are these
+        # (the probe's watch for a handler's return); the native loop keeps
+        # running while one is set (-1: none).
+        self.watch_pc = self.watch_sp = -1
+        self.on_watch = None
         # A debugger's: addresses to stop before (run() returns there, short of
         # its limit), and on_break(pc) told when it does.
         self.breakpoints = set()
@@ -812,8 +817,11 @@ class I8085(Lines):
             if between is not None:
                 if between is _HALTED:
                     return
-                if between is _SERVED and observe is not None:
-                    observe()
+                if between is _SERVED:
+                    if observe is not None:
+                        observe()
+                    if self.watch_pc >= 0:
+                        self._watched()
                 continue
             blk = blocks.get(self.pc)
             if blk is None:
@@ -833,8 +841,15 @@ class I8085(Lines):
             self._exec(blk)
             if observe is not None:
                 observe()
+            if self.watch_pc >= 0:
+                self._watched()
         if self.on_edge is not None and self.t >= self.fall_at:
             self._edges(falls_only=True)             # (a watched fall, before the instrument reads past it)
+
+    def _watched(self) -> None:
+        """on_watch(), if this boundary is the watched one."""
+        if self.pc == self.watch_pc and self.sp == self.watch_sp and self.on_watch is not None:
+            self.on_watch()
 
     def _between_blocks(self):
         """What the core does before its next block: EI's shielded
@@ -864,7 +879,7 @@ class I8085(Lines):
         nat = self._nat
         if (nat is not None and nat[0] is self.mem and nat[1] is self.rk and nat[2] is self.wk
                 and nat[3] is self.code_map and nat[4] is io
-                and (io is None or (nat[5] is io.regs and nat[6] == (io.on_dac is None)))
+                and (io is None or (nat[5] is io.regs and nat[6] == (io.on_dac is None, io.observed)))
                 and nat[9] is self.pending):
             return nat[7], nat[8]
         N = _N
@@ -885,7 +900,7 @@ class I8085(Lines):
         arrays = (np.frombuffer(self.mem, u8), np.frombuffer(self.rk, u8), np.frombuffer(self.wk, u8),
                   np.frombuffer(self.code_map, u8), regs, sio_r, sio_w, pend)
         self._nat = (self.mem, self.rk, self.wk, self.code_map, io, io.regs if io is not None else None,
-                     io is None or io.on_dac is None, st, arrays, self.pending)
+                     None if io is None else (io.on_dac is None, io.observed), st, arrays, self.pending)
         return st, arrays
 
     def _run_native(self) -> None:
@@ -920,6 +935,7 @@ class I8085(Lines):
             st[N.MASKS] = self.masks
             st[HALTED_T] = 0
             st[N.RISE], st[N.RPERIOD], st[N.FALL], st[N.RISEN] = self.rise_at, self.rise_period, self.fall_at, 0
+            st[N.WATCH_PC], st[N.WATCH_SP] = self.watch_pc, self.watch_sp
             why = run(st, *arrays)
             (self.a, self.f, self.b, self.c, self.d, self.e, self.h, self.l, self.sp, self.pc, self.t,
              self.icount, _, ie, halted, ei_pending) = st[:BLEFT].tolist()
@@ -935,9 +951,11 @@ class I8085(Lines):
                 return
             if why == AT_BOUNDARY:
                 # An acknowledge the loop leaves to Python (TRAP, INTR, an
-                # observer, a slow stack) or a watched edge: the reference's
-                # boundary, as often as it takes.
+                # observer, a slow stack), a watched edge or return: the
+                # reference's boundary, as often as it takes.
                 while True:
+                    if self.watch_pc >= 0:
+                        self._watched()
                     if self.t >= self.limit:
                         if self.on_edge is not None and self.t >= self.fall_at:
                             self._edges(falls_only=True)
@@ -989,6 +1007,8 @@ class I8085(Lines):
             self.ei_pending = False
             self._exec(self._single(self.pc))
             self.ie = True
+            if self.watch_pc >= 0:
+                self._watched()
             return
         which = self._pending()
         if which is not None:
@@ -998,6 +1018,8 @@ class I8085(Lines):
             self._exec(self._single(self.pc))
             if self.on_block is not None:
                 self.on_block()
+            if self.watch_pc >= 0:
+                self._watched()
 
     def _single(self, pc):
         blk = self._singles.get(pc)

@@ -31,8 +31,9 @@ the interrupt inputs Python packs into st[IRQ] / st[MASKS] at each entry
 the loop left to Python), RST 7.5's rises handed to the core by the 8155
 (I8085.rise_at: its blocks cut there, the latch set at the boundary), and
 HLT's wait to the limit or the next handed rise.  TRAP, INTR, an
-acknowledge with an observer (`on_ack`: the probe) and a push onto a slow
-page go back to Python (AT_BOUNDARY).  Breakpoints and instruments
+acknowledge with an observer (`on_ack`: the probe), the probe's watched
+return (I8085.watch_pc) and a push onto a slow page go back to Python
+(AT_BOUNDARY).  Breakpoints and instruments
 (`on_block`) stay with the Python core, which runs alone whenever any of
 those is set.
 """
@@ -52,10 +53,12 @@ from .i8085_ops import OPS
 # The state array: registers, time, the block being run.
 (A, F, B, C, D, E, H, L, SP, PC, T, ICOUNT, LIMIT, IE, HALTED, EIPEND,
  BLEFT, BLO, BLEN, MMIO, IRQ, MASKS, ACK_PYTHON, HALTED_T, SHIELD,
- RISE, RPERIOD, FALL, EDGE_PYTHON, RISEN, NSTATE) = range(31)
+ RISE, RPERIOD, FALL, EDGE_PYTHON, RISEN, WATCH_PC, WATCH_SP, NSTATE) = range(33)
 # RISE / RPERIOD / FALL: RST 7.5's handed edges (I8085.rise_at, rise_period,
 # fall_at); EDGE_PYTHON: they are watched (I8085.on_edge: Python takes each);
-# RISEN: rises the loop latched itself.
+# RISEN: rises the loop latched itself.  WATCH_PC / WATCH_SP: a block
+# boundary where pc and sp are these goes back to Python (I8085.watch_pc:
+# the probe's watch for a handler's return; -1: none).
 # st[IRQ]: the interrupt inputs as the core saw them at entry (the 7.5
 # latch comes back cleared when the loop took it).
 IRQ_R75, IRQ_RST65, IRQ_RST55, IRQ_INTR, IRQ_TRAP = 1, 2, 4, 8, 16
@@ -321,6 +324,9 @@ def run(st, mem, rk, wk, code, regs, sio_r, sio_w, pend):
     why = AT_LIMIT
     while True:
         if st[BLEFT] == 0:
+            if pc == st[WATCH_PC] and sp == st[WATCH_SP]:
+                why = AT_BOUNDARY
+                break
             if t >= limit:
                 why = AT_LIMIT
                 break

@@ -171,3 +171,65 @@ def test_a_sink_asking_for_an_unknown_source_is_refused():
         needs = {"io", "telepathy"}
     with pytest.raises(ValueError, match="telepathy"):
         Probe(machine(), [Odd()])
+
+
+class Filtered(Collect):
+    """A sink with a trace filter: it says what it may keep, as --trace does."""
+
+    def __init__(self, expr):
+        from scara86.tools.trace import TraceFilter
+        super().__init__()
+        self.filter = TraceFilter([expr])
+        self.needs = self.filter.needs
+        self.may_keep = self.filter.may_keep
+
+    def record(self, rec):
+        if self.filter(rec):
+            super().record(rec)
+
+
+@pytest.mark.parametrize("expr", ["cpu=8085 dev=DAC", "cpu=8086 dev=console"])
+def test_a_narrow_filter_taps_only_what_it_keeps_and_keeps_the_same_records(run, expr):
+    from scara86.emulator.chips import servo_io as SIO
+    m = machine()
+    sink = Filtered(expr)
+    probe = Probe(m, [sink])
+    taps = {"main bus": "read" in vars(m.main.bus), "servo bus": "read" in vars(m.servo.bus),
+            "pic lines": "set_irq" in vars(m.main.pic), "8155 edges": m.servo.i8155.edges_as_events,
+            "dual-port RAM (8086)": m.main.cpu.on_mmio is not None, "8085 pins": "set_pin" in vars(m.servo.core)}
+    if expr.startswith("cpu=8085"):
+        # the DAC registers' accesses go through the tap; the rest of the
+        # I/O block stays with the native loop, and nothing else is tapped
+        dac = {(a * SIO.SLOT + r, d) for a in range(len(SIO.AXES)) for r in (SIO.DAC_LO, SIO.DAC_HI) for d in "rw"}
+        assert m.servo.io.observed == dac
+        assert not any(taps.values()), taps
+    else:
+        assert taps == {"main bus": True, "servo bus": False, "pic lines": False, "8155 edges": False,
+                        "dual-port RAM (8086)": False, "8085 pins": False}
+        assert m.servo.io.observed == frozenset()
+    ConsoleSession(m).run_script(["ZERO-RETURN"], int(SECONDS * MASTER_HZ))
+    probe.close()
+    ref, full = run
+    assert sink.records == [r for r in full if sink.filter(r)] and sink.records
+    assert signature(m) == signature(ref)              # and the run is the same run
+
+
+def test_a_handlers_return_is_watched_in_the_native_loop_and_found_where_the_reference_finds_it():
+    # servo-timing and the VCD need the 8085 handlers' returns: the core
+    # watches for the innermost open one's return address and stack
+    # itself (I8085.watch_pc), so the native loop runs on; the records are
+    # the reference core's, where it looked after every block.
+    got = []
+    for native in (True, False):
+        m = machine()
+        m.servo.core.native = native
+        sink = Filtered("cpu=8085 kind=ack,ret")
+        probe = Probe(m, [sink])
+        assert m.servo.core.on_block is None and m.servo.core.on_watch is not None
+        ConsoleSession(m).run_script(["ZERO-RETURN"], int(SECONDS * MASTER_HZ))
+        probe.close()
+        got.append((sink.records, signature(m)))
+    (fast, sig_fast), (ref, sig_ref) = got
+    rets = [r for r in ref if r["kind"] == "ret"]
+    assert len(rets) > 500 and {r["line"] for r in rets} >= {"RST7.5", "RST6.5"}
+    assert fast == ref and sig_fast == sig_ref

@@ -82,3 +82,19 @@ def test_bad_input_is_answered_with_what_and_where(tmp_path, homing_trace):
     assert r.returncode == 2 and "broken.jsonl:2: not a trace record" in r.stderr
     r = scara86("trace", str(tmp_path / "none.jsonl"))
     assert r.returncode == 2 and "cannot read" in r.stderr
+
+
+def test_a_compressed_trace_holds_the_same_records_and_reads_back(homing_trace, tmp_path):
+    import gzip
+    gz = homing(tmp_path, "--trace", "t.jsonl.gz")
+    assert gz.read_bytes()[:2] == b"\x1f\x8b"
+    assert gzip.decompress(gz.read_bytes()) == homing_trace.read_bytes()
+    assert gz.stat().st_size * 5 < homing_trace.stat().st_size
+    plain, packed = scara86("trace", str(homing_trace), "--summary"), scara86("trace", str(gz), "--summary")
+    assert packed.returncode == 0 and packed.stdout == plain.stdout
+    # cut short (a run killed before it closed the file): the records before, then one line that says so
+    cut = tmp_path / "cut.jsonl.gz"
+    cut.write_bytes(gz.read_bytes()[: gz.stat().st_size // 2])
+    r = scara86("trace", str(cut))
+    assert r.returncode == 2 and "ends short" in r.stderr and "Traceback" not in r.stderr
+    assert r.stdout.count("\n") > 1000
