@@ -1,7 +1,8 @@
 # scara86 -- the two commands of the README, and what they need.
 #
 #   make demo    boot the controller and run the demonstration
-#   make test    the whole test suite (installs what it needs first)
+#   make test    the whole test suite (installs what it needs first), after
+#                make lint: ruff, and the layers' contracts (pyproject.toml)
 #   make sweep   the CMOS store's power-cut test at every write (long)
 #   make fuzz    the console fuzzed with 10,000 lines (long)
 #
@@ -13,7 +14,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test sweep fuzz firmware toolchain bench clean
+.PHONY: demo test lint sweep fuzz firmware toolchain bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -44,8 +45,14 @@ demo: $(STAMP)
 firmware: $(STAMP) toolchain
 	$(MAKE) -C firmware PY=$(abspath $(PY))
 
-test: $(STAMP) toolchain
+test: lint $(STAMP) toolchain
 	$(PY) -m pytest -q
+
+# pyflakes and pycodestyle over the tree; the import graph against the
+# layers (docs/architecture.md)
+lint: $(STAMP)
+	$(VENV)/bin/ruff check --quiet .
+	$(PY) dev/check_layers.py
 
 # The power-cut sweep at every write into the CMOS store (tests/firmware/
 # test_store_power.py), and every byte of a populated store corrupted two

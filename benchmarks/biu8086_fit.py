@@ -76,7 +76,8 @@ PLACEMENTS = (
     + [("IN", (op, i), range(0, 5), _ops(op)) for op in (0xE4, 0xE5, 0xEC, 0xED) for i in range(2)]
     + [("OUT", (op,), range(0, 6), _ops(op)) for op in (0xE6, 0xE7, 0xEE, 0xEF)]
     + [("LODS", (0,), range(0, 7), _ops(0xAC, 0xAD)), ("SCAS", (0,), range(0, 6), _ops(0xAE, 0xAF)),
-       ("STOS", (0,), range(0, 6), _ops(0xAA, 0xAB)), ("STOS", (1,), range(0, 6), _ops(0xAA, 0xAB)), ("XLAT", (0,), range(0, 6), _ops(0xD7))]
+       ("STOS", (0,), range(0, 6), _ops(0xAA, 0xAB)), ("STOS", (1,), range(0, 6), _ops(0xAA, 0xAB)),
+       ("XLAT", (0,), range(0, 6), _ops(0xD7))]
 )
 RULES = dict(delay=range(1, 5), room=range(3, 6))
 

@@ -175,9 +175,11 @@ def main() -> int:
         m, wall, _ = demo(False, reference)
         emulated = m.clock.now / MASTER_HZ
         c = m.main.cpu
-        print(f"the demo (homing + palletizing 9 blocks), {'reference (Python) paths' if reference else 'native paths'}: "
+        paths = "reference (Python) paths" if reference else "native paths"
+        print(f"the demo (homing + palletizing 9 blocks), {paths}: "
               f"{emulated:.2f} emulated s in {wall:.2f} wall s: real-time factor {emulated / wall:.2f}; "
-              f"signature 8086 {c.cycles}/{c.busy_cycles}/{c.instructions}, 8085 {m.servo.cpu.cycles}/{m.servo.cpu.instructions}")
+              f"signature 8086 {c.cycles}/{c.busy_cycles}/{c.instructions}, "
+              f"8085 {m.servo.cpu.cycles}/{m.servo.cpu.instructions}")
     for reference in (True, False):
         m2, wall2, parts = demo(True, reference)
         c86, c85 = m2.main.cpu, m2.servo.cpu

@@ -12,7 +12,7 @@ import functools
 
 from dataclasses import dataclass
 
-from .clock import Domain
+from .timebase import Domain
 
 # --- clocks ---------------------------------------------------------------
 # 8284A: 15 MHz crystal / 3 = CLK 5 MHz; PCLK = CLK / 2 = 2.5 MHz; the 8253

@@ -16,23 +16,13 @@ lands later than the end of the instruction block that crosses it.
 from __future__ import annotations
 
 import heapq
-from dataclasses import dataclass
 
-MASTER_HZ = 3_840_000_000
+from .timebase import MASTER_HZ, Domain  # noqa: F401  (the clock's users take them from here too)
 
 
-@dataclass(frozen=True)
-class Domain:
-    """A clock derived from the master: `ticks` master ticks per cycle."""
-    name: str
-    hz: int
-
-    @property
-    def ticks(self) -> int:
-        t, rem = divmod(MASTER_HZ, self.hz)
-        if rem:
-            raise ValueError(f"{self.name}: {self.hz} Hz is not a divisor of the master clock")
-        return t
+def dropped(*args) -> None:
+    """An event of a part the loading run left out (emulator/snapshot.py
+    loads it as this; restore_extra drops it from the queue)."""
 
 
 class Event:
@@ -75,9 +65,8 @@ class Clock:
 
     def restore_extra(self, queue: list) -> None:
         """The saved queue, less the events of a part the loading run left
-        out (a script it replaced: emulator.snapshot._dropped)."""
-        from .snapshot import _dropped
-        self._queue = [ev for ev in queue if ev.fn is not _dropped]
+        out (a script it replaced: the snapshot loads those as `dropped`)."""
+        self._queue = [ev for ev in queue if ev.fn is not dropped]
         heapq.heapify(self._queue)
 
     def schedule(self, time: int, fn, *args) -> Event:

@@ -85,8 +85,8 @@ class Debugger:
         self.m = machine
         self.servo_symbols = {}
         if servo_map:
-            from scara86.tools.dis85 import load_symbols
-            self.servo_symbols = {name.upper(): addr for name, addr in load_symbols(servo_map).items()}
+            from .symbols import load_asm85_map
+            self.servo_symbols = {name.upper(): addr for name, addr in load_asm85_map(servo_map)[0].items()}
         if machine.servo is not None:
             machine.servo.core.on_break = self._on_break85
         self.cpu = machine.main.cpu

@@ -12,7 +12,7 @@ from . import board as B
 from .bus import BusFault, PortBus
 from .chips.doorbell import Doorbell
 from .chips.estop import EStop
-from .chips.lines import PinError
+from .wiring import PinError
 from .chips.i8251 import I8251
 from .chips.i8253 import I8253
 from .chips.i8255 import I8255
@@ -20,7 +20,6 @@ from .chips.i8259 import I8259
 from .chips.nvram import NVRAM
 from .clock import MASTER_HZ, Clock
 from .inputs import Inputs
-from .strict import FaultList
 from .pendant import Pendant
 from .cpu.i8086 import I8086
 from .symbols import SymbolMap
@@ -180,11 +179,27 @@ def wire(clock, main: dict, servo: dict | None, crossings: list | None = None) -
     return done
 
 
+class FaultList(list):
+    """The machine's fault list, telling a watcher of each fault as it is
+    recorded (while the CPU that made it is still at it: --strict,
+    emulator/strict.py)."""
+
+    def __init__(self):
+        super().__init__()
+        self.on_append = None
+
+    def append(self, fault) -> None:
+        super().append(fault)
+        if self.on_append is not None:
+            self.on_append(fault)
+
+
 class Machine:
     """The whole controller on one master clock: the main board, and the
     servo board when a servo ROM is given."""
 
-    SNAPSHOT_SKIP = ("probe", "breaking", "_resume")   # the run's instruments (a snapshot's root of their own); a debugger's stop
+    SNAPSHOT_SKIP = ("probe", "breaking",
+                     "_resume")   # the run's instruments (a snapshot's root of their own); a debugger's stop
 
     def __init__(self, rom: bytes, nvram_path: str | None = None, symbols: SymbolMap | None = None,
                  servo_rom: bytes | None = None, quantum: int | None = None, arm=None,

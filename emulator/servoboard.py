@@ -105,7 +105,7 @@ class ServoBoard:
                           on_in=self._in, on_out=self._out)
         self.cpu = ServoCPU(clock, B.CPU8085, self.core)
         if B.SERVO_INTERRUPTS.get("rst75") == "i8155.timer_out":
-            self.i8155.hand_rises_to(self.core)      # (its rises latched by the core itself: I8085.rise_at)
+            self.i8155.announce_rises_to(self.core)  # (TIMER OUT -> RST 7.5: its rises latched by the core itself)
         self.cpu.board = self
         # The main board's writes into the dual-port RAM that this CPU has
         # not reached yet, in time order (the 8086 runs first in a quantum;

@@ -48,7 +48,7 @@ import zlib
 
 import numpy as np
 
-from .clock import Event, MASTER_HZ
+from .clock import Event, MASTER_HZ, dropped
 from .inputs import image_hash
 
 FORMAT = "scara86-state-3"
@@ -412,7 +412,7 @@ class _Reader:
         path, name = d.get("to"), d.get("call")
         owner = self.obj(path) if not (isinstance(path, str) and path.split(".")[0] in self.dropped) else None
         if owner is None:
-            fn = _dropped
+            fn = dropped                  # (an event of a root the loading run replaced)
         elif not isinstance(name, str) or name not in _events_of(type(owner)):
             raise SnapshotError(f"event {k} calls {name!r} of {path}, which is no event of a "
                                 f"{_class_name(type(owner))}")
@@ -428,10 +428,6 @@ class _Reader:
         ev.args = tuple(self.val(a, 1) for a in args)
         ev.cancelled = d["cancelled"]
         return ev
-
-
-def _dropped(*args) -> None:
-    """Stands in for an event of a root the loading run replaced."""
 
 
 # --- checks against the running machine -----------------------------------

@@ -23,20 +23,6 @@ from . import board as B
 RING = 32
 
 
-class FaultList(list):
-    """The machine's fault list, telling a watcher of each fault as it is
-    recorded (while the CPU that made it is still at it)."""
-
-    def __init__(self):
-        super().__init__()
-        self.on_append = None
-
-    def append(self, fault) -> None:
-        super().append(fault)
-        if self.on_append is not None:
-            self.on_append(fault)
-
-
 def disassemble85(mem, pc: int) -> str:
     """One 8085 instruction as its table writes it (emulator/cpu/i8085_ops.py)."""
     from .cpu.i8085_ops import OPS

@@ -88,3 +88,14 @@ class SymbolMap:
         if not 0 <= lin <= 0xFFFFF:
             raise KeyError(f"{where!r}: {lin:X}h is beyond the 8086's 1 MB (a linear address is 5 hex digits)")
         return lin
+
+
+def load_asm85_map(path: str) -> tuple[dict, list]:
+    """(symbols: name -> value, data: [(address, size)]) from an asm85 map
+    (the servo ROM's: asm85 --map; tools/dis85.py, the debugger)."""
+    with open(path) as f:
+        doc = json.load(f)
+    entries = doc.get("symbols", doc)
+    symbols = {name: int(e["addr"] if isinstance(e, dict) else e, 16) for name, e in entries.items()}
+    data = [(int(d["addr"], 16), int(d["size"])) for d in doc.get("data", [])] if "symbols" in doc else []
+    return symbols, data

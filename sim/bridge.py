@@ -15,8 +15,8 @@ import math
 import numpy as np
 
 from scara86.emulator import board as B
-from scara86.emulator.chips import servo_io as SIO
-from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator import native as shared
+from scara86.emulator.timebase import MASTER_HZ
 
 from . import params as P
 
@@ -93,8 +93,7 @@ class ServoBridge:
         # steps work on.  They run on the native path only (the reference
         # path steps in Python, the run the native steps must give).
         if native is None:
-            from scara86.emulator.cpu import fasthook
-            native = fasthook.enabled()
+            native = shared.enabled()
         self.native = bool(native and S.advance is not None)
         self._ph = np.zeros(S.NPH, np.int64)
         self._ph[S.EYE] = -1
@@ -257,7 +256,7 @@ class ServoBridge:
 
     def _step(self) -> None:
         self._brake_and_drive()
-        closed = bool(self.io.regs[SIO.ROW_AMP, B.GRIP_SLOT] & B.AMP_ON)   # the valve, from the servo board
+        closed = bool(self.io.regs[shared.ROW_AMP, B.GRIP_SLOT] & B.AMP_ON)   # the valve, from the servo board
         if closed != self.arm.gripper_closed:
             self.arm.set_gripper(closed)
         self.arm.step()

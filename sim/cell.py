@@ -9,7 +9,7 @@ script's `@part [at T]` has upstream drop the next block in (`deliver`).
 """
 from __future__ import annotations
 
-from scara86.emulator.chips.lines import Lines
+from scara86.emulator.wiring import Lines
 
 from . import params as P
 

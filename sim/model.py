@@ -48,7 +48,8 @@ def mjcf(blocks=9, parts=P.INFEED_PARTS) -> str:
     # 12.5 us a step instead of 15.6.
     return f"""<mujoco model="scara86">
   <compiler angle="radian"/>
-  <option timestep="{P.PHYSICS_DT}" gravity="0 0 -9.81" integrator="implicitfast" cone="elliptic" impratio="10" noslip_iterations="4" jacobian="dense"
+  <option timestep="{P.PHYSICS_DT}" gravity="0 0 -9.81" integrator="implicitfast" cone="elliptic" impratio="10"
+          noslip_iterations="4" jacobian="dense"
           o_solref="0.002 1" o_solimp="0.95 0.99 0.001"><flag override="enable" sleep="enable"/></option>
   <worldbody>
     <light pos="0.5 0 2.5" dir="0 0 -1"/>
@@ -56,19 +57,22 @@ def mjcf(blocks=9, parts=P.INFEED_PARTS) -> str:
     <geom name="table" type="box" pos="0.55 0 {table_top / 2}" size="0.35 0.75 {table_top / 2}" rgba="0.5 0.4 0.3 1"/>
     <geom name="pallet" type="box" pos="{px + P.PALLET_PITCH:.4f} {py + P.PALLET_PITCH:.4f} {table_top + 0.0005}"
           size="0.09 0.09 0.0005" rgba="0.2 0.3 0.8 1" contype="0" conaffinity="0"/>
-    <geom name="nest" type="box" pos="{nx:.4f} {ny:.4f} {table_top + 0.0005}" size="{half + 0.005} {half + 0.005} 0.0005"
-          rgba="0.2 0.6 0.2 1" contype="0" conaffinity="0"/>
+    <geom name="nest" type="box" pos="{nx:.4f} {ny:.4f} {table_top + 0.0005}"
+          size="{half + 0.005} {half + 0.005} 0.0005" rgba="0.2 0.6 0.2 1" contype="0" conaffinity="0"/>
     <site name="part_eye" pos="{nx:.4f} {ny - P.PART_EYE_GAP:.4f} {table_top + half:.4f}" zaxis="0 1 0" size="0.004"/>
     <geom name="column" type="cylinder" pos="0 0 {h / 2}" size="0.12 {h / 2}" rgba="0.3 0.3 0.3 1"/>
     <body name="link1" pos="0 0 {h}">
       {_joint(j1)}
-      <geom type="box" pos="{P.LINK1 / 2} 0 0.04" size="{P.LINK1 / 2 + 0.05} 0.07 0.04" mass="{m['link1']}" rgba="0.9 0.9 0.9 1"/>
+      <geom type="box" pos="{P.LINK1 / 2} 0 0.04" size="{P.LINK1 / 2 + 0.05} 0.07 0.04" mass="{m['link1']}"
+            rgba="0.9 0.9 0.9 1"/>
       <body name="link2" pos="{P.LINK1} 0 0">
         {_joint(j2)}
-        <geom type="box" pos="{P.LINK2 / 2} 0 -0.035" size="{P.LINK2 / 2 + 0.04} 0.055 0.03" mass="{m['link2']}" rgba="0.9 0.9 0.9 1"/>
+        <geom type="box" pos="{P.LINK2 / 2} 0 -0.035" size="{P.LINK2 / 2 + 0.04} 0.055 0.03" mass="{m['link2']}"
+              rgba="0.9 0.9 0.9 1"/>
         <body name="quill" pos="{P.LINK2} 0 0">
           {_joint(z)}
-          <geom type="cylinder" pos="0 0 {-tip_drop / 2}" size="0.016 {tip_drop / 2 - 0.03}" mass="{m['quill']}" rgba="0.6 0.6 0.6 1" contype="0" conaffinity="0"/>
+          <geom type="cylinder" pos="0 0 {-tip_drop / 2}" size="0.016 {tip_drop / 2 - 0.03}" mass="{m['quill']}"
+                rgba="0.6 0.6 0.6 1" contype="0" conaffinity="0"/>
           <body name="wrist" pos="0 0 {-tip_drop + 0.060}">
             {_joint(j4)}
             <geom name="flange" type="box" size="0.030 0.035 0.010" mass="{m['gripper']}" rgba="0.4 0.4 0.4 1"/>

@@ -24,10 +24,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
 from scara86.emulator import board as B
-from scara86.emulator.chips import servo_io as SIO
+from scara86.emulator import native as shared
 
 from . import params as P
 
@@ -47,8 +46,8 @@ BRAKE_STIFFNESS = 1.0e6   # N/m about where the brake caught: 0.03 mm under the 
  K_VADR, K_ACT, K_Q0, NK) = range(15)
 _AMP_ON, _AMP_BRAKE_OFF = B.AMP_ON, B.AMP_BRAKE_OFF
 _SW_HOME, _SW_LOWER, _SW_UPPER = B.SW_HOME, B.SW_LOWER, B.SW_UPPER
-_ROW_COUNT, _ROW_SWITCHES, _ROW_DAC, _ROW_AMP = SIO.ROW_COUNT, SIO.ROW_SWITCHES, SIO.ROW_DAC, SIO.ROW_AMP
-_DAC_ZERO, _VOLTS_PER_LSB = SIO.DAC_ZERO, SIO.VOLTS_PER_LSB
+_ROW_COUNT, _ROW_SWITCHES, _ROW_DAC, _ROW_AMP = shared.ROW_COUNT, shared.ROW_SWITCHES, shared.ROW_DAC, shared.ROW_AMP
+_DAC_ZERO, _VOLTS_PER_LSB = shared.DAC_ZERO, shared.VOLTS_PER_LSB
 _GRIP_SLOT = B.GRIP_SLOT
 _EYE_RANGE = P.PART_EYE_RANGE
 _jit = numba.njit(cache=True) if numba is not None else (lambda f: f)
@@ -117,7 +116,7 @@ NOT_YET = -1         # `advance`'s answer when it stopped (else: the next step's
 
 
 if numba is not None:
-    from scara86.emulator.cpu.fasthook import pointer_to
+    from scara86.emulator.native import pointer_to
     _f64p = intrinsic(pointer_to(types.float64))      # (an address as a float64 / int64 pointer)
     _i64p = intrinsic(pointer_to(types.int64))
 

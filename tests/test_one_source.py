@@ -39,17 +39,17 @@ LITERALS = [
      r"0x800\b|\b2048\b|\b07FFH\b|\b0F801H\b|ADI\s+08H|MVI\s+A,08H", (".py", ".asm"), {"emulator/board.py"},
      "VOLTS_PER_LSB = 10.0 / 2048"),
     ("the 8259A's EOI command 20h (board.PIC_EOI)", r"#0x20\b", (".s",), set(), "mov\tal,#0x20"),
-    ("the master clock's rate (clock.MASTER_HZ)", r"3_?840_?000_?000", None, {"emulator/clock.py"},
+    ("the master clock's rate (timebase.MASTER_HZ)", r"3_?840_?000_?000", None, {"emulator/timebase.py"},
      "self.tick = round(arm.dt * 3_840_000_000)"),
     ("Unicorn's access codes (unicorn.UC_MEM_*_UNMAPPED)", r"\{19: |access == 2[01]\b", (".py",), set(),
      'kind = {19: "read", 20: "write"}'),
     ("the EPROM's base in the 8086 core (board.MAIN_MEMORY)", r"0xF0000\b", (".py",),
-     {"emulator/board.py", "tools/lint.py", "tools/mkrom.py", "tools/fwcall.py", "emulator/romimage.py",
-      "tools/cli.py", "emulator/symbols.py"}, "(addr < 0xF0000 and blk.code != ...)"),
+     {"emulator/board.py", "emulator/romimage.py"}, "(addr < 0xF0000 and blk.code != ...)"),
 ]
 
 
-@pytest.mark.parametrize("what, pattern, kinds, allowed, copy", LITERALS, ids=[row[0].split(" (")[0] for row in LITERALS])
+@pytest.mark.parametrize("what, pattern, kinds, allowed, copy", LITERALS,
+                         ids=[row[0].split(" (")[0] for row in LITERALS])
 def test_a_number_has_one_definition(what, pattern, kinds, allowed, copy):
     rx = re.compile(pattern, re.M)
     assert rx.search(copy), f"the pattern for {what} no longer catches {copy!r}"

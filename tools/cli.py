@@ -297,7 +297,8 @@ class StateFileError(ValueError):
 
 def _state_options(args, head=None) -> None:
     """The snapshot options checked before anything runs (a bad one loses nothing)."""
-    save, at, load_path = getattr(args, "save_state", None), getattr(args, "at", None), getattr(args, "load_state", None)
+    save, at, load_path = getattr(args, "save_state", None), getattr(args, "at", None), getattr(args, "load_state",
+                                                                                                None)
     if at is not None and not save:
         raise StateFileError("--at T says when to --save-state FILE; give the file too")
     if load_path and (getattr(args, "record", None) or getattr(args, "replay", None)):
@@ -612,7 +613,9 @@ def _console_loop(machine, session, fd, limit, each=None) -> None:
             for b in data:
                 if b == PENDANT_KEY:
                     on_pendant = not on_pendant
-                    _status(session, f"[keys to the {'pendant: 1-4 axis, + - jog, s speed, m mode, r record, d delete, x exit; Ctrl-P back' if on_pendant else 'console'}]")
+                    keys = ("pendant: 1-4 axis, + - jog, s speed, m mode, r record, d delete, x exit; Ctrl-P back"
+                            if on_pendant else "console")
+                    _status(session, f"[keys to the {keys}]")
                 elif on_pendant:
                     pendant_key(machine, b)
                 elif prefix:
@@ -1011,7 +1014,9 @@ def _main(argv) -> int:
     _machine_args(p, nvram_default="none")
     p.add_argument("--script", help="type each line of FILE at the prompts (default: boot and stay idle)")
     p.add_argument("--seconds", type=_seconds, default=2.0, help="emulated seconds to measure (default 2)")
-    p.add_argument("--baseline", metavar="B.json", help="check the figures against this baseline (exit 1 if any regressed); idle or motion: the shipped ones")
+    p.add_argument("--baseline", metavar="B.json",
+                   help="check the figures against this baseline (exit 1 if any regressed); "
+                   "idle or motion: the shipped ones")
     p.add_argument("--update-baseline", action="store_true", help="write the figures as the new baseline B.json")
     p.add_argument("--plot", metavar="OUT.png", help="draw the histograms and the per-tick timeline (matplotlib)")
     p.set_defaults(fn=_servo_timing)

@@ -24,7 +24,8 @@ def pallet_targets() -> list:
 def block_report(robot: dict) -> str:
     lines = ["", "block  ended at x, y, z (mm)          pallet cell (mm)   off by"]
     for k, ((x, y, z), (tx, ty)) in enumerate(zip(robot["blocks_mm"], pallet_targets())):
-        lines.append(f"  {k}    {x:8.2f} {y:8.2f} {z:6.2f}      {tx:6.1f} {ty:6.1f}      {math.hypot(x - tx, y - ty):5.2f} mm")
+        off = math.hypot(x - tx, y - ty)
+        lines.append(f"  {k}    {x:8.2f} {y:8.2f} {z:6.2f}      {tx:6.1f} {ty:6.1f}      {off:5.2f} mm")
     return "\n".join(lines) + "\n"
 
 

@@ -18,10 +18,10 @@ instruction that would run past the image's end is written as DB.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 from scara86.emulator.cpu.i8085_ops import OPS
+from scara86.emulator.symbols import load_asm85_map as load_map
 
 ERASED_RUN = 16
 _TARGETS = {"jmp", "jcc", "call", "ccc", "jk"}      # families whose a16 is a place in the code
@@ -155,16 +155,6 @@ def disassemble(img: bytes, symbols: dict | None = None, base: int = 0, data=Non
 def _cuts(spans, names, base) -> set:
     """Image offsets inside data spans where a symbol names a place."""
     return {v - base for v in names for lo, hi in spans.items() if lo <= v - base < hi}
-
-
-def load_map(path: str) -> tuple[dict, list]:
-    """(symbols: name -> value, data: [(address, size)]) from an asm85 map."""
-    with open(path) as f:
-        doc = json.load(f)
-    entries = doc.get("symbols", doc)
-    symbols = {name: int(e["addr"] if isinstance(e, dict) else e, 16) for name, e in entries.items()}
-    data = [(int(d["addr"], 16), int(d["size"])) for d in doc.get("data", [])] if "symbols" in doc else []
-    return symbols, data
 
 
 def load_symbols(path: str) -> dict:

@@ -207,7 +207,8 @@ def build(rom: bytes, symbol_map: dict) -> bytes:
     off += -off % 4
     shoff = off
     sh = [b"\0" * 40,
-          struct.pack("<10I", sname(".text"), SHT_PROGBITS, SHF_ALLOC | SHF_EXECINSTR, base, *layout["text"], 0, 0, 16, 0),
+          struct.pack("<10I", sname(".text"), SHT_PROGBITS, SHF_ALLOC | SHF_EXECINSTR, base, *layout["text"], 0, 0,
+                      16, 0),
           struct.pack("<10I", sname(".data"), SHT_NOBITS, SHF_ALLOC | SHF_WRITE, d_lo, layout["frame"][0],
                       d_hi - d_lo, 0, 0, 2, 0),
           struct.pack("<10I", sname(".debug_frame"), SHT_PROGBITS, 0, 0, *layout["frame"], 0, 0, 4, 0),

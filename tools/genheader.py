@@ -27,7 +27,8 @@ def items():
         out.append((f"{r.name.upper()}_SIZE", r.size, ""))
     for irq in B.MAIN_IRQS:
         out.append((f"IRQ_{irq.name}", irq.n, f"8259A input {irq.n}: {irq.pin}, {irq.doc}"))
-        out.append((f"VEC_{irq.name}", (B.PIC_VECTOR_BASE + irq.n) * 4, "its vector's offset in the table at 0000:0000"))
+        out.append((f"VEC_{irq.name}", (B.PIC_VECTOR_BASE + irq.n) * 4,
+                    "its vector's offset in the table at 0000:0000"))
     for k, v in B.FIRMWARE_CONSTANTS.items():
         out.append((k, v, ""))
     return out

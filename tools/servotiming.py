@@ -271,7 +271,8 @@ def load_baseline(path: str) -> dict:
         raise BaselineError(f"baseline {path}: not a servo-timing baseline (format {BASELINE_FORMAT!r} "
                             "with a 'figures' object)")
     for name, f in doc["figures"].items():
-        if not (isinstance(f, dict) and isinstance(f.get("value"), (int, float)) and isinstance(f.get("tol"), (int, float))
+        if not (isinstance(f, dict) and isinstance(f.get("value"), (int, float)) and isinstance(f.get("tol"), (int,
+                                                                                                               float))
                 and f.get("worse", "higher") in ("higher", "either")):
             raise BaselineError(f"baseline {path}: figure {name!r} needs a numeric value and tol, "
                                 "and worse 'higher' or 'either'")
@@ -288,7 +289,8 @@ def check(figs: dict, baseline: dict) -> list:
             bad.append((name, None, f["value"], f["tol"], None))
             continue
         d = v - f["value"]
-        if (f.get("worse", "higher") == "higher" and d > f["tol"]) or (f.get("worse") == "either" and abs(d) > f["tol"]):
+        if (f.get("worse",
+                  "higher") == "higher" and d > f["tol"]) or (f.get("worse") == "either" and abs(d) > f["tol"]):
             bad.append((name, v, f["value"], f["tol"], d))
     return bad
 

@@ -39,8 +39,10 @@ _PINS = {"TRAP": "TRAP", "RST7.5": "RST7_5", "RST6.5": "RST6_5", "RST5.5": "RST5
 _SERVO_SPANS = {"RST7.5": "tick_handler", "RST6.5": "doorbell_handler"}
 # The 8086's handler spans, named for the board description's lines (IRQ_TICK: tick_handler ...).
 _MAIN_SPANS = {f"IRQ{irq.n}": f"{irq.name.lower()}_handler" for irq in B.MAIN_IRQS}
-_UART_PORTS = {("8251A console", "transmit data"): ("console", "tx"), ("8251A console", "receive data"): ("console", "rx"),
-               ("8251A pendant", "transmit data"): ("pendant", "tx"), ("8251A pendant", "receive data"): ("pendant", "rx")}
+_UART_PORTS = {("8251A console", "transmit data"): ("console", "tx"), ("8251A console", "receive data"): ("console",
+                                                                                                          "rx"),
+               ("8251A pendant", "transmit data"): ("pendant", "tx"), ("8251A pendant", "receive data"): ("pendant",
+                                                                                                          "rx")}
 
 
 class VCDSink:

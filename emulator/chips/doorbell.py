@@ -6,7 +6,7 @@ see the open bus (FFh).
 """
 from __future__ import annotations
 
-from .lines import Lines
+from ..wiring import Lines
 
 
 class Doorbell(Lines):

@@ -7,7 +7,7 @@ presses it -- a test, a script, the operator's key -- calls `set_closed`.
 """
 from __future__ import annotations
 
-from .lines import Lines
+from ..wiring import Lines
 
 
 class EStop(Lines):

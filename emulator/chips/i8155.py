@@ -19,10 +19,11 @@ The TIMER status bit latches terminal count and clears when status is read.
 
 Time, not events: what TIMER OUT drives takes only its rising edges (the
 8085's RST 7.5 latches them; RIM reports the latch, not the pin).  On the
-board (`hand_rises_to`: OUT wired to that core's RST 7.5) a continuous
-count hands its rises to the core, which latches each at the first
-instruction boundary at or after it, cutting its blocks there as at a
-limit (I8085.rise_at) -- where the rise's event would have ended the run
+board (`announce_rises_to`: OUT wired to the 8085's RST 7.5, an
+EdgeTaker of emulator/wiring.py) a continuous count announces its rises to
+the input, which latches each at the first instruction boundary at or
+after it, cutting its blocks there as at a limit (I8085.rise_at) -- where
+the rise's event would have ended the run
 -- and the status latch, the count and OUT's level are worked out from
 the time when read or changed.  Otherwise (a single count, a stop after
 TC, a new count waiting, no core) each terminal count is a clock event,
@@ -34,8 +35,7 @@ Strobed (ALT 3/4) port C modes are not wired on this board.
 """
 from __future__ import annotations
 
-from ..cpu.i8085 import NO_RISE
-from .lines import PortPins, port_inputs
+from ..wiring import PortPins, port_inputs
 
 
 class I8155ModeError(ValueError):
@@ -48,7 +48,7 @@ class I8155(PortPins):
     # Every port pin can be driven from outside: PA0-PA7, PB0-PB7, PC0-PC5.
     INPUTS = port_inputs({"A": 8, "B": 8, "C": 6})
     REGISTERS = ("command", "port A", "port B", "port C", "timer low", "timer high")
-    SNAPSHOT_SKIP = ("edges_as_events", "_core")    # (the instruments' choice; the wiring)
+    SNAPSHOT_SKIP = ("edges_as_events", "_taker")    # (the instruments' choice; the wiring)
     SNAPSHOT_EVENTS = ("_edge",)
 
     def __init__(self, clock, tpc: int, name: str = "i8155"):
@@ -57,7 +57,7 @@ class I8155(PortPins):
         self.tpc = tpc                 # master ticks per TIMER IN clock
         self.on_timer_out = None       # callback(level)
         self.edges_as_events = False   # both of TIMER OUT's edges seen at their times (an instrument watches it)
-        self._core = None              # the I8085 whose RST 7.5 OUT drives, when it takes the rises itself
+        self._taker = None             # the input OUT drives, when it takes announced rises (wiring.EdgeTaker)
         self.on_port = None            # callback(port "A"/"B"/"C", value)
         self.pins = {"A": 0xFF, "B": 0xFF, "C": 0x3F}
         self.reset()
@@ -77,9 +77,8 @@ class I8155(PortPins):
         self._event = None
         self._fall_at = None           # clock index of a fall carried out late (not an event), or None
         self._handed = False           # the rises handed to the core (and no events)
-        if self._core is not None:
-            self._core.rise_at = self._core.fall_at = NO_RISE
-            self._core.rise_period = 0
+        if self._taker is not None:
+            self._taker.withdraw()
         self._tc_seen = 0              # handed: terminal counts since the start the status has taken in
 
     # --- time -----------------------------------------------------------
@@ -217,7 +216,7 @@ class I8155(PortPins):
         self._event = None
         self._settle()                               # (a fall carried out late that is due: not lost)
         self._fall_at = None
-        if (self._core is not None and self._running and self.mode in (1, 3) and not self._stop_at_tc
+        if (self._taker is not None and self._running and self.mode in (1, 3) and not self._stop_at_tc
                 and not self._pending_start):
             self._hand()
             return
@@ -243,18 +242,18 @@ class I8155(PortPins):
         self._unhand()
         self._settle()
         self.edges_as_events = bool(on)
-        if self._core is not None:
-            self._core.on_edge = self._core_edge if on else None
+        if self._taker is not None:
+            self._taker.watch(self._taken_edge if on else None)
         if self._running:
             self._reschedule()
 
-    # --- the rises handed to the core ------------------------------------
-    def hand_rises_to(self, core) -> None:
-        """OUT drives this I8085's RST 7.5 (the board's wiring): a continuous
-        count's rises go to the core itself."""
+    # --- the rises announced to the input OUT drives --------------------
+    def announce_rises_to(self, taker) -> None:
+        """OUT drives an input that takes announced edges (the board's
+        wiring: the 8085's RST 7.5): a continuous count's rises go to it."""
         self._unhand()
-        self._core = core
-        core.on_edge = self._core_edge if self.edges_as_events else None
+        self._taker = taker
+        taker.watch(self._taken_edge if self.edges_as_events else None)
         if self._running:
             self._reschedule()
 
@@ -269,16 +268,15 @@ class I8155(PortPins):
         return pos != self._n - 1
 
     def _hand(self) -> None:
-        """The next rise (terminal count), the period and the next fall into
-        the core; no event."""
+        """The next rise (terminal count), the period and the next fall,
+        announced to the input; no event."""
         clk, n, start = self._clk(), self._n, self._start
         k = max(clk - start, 0) // n
         rise = start + (k + 1) * n
         fall = start + k * n + (self._half() if self.mode in (0, 1) else n - 1)
         if fall <= clk:
             fall += n                                # (this period's fall is behind: OUT already low)
-        core = self._core
-        core.rise_at, core.rise_period, core.fall_at = rise, n, fall
+        self._taker.announce(rise, n, fall)
         self._handed = True
 
     def _sync_handed(self) -> None:
@@ -292,23 +290,22 @@ class I8155(PortPins):
             self.timer_status = True
 
     def _unhand(self) -> None:
-        """Take the count back from the core: the status, and OUT's level as
-        it stands now onto the line (a fall not yet carried out, now)."""
+        """Take the count back from the input: the status, and OUT's level
+        as it stands now onto the line (a fall not yet carried out, now)."""
         if not self._handed:
             return
         self._sync_handed()
         self._handed = False
-        core = self._core
-        core.rise_at = core.fall_at = NO_RISE
-        core.rise_period = 0
+        taker = self._taker
+        taker.withdraw()
         level = self._level_at(self._clk())
-        if not level and core.pins["rst75"]:
+        if not level and taker.level():
             self.out = True
             self._set_out(False)                     # (the fall the core left for later: now)
         self.out = level
 
-    def _core_edge(self, level: bool, at: int) -> None:
-        """A handed edge the core reached, watched: onto the line at its time."""
+    def _taken_edge(self, level: bool, at: int) -> None:
+        """An announced edge the input reached, watched: onto the line at its time."""
         clock = self.clock
         now = clock.now
         clock.now = at * self.tpc

@@ -12,7 +12,7 @@ stop bits at the baud rate set by the 8253 counter that feeds TxC/RxC
 """
 from __future__ import annotations
 
-from .lines import Lines
+from ..wiring import Lines
 
 TXRDY, RXRDY, TXEMPTY, PE, OE, FE, SYNDET, DSR = (1 << i for i in range(8))
 CMD_RTS = 0x20            # command bit 5: the RTS pin (the far end's CTS)

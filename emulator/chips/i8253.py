@@ -16,7 +16,7 @@ GATE is tied high on this board: modes 1 and 5 start on `trigger_gate`.
 """
 from __future__ import annotations
 
-from .lines import Lines
+from ..wiring import Lines
 
 
 def _from_bcd(v: int) -> int:
@@ -291,4 +291,5 @@ class I8253(Lines):
         sc = value >> 6
         if sc == 3:
             return                # read-back exists only on the 8254
-        self.counters[sc].control((value >> 4) & 3, (value >> 1) & 7 if (value >> 1) & 7 < 6 else (value >> 1) & 3, bool(value & 1))
+        self.counters[sc].control((value >> 4) & 3, (value >> 1) & 7 if (value >> 1) & 7 < 6 else (value >> 1) & 3,
+                                  bool(value & 1))

@@ -8,7 +8,7 @@ wired on this board: selecting them is reported as an error.
 """
 from __future__ import annotations
 
-from .lines import PortPins, port_inputs
+from ..wiring import PortPins, port_inputs
 
 
 class PPIModeError(ValueError):

@@ -6,7 +6,7 @@ OCW3 read-register select, poll and special mask mode.
 """
 from __future__ import annotations
 
-from .lines import Lines
+from ..wiring import Lines
 
 
 class I8259(Lines):

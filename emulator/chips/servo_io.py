@@ -26,27 +26,13 @@ from __future__ import annotations
 import numpy as np
 
 from .. import board as B
-from .lines import Lines
-
-# The block's layout is the board description's (board.SERVO_IO_REGS ...).
-AXES = B.AXIS_NAMES + ("GRIP",)
-assert AXES.index("GRIP") == B.GRIP_SLOT
-SLOT = B.SIO_SLOT
-SLOT_REGS = tuple(what for _, what in B.SERVO_IO_REGS)      # the names the I/O trace shows
-ENC_LO, ENC_HI, DAC_LO, DAC_HI, SWITCHES, AMP, CLEAR = range(len(SLOT_REGS))
-DOORBELL_LATCH = B.SIO_DOORBELL_OFF
-IRQ_TO_MAIN = B.SIO_IRQ_MAIN_OFF
-CONTROL_REGS = {DOORBELL_LATCH: "doorbell latch", IRQ_TO_MAIN: "IRQ3 to the main board"}
-DAC_ZERO = B.DAC_ZERO
-VOLTS_PER_LSB = B.DAC_VOLTS_PER_STEP
-AMP_BITS = B.AMP_ON | B.AMP_BRAKE_OFF
-
-# The block's state is one array (`ServoIO.regs`), a row per kind and a
-# column per axis slot, so that the 8085's native loop
-# (cpu/i8085_native.py) reads and writes the registers it may touch in
-# place: the encoder counters and their latches, the DAC bytes, switches,
-# amplifier bytes; the doorbell latch in row ROW_DOORBELL, column 0.
-ROW_COUNT, ROW_LATCH, ROW_DAC_LOW, ROW_DAC, ROW_SWITCHES, ROW_AMP, ROW_DOORBELL = range(7)
+# The block's layout and its register array's rows: emulator/native.py (the
+# 8085's native loop and the physics' stepper work on the same array).
+from ..native import (  # noqa: F401  (this chip's names too: SIO.AXES, SIO.dac_code ...)
+    AMP, AMP_BITS, AXES, CLEAR, CONTROL_REGS, DAC_HI, DAC_LO, DAC_ZERO, DOORBELL_LATCH, ENC_HI, ENC_LO, IRQ_TO_MAIN,
+    ROW_AMP, ROW_COUNT, ROW_DAC, ROW_DAC_LOW, ROW_DOORBELL, ROW_LATCH, ROW_SWITCHES, SLOT, SLOT_REGS, SWITCHES,
+    VOLTS_PER_LSB, code_volts, dac_code)
+from ..wiring import Lines
 
 
 def _native_offsets(dac_observed: bool) -> tuple:
@@ -66,14 +52,6 @@ def _native_offsets(dac_observed: bool) -> tuple:
     return r, w
 
 
-def dac_code(low: int, high: int) -> int:
-    """The 12-bit code the converter latches from its two bytes (high: bits 8-11)."""
-    return (high & 0x0F) << 8 | low
-
-
-def code_volts(code: int) -> float:
-    """What the converter puts out for a 12-bit code (offset binary)."""
-    return (code - DAC_ZERO) * VOLTS_PER_LSB
 
 
 class ServoIO(Lines):
@@ -124,7 +102,8 @@ class ServoIO(Lines):
         return code_volts(int(self.regs[ROW_DAC, axis]))
 
     def set_switches(self, axis: int, home=False, lower=False, upper=False) -> None:
-        self.regs[ROW_SWITCHES, axis] = (B.SW_HOME if home else 0) | (B.SW_LOWER if lower else 0) | (B.SW_UPPER if upper else 0)
+        self.regs[ROW_SWITCHES,
+                  axis] = (B.SW_HOME if home else 0) | (B.SW_LOWER if lower else 0) | (B.SW_UPPER if upper else 0)
 
     def amplifier(self, axis: int) -> dict:
         return {"enabled": bool(self.amp[axis] & B.AMP_ON), "brake_released": bool(self.amp[axis] & B.AMP_BRAKE_OFF)}

@@ -24,13 +24,12 @@ same run.
 """
 from __future__ import annotations
 
-import contextlib
 import ctypes
-import os
 import weakref
 
 import numpy as np
 
+from ..native import enabled, path, pointer_to  # noqa: F401  (the native paths' switch: emulator/native.py)
 from . import timing8086 as T
 
 try:
@@ -143,22 +142,7 @@ _IN_TRAMPOLINE = _PY_IN(_in_to_python)
 _in_hook = None
 
 
-def enabled() -> bool:
-    return numba is not None and os.environ.get("SCARA86_REFERENCE", "") in ("", "0")
 
-
-@contextlib.contextmanager
-def path(reference: bool):
-    """CPUs made inside take the reference (Python) path, or the native one."""
-    old = os.environ.get("SCARA86_REFERENCE")
-    os.environ["SCARA86_REFERENCE"] = "1" if reference else "0"
-    try:
-        yield
-    finally:
-        if old is None:
-            del os.environ["SCARA86_REFERENCE"]
-        else:
-            os.environ["SCARA86_REFERENCE"] = old
 
 
 def terms(t, known: dict) -> list:
@@ -521,20 +505,12 @@ _PEER_WRITE_TRAMPOLINE = _PY_PEER_WRITE(_peer_write_to_python)
 _peer_mmio = None
 
 
-def pointer_to(item):
-    """The typer of a numba intrinsic: an int64 address as a pointer to
-    `item` (a numba type), for carray over memory known by its address
-    (here the shared array; sim/stepper.py's MuJoCo arrays)."""
-    def typer(typingctx, src):
-        sig = types.CPointer(item)(src)
-
-        def codegen(cgctx, builder, sig, args):
-            return builder.inttoptr(args[0], cgctx.get_value_type(sig.return_type))
-        return sig, codegen
-    return typer
 
 
-PEER_CTX = 6                  # the callbacks' user data: addresses of the shared array and the list, its capacity, lo, hi, ticks per clock
+
+# the callbacks' user data: addresses of the shared array and the list, its
+# capacity, lo, hi, ticks per clock
+PEER_CTX = 6
 
 
 def peer_mmio() -> tuple:

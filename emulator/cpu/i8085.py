@@ -29,7 +29,7 @@ import re
 
 import numpy as np
 
-from ..chips.lines import Lines
+from ..wiring import NO_EDGE, EdgeTaker, Lines
 from .i8085_ops import OPS
 
 S_, Z_, K_, AC_, P_, V_, CY_ = 0x80, 0x40, 0x20, 0x10, 0x04, 0x02, 0x01
@@ -38,7 +38,7 @@ S_, Z_, K_, AC_, P_, V_, CY_ = 0x80, 0x40, 0x20, 0x10, 0x04, 0x02, 0x01
 # 12-T-state restart; INTR runs the instruction on the bus, whose own
 # T-states (RST 12, CALL 18) are charged.
 ACK_RESTART = 12
-NO_RISE = 1 << 62            # (I8085.rise_at: no edge handed to the core)
+NO_RISE = NO_EDGE            # (I8085.rise_at: no edge announced to the core)
 
 
 def _szp(v):
@@ -535,7 +535,7 @@ class Block:
     __slots__ = ("fn", "tmax", "pages", "count", "source", "offsets", "lo", "length")
 
 
-class I8085(Lines):
+class I8085(Lines, EdgeTaker):
     """The core.  `mem` is the 64 KB address space as one bytearray; pages
     marked in `rk` / `wk` (one byte per 256-byte page, nonzero = slow) go
     through `on_read(addr, t)` / `on_write(addr, value, t)` instead."""
@@ -591,8 +591,8 @@ class I8085(Lines):
         # The native loop (i8085_native.py), unless the reference path is
         # asked for (SCARA86_REFERENCE=1); `native_mmio`: (page, ServoIO)
         # whose registers it may touch itself, set by the board.
-        from . import fasthook
-        self.native = fasthook.enabled() if native is None else bool(native and _N.available())
+        from .. import native as native_paths
+        self.native = native_paths.enabled() if native is None else bool(native and _N.available())
         self.native_mmio = None
         self.pending = None          # the board's pending dual-port RAM writes (i8085_native.PENDING_PAGE)
         self.on_physics = None       # callback(master tick): the physics brought up to it (i8085_native.PHYSICS_DUE)
@@ -619,7 +619,7 @@ class I8085(Lines):
         self.sid = 0
         self.sod = 0
         # RST 7.5's rising edges from a periodic source that hands them to the
-        # core (the 8155's timer: I8155.hand_rises_to) instead of clock events:
+        # core (the 8155's timer: I8155.announce_rises_to) instead of clock events:
         # the T-state of the next one (NO_RISE: none) and the period (0: once).
         # The core cuts its blocks there as at a limit and latches the edge at
         # the first boundary at or after it -- where the edge's event would
@@ -629,6 +629,20 @@ class I8085(Lines):
         self.rise_at = NO_RISE
         self.rise_period = 0
         self.fall_at = NO_RISE
+
+    # --- RST 7.5 takes announced edges (wiring.EdgeTaker) -------------------
+    def announce(self, rise: int, period: int, fall: int) -> None:
+        self.rise_at, self.rise_period, self.fall_at = rise, period, fall
+
+    def withdraw(self) -> None:
+        self.rise_at = self.fall_at = NO_RISE
+        self.rise_period = 0
+
+    def watch(self, on_edge) -> None:
+        self.on_edge = on_edge
+
+    def level(self) -> bool:
+        return self.pins["rst75"]
 
     # --- the timer's edges handed to the core -------------------------------
     def _edges(self, falls_only: bool = False) -> None:

@@ -46,7 +46,7 @@ try:
 except ImportError:          # pragma: no cover - numba is a dependency; the reference path stands alone
     numba = None
 
-from ..chips import servo_io as SIO
+from .. import native as shared
 from . import i8085 as ref
 from .i8085_ops import OPS
 
@@ -247,11 +247,13 @@ def _rd(mem, rk, regs, x):
 
 
 # The servo I/O block's registers (chips/servo_io.py: its `read` and `write`
-# for the offsets `native_offsets` allows, on its `regs` array).
-_SLOT, _DOORBELL = SIO.SLOT, SIO.DOORBELL_LATCH
-_ENC_LO, _ENC_HI, _DAC_LO, _DAC_HI, _SWITCHES, _AMP = SIO.ENC_LO, SIO.ENC_HI, SIO.DAC_LO, SIO.DAC_HI, SIO.SWITCHES, SIO.AMP
-_R_COUNT, _R_LATCH, _R_DAC_LOW, _R_DAC = SIO.ROW_COUNT, SIO.ROW_LATCH, SIO.ROW_DAC_LOW, SIO.ROW_DAC
-_R_SWITCHES, _R_AMP, _R_DOORBELL, _AMP_BITS = SIO.ROW_SWITCHES, SIO.ROW_AMP, SIO.ROW_DOORBELL, SIO.AMP_BITS
+# for the offsets `native_offsets` allows, on its `regs` array, laid out in
+# emulator/native.py).
+_SLOT, _DOORBELL = shared.SLOT, shared.DOORBELL_LATCH
+_ENC_LO, _ENC_HI, _DAC_LO, _DAC_HI = shared.ENC_LO, shared.ENC_HI, shared.DAC_LO, shared.DAC_HI
+_SWITCHES, _AMP = shared.SWITCHES, shared.AMP
+_R_COUNT, _R_LATCH, _R_DAC_LOW, _R_DAC = shared.ROW_COUNT, shared.ROW_LATCH, shared.ROW_DAC_LOW, shared.ROW_DAC
+_R_SWITCHES, _R_AMP, _R_DOORBELL, _AMP_BITS = shared.ROW_SWITCHES, shared.ROW_AMP, shared.ROW_DOORBELL, shared.AMP_BITS
 
 
 @_jit(inline="always", cache=True)
@@ -673,7 +675,8 @@ def run(st, mem, rk, wk, code, regs, sio_r, sio_w, pend):
             bc = _pair(r, sp, 0)
             w = hl - bc
             res = w & 0xFFFF
-            fl = (res >> 8) & 0x80 | (0x40 if res == 0 else 0) | (np.int64(SZP[res & 0xFF]) & 0x04) | (1 if w < 0 else 0)
+            fl = ((res >> 8) & 0x80 | (0x40 if res == 0 else 0) | (np.int64(SZP[res & 0xFF]) & 0x04)
+                  | (1 if w < 0 else 0))
             if (hl & 0xFFF) < (bc & 0xFFF):
                 fl |= 0x10
             if (hl ^ bc) & (hl ^ res) & 0x8000:

@@ -39,8 +39,7 @@ from unicorn import (UC_ARCH_X86, UC_HOOK_BLOCK, UC_HOOK_CODE, UC_HOOK_INSN, UC_
                      UC_PROT_ALL, UC_PROT_EXEC, UC_PROT_READ, Uc, UcError)
 from unicorn import x86_const as U
 
-from ..bus import PortBus
-from ..chips.lines import Lines
+from ..wiring import Lines
 from . import biu8086, eu8086, fasthook, isa8086, sem8086, timing8086
 from .fasthook import (BSTART, BUSY, CUR, CYC, HEAD, HELD, HOR, HORF, INSNS, LASTPY, LOOPAT, LOOPD, LOOPSUM,
                        PEXTRA, PFALL, PGEN, PGEN_NOW, PREP, PREPCX, PRFLAGS, PRPER, PVAL, PY, REPACT, SHADOW, STOPREQ,
@@ -157,6 +156,11 @@ class _Raw:
         self.mnemonic, self.op_str = (as386.mnemonic, as386.op_str) if as386 is not None else (raw.hex(), "")
 
 
+def _never(port: int) -> bool:
+    """(a bus without `quiet`: no port may be answered again unasked)"""
+    return False
+
+
 class I8086(Lines):
     PART = "8086"
     INPUTS = {"intr": "set_intr", "nmi": "set_nmi"}
@@ -174,7 +178,8 @@ class I8086(Lines):
     # The code hooks live in this Unicorn instance alone: a loaded machine
     # hooks its addresses again as it decodes its blocks.
     SNAPSHOT_SKIP = ("_blocks", "_insn_info", "regions", "buffers", "_keep", "_special", "_code_hooks", "_after_out",
-                     "_loops", "_split_hook", "breakpoints", "break_pending", "on_break", "_resume_at", "_bp_tail", "_native",
+                     "_loops", "_split_hook", "breakpoints", "break_pending", "on_break", "_resume_at", "_bp_tail",
+                     "_native",
                      "_code_cb", "_py_error", "_small", "_small_native", "_on_mmio", "_dpram_peer")
 
     def __init__(self, clock, domain, regions, buffers, bus, name="i8086"):
@@ -1532,7 +1537,7 @@ class I8086(Lines):
             v = self._on_in(self.uc, port, size, None)
             self._horizon_out(self._native.a)
             p = self._native.ports
-            if size == 1 and type(self.bus) is PortBus and self.bus.quiet(port):
+            if size == 1 and getattr(self.bus, "quiet", _never)(port):
                 p[PVAL + port] = v
                 p[PGEN + port] = p[PGEN_NOW]
             else:

@@ -19,7 +19,7 @@ biu8086's (`docs/timing.md`).
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 # --- declarations ----------------------------------------------------------
 # Each row: opcodes, /reg (None = any), mnemonic, register-form clocks,

@@ -139,7 +139,7 @@ def test_twenty_steps_from_mlib_ik_each_run_one_instruction():
     entry = dbg.break_at("mlib_ik")
     assert dbg.cont(until_s=UNTIL / MASTER_HZ, poll=ConsoleSession(m).script(SCRIPT).poll).where == entry
     dbg.delete("mlib_ik")
-    cpu, went, kinds = m.main.cpu, [], set()
+    cpu, went = m.main.cpu, []
     for _ in range(20):
         here = dbg.linear_ip()
         ins = next(cs.disasm(dbg.read(here, 8), here & 0xFFFF))

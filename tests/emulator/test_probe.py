@@ -120,7 +120,8 @@ def test_the_pc_of_an_access_is_its_instruction(run):
             cs, ip = (int(x, 16) for x in r["pc"].split(":"))
             off = (cs << 4) + ip - 0xF0000
             ins = next(md.disasm(rom86[off:off + 8], ip))
-            assert "ptr" in ins.op_str or ins.mnemonic.startswith(("movs", "stos", "lods")), (r, ins.mnemonic, ins.op_str)
+            assert "ptr" in ins.op_str or ins.mnemonic.startswith(("movs", "stos", "lods")), (r, ins.mnemonic,
+                                                                                              ins.op_str)
         checked[r["cpu"]] += 1
     assert checked["i8085"] > 1000 and checked["i8086"] > 100
 

@@ -1,8 +1,6 @@
 """emulator/snapshot.py: what a snapshot finds, keeps and refuses.  (The
 whole-run equality, with the arm and a script, is tests/tools/test_snapshot.py.)"""
-import json
 
-import pytest
 
 from scara86.emulator import snapshot
 from scara86.emulator.clock import MASTER_HZ

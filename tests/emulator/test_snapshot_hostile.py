@@ -10,7 +10,6 @@ import os
 import pickle
 import zlib
 
-import numpy as np
 import pytest
 
 from scara86.emulator import script as _script  # noqa: F401  (its Step is a value class a state may hold)
@@ -176,7 +175,8 @@ def test_an_attribute_that_is_no_state_is_refused(saved, tmp_path, path, name):
 def test_a_part_named_as_another_class_is_refused(saved, tmp_path):
     def edit(doc, area):
         doc["objects"]["machine.main.pic"]["class"] = "emulator.chips.i8253.I8253"
-    refuse(write(tmp_path / "cl.state", *mutate(saved, edit)), "machine.main.pic is a 'emulator.chips.i8253.I8253' in the file")
+    refuse(write(tmp_path / "cl.state", *mutate(saved, edit)),
+           "machine.main.pic is a 'emulator.chips.i8253.I8253' in the file")
 
 
 def test_a_part_the_machine_has_not_and_a_file_without_all_its_parts_are_refused(saved, tmp_path):

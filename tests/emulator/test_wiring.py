@@ -3,7 +3,7 @@ a name no device has is an error when the machine is built."""
 import pytest
 
 from scara86.emulator import board as B
-from scara86.emulator.chips.lines import PinError
+from scara86.emulator.wiring import PinError
 from scara86.emulator.machine import Machine
 from scara86.emulator.romimage import load, load_servo
 from tests.conftest import MAIN_ROM

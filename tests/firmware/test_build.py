@@ -58,7 +58,8 @@ def test_every_function_has_a_checked_prototype(tmp_path):
     its module's header before use and defined to match it."""
     assert shutil.which("gcc"), "gcc is missing: `make test` installs it"
     fw = ROOT / "firmware"
-    gen = subprocess.run([sys.executable, "-m", "scara86.tools.genheader", str(tmp_path)], capture_output=True, text=True, cwd=ROOT)
+    gen = subprocess.run([sys.executable, "-m", "scara86.tools.genheader", str(tmp_path)], capture_output=True,
+                         text=True, cwd=ROOT)
     assert gen.returncode == 0, gen.stderr
     sources = sorted((fw / "main").glob("*.c"))
     assert len(sources) >= 14

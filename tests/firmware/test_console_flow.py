@@ -1,6 +1,5 @@
 """The console link drops no byte: RTS/CTS flow control between the
 8251A and the far end (issue 12, item 7)."""
-from scara86.emulator.clock import MASTER_HZ
 from tests.firmware.test_language import run
 
 

@@ -1,6 +1,5 @@
 """Execution mode (EXEC and RUN-COM) on the real firmware: loops, calls,
 jumps, integers, external I/O, locations, step mode, aborts and errors."""
-import pytest
 
 from scara86.emulator import board as B
 from scara86.emulator.clock import MASTER_HZ

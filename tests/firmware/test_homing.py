@@ -55,7 +55,7 @@ def test_here_with_the_elbow_straight_after_homing_is_refused(homed_run):
 
 
 def test_here_reads_the_arm_where_mujoco_has_it(moved_run):
-    line = [l for l in moved_run["console"].splitlines() if l.startswith("P ") and " X " in l][0]
+    line = [ln for ln in moved_run["console"].splitlines() if ln.startswith("P ") and " X " in ln][0]
     nums = [float(v) for v in line.replace("mm", " ").replace("deg", " ").split()[2:10:2]]   # X Y Z R (joints follow)
     x, y = nums[0], nums[1]
     tx, ty = moved_run["robot"]["tool_mm"][:2]

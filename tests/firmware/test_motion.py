@@ -152,8 +152,8 @@ def test_getp_up_down_and_ready(cell):
     cell.program("UPD", ["DOWN 250", "GETP G", "UP 150", "GETP H", "READY"])
     cell.script(["RUN UPD"])
     t = cell.script(["LDIR"])
-    g = [l for l in t.splitlines() if l.startswith("G ")][0].split()
-    h = [l for l in t.splitlines() if l.startswith("H ")][0].split()
+    g = [ln for ln in t.splitlines() if ln.startswith("G ")][0].split()
+    h = [ln for ln in t.splitlines() if ln.startswith("H ")][0].split()
     assert abs(float(g[2]) - 500) < 0.5 and abs(float(g[5]) - 300) < 0.5
     assert abs(float(g[8]) - 75) < 0.3 and abs(float(h[8]) - 60) < 0.3    # 50 + 25 mm, then up 15
     q = cell.arm.q()
@@ -289,7 +289,7 @@ def test_t_and_ts_teach_the_arms_pose_into_the_program(cell):
     t = cell.script(["EDIT TEACH", "T TA", "TS TB", "TS TOOLONG", "L", "E", "LDIR"])
     assert "TA taught" in t and "TB taught" in t and "? TS loc: one location name" in t
     assert "  1  MOVE TA\n  2  MOVES TB\n" in t
-    rows = [l for l in t.splitlines() if l.startswith("TA ") and " X " in l]
+    rows = [ln for ln in t.splitlines() if ln.startswith("TA ") and " X " in ln]
     assert rows, t
     row = rows[0].split()
     tool = cell.arm.tool()

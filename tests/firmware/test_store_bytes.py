@@ -9,7 +9,6 @@ another, never the store.
 `make sweep` (SCARA86_FULL_SWEEP=1) takes every byte with both values;
 `make test` every byte of one record of each kind and every 9th of the
 rest, with one value each."""
-import os
 
 import pytest
 

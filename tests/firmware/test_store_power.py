@@ -153,7 +153,8 @@ def test_values_out_of_range_are_put_back():
     st[LAY["ST_SPEED"]:LAY["ST_SPEED"] + 2] = bytes([0, 0xFF])     # SPEED 0, and its complement
     lim = LAY["ST_LIMITS"]
     st[lim:lim + 8] = st[lim + 4:lim + 8] + st[lim:lim + 4]   # J1's lower and upper swapped
-    st[lim + LAY["LIM_CHECK"]:lim + LAY["LIM_CHECK"] + 2] = (~icode.st_sum(st[lim:lim + 8]) & 0xFFFF).to_bytes(2, "little")
+    st[lim + LAY["LIM_CHECK"]:lim + LAY["LIM_CHECK"] + 2] = (~icode.st_sum(st[lim:lim + 8]) & 0xFFFF).to_bytes(2,
+                                                                                                               "little")
     t = boot(bytes(st), ["SPEED", "LLIMIT"])[1].transcript
     assert "SPEED was out of range: 100 again" in t and "SPEED 100" in t.replace("SPEED: ", "SPEED ")
     assert "the soft limits of J1 were out of range" in t

@@ -199,8 +199,8 @@ def test_demo_palletizes_nine_blocks_within_2_mm(demo):
 
 def test_demo_reports_where_each_block_ended_up(demo):
     from scara86.tools.demo import block_report
-    rows = [l for l in block_report(demo["robot"]).splitlines() if l.strip()[:1].isdigit()]
-    assert len(rows) == 9 and all(l.endswith(" mm") and float(l.split()[-2]) < 2.0 for l in rows)
+    rows = [ln for ln in block_report(demo["robot"]).splitlines() if ln.strip()[:1].isdigit()]
+    assert len(rows) == 9 and all(ln.endswith(" mm") and float(ln.split()[-2]) < 2.0 for ln in rows)
 
 
 @pytest.mark.parametrize("args, says", [

@@ -57,6 +57,7 @@ def test_view_without_a_display_says_so_and_what_to_use_instead():
     import sys
     from tests.conftest import ROOT
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    r = subprocess.run([sys.executable, "-m", "scara86.tools.cli", "boot", "--nvram", "none", "--view", "--seconds", "1"],
+    r = subprocess.run([sys.executable, "-m", "scara86.tools.cli", "boot", "--nvram", "none", "--view", "--seconds",
+                        "1"],
                        cwd=ROOT, capture_output=True, text=True, input="", env=env)
     assert r.returncode == 2 and "--view needs a display" in r.stderr and "--video" in r.stderr

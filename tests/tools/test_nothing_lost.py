@@ -15,7 +15,8 @@ from tests.tools.test_cli import scara86
 def start(tmp_path, lines, nvram):
     s = tmp_path / "s.txt"
     s.write_text("\n".join(lines) + "\n")
-    return subprocess.Popen([sys.executable, "-m", "scara86.tools.cli", "boot", "--script", str(s), "--nvram", str(nvram),
+    return subprocess.Popen([sys.executable, "-m", "scara86.tools.cli", "boot", "--script", str(s), "--nvram",
+                             str(nvram),
                              "--no-arm", "--seconds", "300"], cwd=ROOT, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
 

@@ -79,7 +79,8 @@ def slow_servo_rom(tmp_path_factory):
     src = tick.read_text()
     assert src.count("TICKX:  POP     H") == 1
     tick.write_text(src.replace("TICKX:  POP     H", "TICKX:  NOP\n" + "        NOP\n" * 49 + "        POP     H"))
-    gen = subprocess.run([sys.executable, "-m", "scara86.tools.genheader", str(d)], capture_output=True, text=True, cwd=ROOT)
+    gen = subprocess.run([sys.executable, "-m", "scara86.tools.genheader", str(d)], capture_output=True, text=True,
+                         cwd=ROOT)
     assert gen.returncode == 0, gen.stderr
     rom = d / "slow.rom"
     r = subprocess.run([sys.executable, "-m", "scara86.tools.asm85", str(d / "servo.asm"), "-I", str(d),

@@ -124,7 +124,8 @@ def test_the_interactive_console_saves_at_its_end_and_goes_on_from_the_state(tmp
 
     def console(*extra):
         master, slave = pty.openpty()
-        p = subprocess.Popen([sys.executable, "-m", "scara86.tools.cli", "boot", "--nvram", "none", "--servo-rom", "none",
+        p = subprocess.Popen([sys.executable, "-m", "scara86.tools.cli", "boot", "--nvram", "none", "--servo-rom",
+                              "none",
                               *extra], stdin=slave, stdout=slave, stderr=slave, cwd=ROOT, close_fds=True)
         os.close(slave)
         return p, master

@@ -62,8 +62,10 @@ def test_filter_syntax_and_what_it_taps():
     assert f.needs == {"mmio", "dpram85"}
     assert TraceFilter(["line=IRQ0"]).needs == {"irq", "ack", "eoi", "ret"}
     assert TraceFilter(["addr=80h-85h"]).needs == {"io", "dpram86", "mmio", "dpram85"}
-    for bad, says in (("cpu=z80", "unknown CPU 'z80'"), ("kind=dma", "unknown kind 'dma'"), ("colour=red", "unknown field"),
-                      ("addr=zz", "'zz' is not a number"), ("addr=9-1", "runs backwards"), ("dev", "expected FIELD=VALUE")):
+    for bad, says in (("cpu=z80", "unknown CPU 'z80'"), ("kind=dma", "unknown kind 'dma'"), ("colour=red",
+                                                                                             "unknown field"),
+                      ("addr=zz", "'zz' is not a number"), ("addr=9-1", "runs backwards"), ("dev",
+                                                                                            "expected FIELD=VALUE")):
         with pytest.raises(FilterError, match=says):
             TraceFilter([bad])
 

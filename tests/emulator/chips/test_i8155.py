@@ -110,7 +110,6 @@ def test_unwatched_only_the_rises_are_events_and_every_rise_is_the_same(seed):
     # that sets OUT high), so the rises -- and a stop's rise out of the low
     # half -- come at the watched chip's times, with half the events.
     import random
-    rng = random.Random(seed)
     runs = []
     for watched in (True, False):
         r = random.Random(seed)
@@ -188,7 +187,7 @@ def ticking(handed: bool, native: bool, watched: bool = False, mode: int = 3, n:
         core.set_pin("rst75", level)
     chip.on_timer_out = out
     if handed:
-        chip.hand_rises_to(core)
+        chip.announce_rises_to(core)
     chip.watch_edges(watched)
     acks = []
     core.on_ack = lambda which: acks.append((which, core.t))

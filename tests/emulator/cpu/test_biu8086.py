@@ -1,7 +1,7 @@
 """The bus interface unit on its own: the queue, the fetches and the EU's
 bus cycles competing for the bus (the figures against silicon are
 test_timing8086's)."""
-from scara86.emulator.cpu.biu8086 import BIU, CLOCKS, FIRST, FLUSH, NEXT, QUEUE_BYTES, READ, SUSPEND, WRITE_LAST
+from scara86.emulator.cpu.biu8086 import BIU, CLOCKS, FIRST, FLUSH, NEXT, QUEUE_BYTES, READ, SUSPEND
 
 
 def plain(length, work):

@@ -1,7 +1,8 @@
-import pytest
 """The 8086 core on the main board: interrupts, HLT, memory map, ports and
 clock counting, each shown by a small hand-assembled ROM."""
 import time
+
+import pytest
 
 from scara86.emulator.clock import MASTER_HZ
 from scara86.emulator.machine import Machine

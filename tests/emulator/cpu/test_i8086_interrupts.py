@@ -5,9 +5,9 @@ single-step trap follows every instruction while TF is set."""
 import pytest
 
 from scara86.emulator.cpu import fasthook, timing8086
+from tests.emulator.cpu.test_i8086 import bare_cpu
 
 IRET = timing8086.decode(b"\xCF").static      # (silicon's, with the queue's refill)
-from tests.emulator.cpu.test_i8086 import bare_cpu
 
 PATH = "reference"
 

@@ -159,7 +159,6 @@ def test_static_decode_lengths_match_the_vectors(sst_vectors):
     bad = []
     for key, tests in sst_vectors.items():
         for test in tests:
-            ri, rf = test["initial"]["regs"], dict(test["initial"]["regs"], **test["final"]["regs"])
             t = T.decode(bytes(test["bytes"]))
             assert t.known, key
             if len(test["bytes"]) != t.length:

@@ -1,4 +1,9 @@
-"""Named pins: how a chip's output line is connected to another's input.
+"""The wiring: how a chip's output line is connected to another's input.
+
+Below the CPUs, the chips and the physics, so that each knows only this
+module and never the others: a device drives its lines, the board connects
+them (emulator/machine.py, servoboard.py), and neither end knows what is at
+the other.
 
 A chip declares its pins as data: `OUTPUTS` maps an output line's name to
 the attribute that holds its callback (the chip calls it with the new
@@ -9,6 +14,36 @@ the method that takes a level.  The machine wires the board's netlist
 never a line silently left open.
 """
 from __future__ import annotations
+
+
+# An announced edge's time that never comes (EdgeTaker.announce: none).
+NO_EDGE = 1 << 62
+
+
+class EdgeTaker:
+    """An input that takes a periodic source's future edges announced in
+    advance, rather than one clock event each: the 8085's RST 7.5, which
+    the 8155's timer drives.  The source announces (the next rise, the
+    period, the next fall, in the taker's own cycles) whenever its count
+    changes and withdraws when it stops; the taker latches each rise at its
+    first instruction boundary at or after it.  What implements it:
+    `I8085.announce` ...; what drives it: `I8155.announce_rises_to`."""
+
+    def announce(self, rise: int, period: int, fall: int) -> None:
+        raise NotImplementedError
+
+    def withdraw(self) -> None:
+        """No edges announced from now on (NO_EDGE)."""
+        raise NotImplementedError
+
+    def watch(self, on_edge) -> None:
+        """on_edge(level, cycle) at each announced edge, both rise and fall
+        (an instrument watches the line), or None: rises only, latched."""
+        raise NotImplementedError
+
+    def level(self) -> bool:
+        """The input's level as the taker holds it now."""
+        raise NotImplementedError
 
 
 class PinError(KeyError):
