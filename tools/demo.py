@@ -38,7 +38,8 @@ def demo_summary(rep: dict) -> str:
 
 def run_demo(args) -> int:
     from scara86.emulator.romimage import ROMError
-    from scara86.tools.cli import _fail, run_script
+    from scara86.tools.boot import run_script
+    from scara86.tools.session import _fail
     args.script = None
     try:
         with open(DEMO_PROGRAM) as f:

@@ -260,7 +260,7 @@ def main(argv=None) -> int:
     ap.add_argument("-o", "--output", help="the ELF to write (default: the ROM's name with .elf)")
     a = ap.parse_args(argv)
     if a.rom is None:
-        from scara86.tools.cli import MAIN_ROM
+        from scara86.tools.session import MAIN_ROM
         a.rom = MAIN_ROM
     out = a.output or os.path.splitext(a.rom)[0] + ".elf"
     print(f"scara86 symbols: {write(a.rom, out, a.map)}: the symbols of {a.rom} for gdb (symbol-file)")

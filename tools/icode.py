@@ -10,11 +10,16 @@ from a second copy here.
 """
 from __future__ import annotations
 
+import sys
+
 import os
 import re
 from dataclasses import dataclass
 
 from scara86.resources import FIRMWARE_SOURCE as FIRMWARE
+from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.romimage import ROMError
+from scara86.tools.session import _fail, _machine
 _DEFINE = re.compile(r"^#define\s+(\w+)\s+(.*?)\s*(?:/\*\s*(.*?)\s*\*/)?\s*$")
 
 
@@ -260,3 +265,24 @@ def table_text(board, name: str) -> str:
         out.append(f"{n:>4}  {hexbytes(rec):<36} {decode(rec, store, labels)}")
         out.append(f"{'':>4}  {'':<36} ; {src}")
     return "\n".join(out) + "\n"
+
+
+def cmd_icode(args) -> int:
+    """Boot the main board with the CMOS file until the monitor waits, then
+    decode the program from emulated memory."""
+    from scara86.emulator.console import ConsoleSession
+    if not os.path.exists(args.nvram):
+        return _fail(f"no CMOS RAM file {args.nvram} (give --nvram)")
+    args.nvram_read_only = True
+    try:
+        machine = _machine(args)
+    except ROMError as e:
+        return _fail(str(e))
+    # (read only: nothing is written back, and no lock, so it may read a
+    # store another emulator has open)
+    ConsoleSession(machine).run_script([], 10 * MASTER_HZ)
+    try:
+        sys.stdout.write(table_text(machine.main, args.name.upper()))
+    except KeyError:
+        return _fail(f"no program {args.name.upper()} in {args.nvram}")
+    return 0

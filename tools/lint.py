@@ -25,6 +25,9 @@ from capstone import x86_const as X
 
 from scara86.emulator.cpu.isa8086 import classify
 from scara86.emulator.romimage import RESET_OFFSET, ROM_BASE, ROM_SIZE
+from scara86.emulator.romimage import load, ROMError
+from scara86.emulator.symbols import SymbolMap
+from scara86.tools.session import _fail
 
 ROM_SEG = ROM_BASE >> 4
 
@@ -98,3 +101,17 @@ def lint_image(img: bytes, symbols=None) -> tuple[list[Finding], int]:
                 break
             pc += ins.size
     return [findings[k] for k in sorted(findings)], len(seen)
+
+
+def cmd_lint(args) -> int:
+    try:
+        img = load(args.image, verify_checksum=not args.no_checksum)
+    except ROMError as e:
+        return _fail(str(e))
+    findings, count = lint_image(img, SymbolMap.beside(args.image))
+    errors = [f for f in findings if f.severity == "error"]
+    for f in findings:
+        print(f)
+    print(f"{args.image}: {count} instructions reachable, {len(errors)} error(s), "
+          f"{len(findings) - len(errors)} warning(s)")
+    return 1 if errors else 0

@@ -86,7 +86,7 @@ class TimingSink:
     needs = {"irq", "ack", "ret", "doorbell"}
 
     def __init__(self, machine):
-        from scara86.emulator.cpu.i8086 import INTR_CLOCKS
+        from scara86.emulator.cpu.i8086_defs import INTR_CLOCKS
         self.machine = machine
         self.intr_clocks = INTR_CLOCKS
         self.tpc = {"i8086": machine.main.cpu.tpc}
@@ -393,10 +393,10 @@ def isr_durations(machine, ticks: int) -> list:
 
 
 def main(args) -> int:
-    """`scara86 servo-timing` (arguments parsed by tools/cli.py)."""
+    """`scara86 servo-timing` (its arguments parsed by tools/cli.py)."""
     from scara86.emulator.clock import MASTER_HZ
     from scara86.emulator.romimage import ROMError
-    from scara86.tools.cli import _fail, _machine
+    from scara86.tools.session import _fail, _machine
     from scara86.emulator.script import ScriptError, parse
     lines = []
     if args.script:
