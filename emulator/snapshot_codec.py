@@ -289,81 +289,104 @@ class _Reader:
         items = node.get("v")
         if t in ("tuple", "set", "frozenset", "deque", "complex", "dict") and not isinstance(items, list):
             raise SnapshotError(f"a {t} without its items")
-        if t == "tuple":
-            return tuple(self.val(x, depth + 1) for x in items)
-        if t == "dict":
-            out = {}
-            for pair in items:
-                if not isinstance(pair, list) or len(pair) != 2:
-                    raise SnapshotError("a dict's item is not a pair")
-                k = self.val(pair[0], depth + 1)
-                try:
-                    out[k] = self.val(pair[1], depth + 1)
-                except TypeError:
-                    raise SnapshotError("a dict's key is not a plain value") from None
-            return out
-        if t in ("set", "frozenset"):
+        read = self._KINDS.get(t) if isinstance(t, str) else None
+        if read is None:
+            raise SnapshotError(f"a value of an unknown kind {t!r}")
+        return read(self, node, items, depth + 1)
+
+    # (a value of each kind, from its node; `items` its "v", `depth` its items')
+    def _read_tuple(self, node, items, depth):
+        return tuple(self.val(x, depth) for x in items)
+
+    def _read_dict(self, node, items, depth):
+        out = {}
+        for pair in items:
+            if not isinstance(pair, list) or len(pair) != 2:
+                raise SnapshotError("a dict's item is not a pair")
+            k = self.val(pair[0], depth)
             try:
-                s = {self.val(x, depth + 1) for x in items}
+                out[k] = self.val(pair[1], depth)
             except TypeError:
-                raise SnapshotError("a set's item is not a plain value") from None
-            return frozenset(s) if t == "frozenset" else s
-        if t == "deque":
-            maxlen = node.get("maxlen")
-            if maxlen is not None:
-                self._int(maxlen, "a deque's length bound")
-            return collections.deque((self.val(x, depth + 1) for x in items), maxlen)
-        if t == "complex":
-            parts = [self.val(x, depth + 1) for x in items]     # (a part may be a non-finite float's node)
-            if len(parts) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in parts):
-                raise SnapshotError("a complex number is not two numbers")
-            return complex(parts[0], parts[1])
-        if t == "float":
-            if items not in ("nan", "inf", "-inf"):
-                raise SnapshotError(f"a float {items!r}")
-            return float(items)
-        if t == "bytes":
-            return bytes(self._blob(node))
-        if t == "bytearray":
-            return bytearray(self._blob(node))
-        if t == "array":
-            dt = self._dtype(node.get("dtype"))
-            shape = node.get("shape")
-            if (not isinstance(shape, list) or len(shape) > 4
-                    or not all(type(n) is int and 0 <= n <= MAX_STATE_BYTES for n in shape)):
-                raise SnapshotError(f"an array's shape {shape!r}")
-            data = self._blob(node)
-            if math.prod(shape) * dt.itemsize != len(data):
-                raise SnapshotError(f"an array of shape {shape} and {dt} in {len(data)} bytes")
-            return np.frombuffer(data, dt).reshape(shape).copy()
-        if t == "scalar":
-            dt = self._dtype(node.get("dtype"))
-            data = self._blob(node)
-            if len(data) != dt.itemsize:
-                raise SnapshotError(f"a {dt} number in {len(data)} bytes")
-            return np.frombuffer(data, dt)[0]
-        if t == "ref":
-            return self.obj(node.get("path"))
-        if t == "event":
-            return self.event(node.get("id"))
-        if t == "value":
-            cls = self._class(node.get("class"), "value")
-            fields = node.get("fields")
-            names = [f.name for f in dataclasses.fields(cls)] if dataclasses.is_dataclass(cls) else None
-            if names is None or not isinstance(fields, dict) or sorted(fields) != sorted(names):
-                raise SnapshotError(f"a {node.get('class')} with the fields {sorted(fields or {})!r}, "
-                                    f"not {names!r}")
-            v = object.__new__(cls)
-            for name in names:
-                object.__setattr__(v, name, self.val(fields[name], depth + 1))
-            return v
-        if t == "error":
-            cls = self._class(node.get("class"), "error")
-            args = node.get("args")
-            if not isinstance(args, list):
-                raise SnapshotError("an error's arguments are not a list")
-            return BaseException.__new__(cls, *(self.val(a, depth + 1) for a in args))
-        raise SnapshotError(f"a value of an unknown kind {t!r}")
+                raise SnapshotError("a dict's key is not a plain value") from None
+        return out
+
+    def _read_set(self, node, items, depth):
+        try:
+            s = {self.val(x, depth) for x in items}
+        except TypeError:
+            raise SnapshotError("a set's item is not a plain value") from None
+        return frozenset(s) if node.get("t") == "frozenset" else s
+
+    def _read_deque(self, node, items, depth):
+        maxlen = node.get("maxlen")
+        if maxlen is not None:
+            self._int(maxlen, "a deque's length bound")
+        return collections.deque((self.val(x, depth) for x in items), maxlen)
+
+    def _read_complex(self, node, items, depth):
+        parts = [self.val(x, depth) for x in items]     # (a part may be a non-finite float's node)
+        if len(parts) != 2 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in parts):
+            raise SnapshotError("a complex number is not two numbers")
+        return complex(parts[0], parts[1])
+
+    def _read_float(self, node, items, depth):
+        if items not in ("nan", "inf", "-inf"):
+            raise SnapshotError(f"a float {items!r}")
+        return float(items)
+
+    def _read_bytes(self, node, items, depth):
+        return bytes(self._blob(node))
+
+    def _read_bytearray(self, node, items, depth):
+        return bytearray(self._blob(node))
+
+    def _read_array(self, node, items, depth):
+        dt = self._dtype(node.get("dtype"))
+        shape = node.get("shape")
+        if (not isinstance(shape, list) or len(shape) > 4
+                or not all(type(n) is int and 0 <= n <= MAX_STATE_BYTES for n in shape)):
+            raise SnapshotError(f"an array's shape {shape!r}")
+        data = self._blob(node)
+        if math.prod(shape) * dt.itemsize != len(data):
+            raise SnapshotError(f"an array of shape {shape} and {dt} in {len(data)} bytes")
+        return np.frombuffer(data, dt).reshape(shape).copy()
+
+    def _read_scalar(self, node, items, depth):
+        dt = self._dtype(node.get("dtype"))
+        data = self._blob(node)
+        if len(data) != dt.itemsize:
+            raise SnapshotError(f"a {dt} number in {len(data)} bytes")
+        return np.frombuffer(data, dt)[0]
+
+    def _read_ref(self, node, items, depth):
+        return self.obj(node.get("path"))
+
+    def _read_event(self, node, items, depth):
+        return self.event(node.get("id"))
+
+    def _read_value(self, node, items, depth):
+        cls = self._class(node.get("class"), "value")
+        fields = node.get("fields")
+        names = [f.name for f in dataclasses.fields(cls)] if dataclasses.is_dataclass(cls) else None
+        if names is None or not isinstance(fields, dict) or sorted(fields) != sorted(names):
+            raise SnapshotError(f"a {node.get('class')} with the fields {sorted(fields or {})!r}, "
+                                f"not {names!r}")
+        v = object.__new__(cls)
+        for name in names:
+            object.__setattr__(v, name, self.val(fields[name], depth))
+        return v
+
+    def _read_error(self, node, items, depth):
+        cls = self._class(node.get("class"), "error")
+        args = node.get("args")
+        if not isinstance(args, list):
+            raise SnapshotError("an error's arguments are not a list")
+        return BaseException.__new__(cls, *(self.val(a, depth) for a in args))
+
+    _KINDS = {"tuple": _read_tuple, "dict": _read_dict, "set": _read_set, "frozenset": _read_set,
+              "deque": _read_deque, "complex": _read_complex, "float": _read_float, "bytes": _read_bytes,
+              "bytearray": _read_bytearray, "array": _read_array, "scalar": _read_scalar, "ref": _read_ref,
+              "event": _read_event, "value": _read_value, "error": _read_error}
 
     def event(self, k):
         ev = self.events.get(k) if type(k) is int else None

@@ -126,197 +126,225 @@ def _match(ln: Line):
 
 
 def assemble(text: str, file: str = "<source>", include=()) -> Result:
-    errors = []
-    lines = _read_lines(text, file, errors, tuple(include))
-    symbols = {}
-    fixed = set()
+    return _Assembly(text, file, tuple(include)).run()
 
-    failed = set()        # lines with an error already said (pass 2 says nothing more of them)
 
-    def err(ln, msg):
-        failed.add(id(ln))
-        errors.append(f"{ln.file}:{ln.number}: error: {msg}")
+def _db_size(operands) -> int:
+    """DB's bytes: a quoted string's characters ('' one quote), else one."""
+    size = 0
+    for o in operands:
+        if len(o) >= 2 and o[0] == "'" and o[-1] == "'":
+            size += len(o[1:-1].replace("''", "'"))
+        else:
+            size += 1
+    return size
 
-    def define(ln, name, value, redefinable=False):
+
+class _Assembly:
+    """One source's two passes: addresses and sizes, then values."""
+
+    def __init__(self, text: str, file: str, include: tuple):
+        self.file = file
+        self.errors = []
+        self.lines = _read_lines(text, file, self.errors, include)
+        self.symbols = {}
+        self.fixed = set()        # names defined for good (labels, EQU)
+        self.settable = set()     # names SET may change
+        self.failed = set()       # lines with an error already said (pass 2 says nothing more of them)
+
+    def err(self, ln, msg):
+        self.failed.add(id(ln))
+        self.errors.append(f"{ln.file}:{ln.number}: error: {msg}")
+
+    def define(self, ln, name, value, redefinable=False):
         if name in REGS8 or name in REGS16:
-            err(ln, f"{name} is a register name, not a label")
+            self.err(ln, f"{name} is a register name, not a label")
             return
-        if name in fixed and not redefinable:
-            err(ln, f"{name} is defined twice")
+        if name in self.fixed and not redefinable:
+            self.err(ln, f"{name} is defined twice")
             return
-        if name in fixed and redefinable and name not in settable:
-            err(ln, f"{name} was defined with EQU or as a label; SET cannot change it")
+        if name in self.fixed and redefinable and name not in self.settable:
+            self.err(ln, f"{name} was defined with EQU or as a label; SET cannot change it")
             return
-        symbols[name] = value
+        self.symbols[name] = value
         if not redefinable:
-            fixed.add(name)
+            self.fixed.add(name)
 
-    settable = set()
-    # Pass 1: addresses and sizes.
-    pc = 0
-    ended = False
-    conds = []            # IF ... [ELSE] ... ENDIF: (this part assembled, the IF's value) per level
-    for ln in lines:
-        if ended:
-            break
-        if ln.op in ("IF", "ELSE", "ENDIF"):
-            outer = all(on for on, _ in conds)
-            if ln.op == "IF":
-                try:
-                    v = evaluate(ln.operands[0] if ln.operands else "", symbols, pc) if outer else 0
-                except ValueError as e:
-                    err(ln, f"IF: {e} (its names must be defined above it)")
-                    v = 0
-                conds.append((outer and v & 0xFFFF != 0, v & 0xFFFF != 0))
-            elif not conds:
-                err(ln, f"{ln.op} without IF")
-            elif ln.op == "ELSE":
-                was = conds.pop()
-                conds.append((all(on for on, _ in conds) and not was[1], was[1]))
-            else:
-                conds.pop()
-            ln.op, ln.label, ln.operands = None, None, []
-            continue
-        if conds and not all(on for on, _ in conds):
-            ln.op, ln.label, ln.operands = None, None, []     # (not assembled: pass 2 skips it too)
-            continue
-        ln.addr = pc
-        if ln.op in ("EQU", "SET"):
-            if not ln.operands:
-                err(ln, f"{ln.op} needs a value")
+    def run(self) -> Result:
+        self.pass1()
+        memory, spans, data = self.pass2()
+        if self.errors:
+            raise AsmError(_in_line_order(self.errors, self.lines))
+        lo = min(a for a, _ in spans) if spans else 0
+        hi = max(b for _, b in spans) if spans else 0
+        return Result(memory, dict(self.symbols), self.lines, lo, hi, _merged(data))
+
+    # --- pass 1: addresses and sizes ------------------------------------------
+    def pass1(self) -> None:
+        pc = 0
+        conds = []            # IF ... [ELSE] ... ENDIF: (this part assembled, the IF's value) per level
+        for ln in self.lines:
+            if ln.op in ("IF", "ELSE", "ENDIF"):
+                self._conditional(ln, conds, pc)
                 continue
-            try:
-                v = evaluate(ln.operands[0], symbols, pc, strict=False)
-            except ValueError as e:
-                err(ln, str(e))
+            if conds and not all(on for on, _ in conds):
+                ln.op, ln.label, ln.operands = None, None, []     # (not assembled: pass 2 skips it too)
                 continue
-            if ln.op == "SET":
-                if ln.label in fixed and ln.label not in settable:
-                    err(ln, f"{ln.label} was defined with EQU or as a label; SET cannot change it")
-                    continue
-                settable.add(ln.label)
-                fixed.add(ln.label)
-                symbols[ln.label] = v
-            else:
-                define(ln, ln.label, v)
-            continue
-        if ln.label:
-            define(ln, ln.label, pc)
-        if ln.op is None:
-            continue
-        try:
-            if ln.op == "ORG":
-                pc = evaluate(ln.operands[0] if ln.operands else "", symbols, pc) & 0xFFFF
-                ln.addr = pc
+            ln.addr = pc
+            if ln.op in ("EQU", "SET"):
+                self._equate(ln, pc)
+                continue
+            if ln.label:
+                self.define(ln, ln.label, pc)
+            if ln.op is None:
                 continue
             if ln.op == "END":
-                ended = True
-                continue
-            if ln.op == "DS":
-                n = evaluate(ln.operands[0] if ln.operands else "", symbols, pc)
-                if n < 0:
-                    raise ValueError("DS needs a size of 0 or more")
-                ln.size = n
-            elif ln.op == "DB":
-                if not ln.operands:
-                    raise ValueError("DB needs at least one value")
-                size = 0
-                for o in ln.operands:
-                    if len(o) >= 2 and o[0] == "'" and o[-1] == "'":
-                        size += len(o[1:-1].replace("''", "'"))
-                    else:
-                        size += 1
-                ln.size = size
-            elif ln.op == "DW":
-                if not ln.operands:
-                    raise ValueError("DW needs at least one value")
-                ln.size = 2 * len(ln.operands)
-            elif ln.op == "ERROR":
-                ln.size = 0                       # (said in pass 2, where it stands)
-            else:
-                op, _ = _match(ln)
-                ln.size = op.size if op is not None else 1
-        except ValueError as e:
-            err(ln, str(e))
-            continue
-        pc = (pc + ln.size) & 0x1FFFF
-        if pc > 0x10000:
-            err(ln, "code runs past FFFFh")
-            pc &= 0xFFFF
-    if conds:
-        errors.append(f"{file}: error: {len(conds)} IF without ENDIF")
-    # Pass 2: values.
-    memory = {}
-    spans, data = [], []
-    ended = False
-    for ln in lines:
-        if ended:
-            break
-        if id(ln) in failed:
-            continue
-        if ln.op in (None, "EQU", "SET", "ORG"):
-            if ln.op in ("SET", "EQU") and ln.operands:
-                # Again, strictly: a name still undefined is an error now.
-                try:
-                    value = evaluate(ln.operands[0], symbols, ln.addr)
-                except ValueError as e:
-                    err(ln, str(e))
+                break
+            try:
+                if ln.op == "ORG":
+                    pc = evaluate(ln.operands[0] if ln.operands else "", self.symbols, pc) & 0xFFFF
+                    ln.addr = pc
                     continue
-                if ln.op == "EQU" and symbols.get(ln.label) != value:
-                    err(ln, f"{ln.label} EQU depends on a name defined later; define that first")
-                symbols[ln.label] = value
-            continue
-        if ln.op == "END":
-            ended = True
-            continue
+                ln.size = self._size(ln, pc)
+            except ValueError as e:
+                self.err(ln, str(e))
+                continue
+            pc = (pc + ln.size) & 0x1FFFF
+            if pc > 0x10000:
+                self.err(ln, "code runs past FFFFh")
+                pc &= 0xFFFF
+        if conds:
+            self.errors.append(f"{self.file}: error: {len(conds)} IF without ENDIF")
+
+    def _conditional(self, ln, conds: list, pc: int) -> None:
+        outer = all(on for on, _ in conds)
+        if ln.op == "IF":
+            try:
+                v = evaluate(ln.operands[0] if ln.operands else "", self.symbols, pc) if outer else 0
+            except ValueError as e:
+                self.err(ln, f"IF: {e} (its names must be defined above it)")
+                v = 0
+            conds.append((outer and v & 0xFFFF != 0, v & 0xFFFF != 0))
+        elif not conds:
+            self.err(ln, f"{ln.op} without IF")
+        elif ln.op == "ELSE":
+            was = conds.pop()
+            conds.append((all(on for on, _ in conds) and not was[1], was[1]))
+        else:
+            conds.pop()
+        ln.op, ln.label, ln.operands = None, None, []
+
+    def _equate(self, ln, pc: int) -> None:
+        if not ln.operands:
+            self.err(ln, f"{ln.op} needs a value")
+            return
         try:
-            code = bytearray()
-            if ln.op == "DS":
-                if len(ln.operands) > 1:          # DS n, fill
-                    code += bytes([_byte(evaluate(ln.operands[1], symbols, ln.addr), ln.operands[1])]) * ln.size
-            elif ln.op == "ERROR":
-                raise ValueError("ERROR " + ", ".join(ln.operands))
-            elif ln.op == "DB":
-                for o in ln.operands:
-                    if len(o) >= 2 and o[0] == "'" and o[-1] == "'":
-                        code += o[1:-1].replace("''", "'").encode("latin-1")
-                    else:
-                        code.append(_byte(evaluate(o, symbols, ln.addr), o))
-            elif ln.op == "DW":
-                for o in ln.operands:
-                    code += _word(evaluate(o, symbols, ln.addr), o).to_bytes(2, "little")
-            else:
-                op, imm = _match(ln)
-                if op is None:                       # RST n
-                    n = evaluate(imm, symbols, ln.addr)
-                    if not 0 <= n <= 7:
-                        raise ValueError(f"RST {n}: the restart number must be 0-7")
-                    op = OPS[0xC7 | n << 3]
-                    code.append(op.code)
-                else:
-                    code.append(op.code)
-                    if op.size == 2:
-                        code.append(_byte(evaluate(imm, symbols, ln.addr), imm))
-                    elif op.size == 3:
-                        code += _word(evaluate(imm, symbols, ln.addr), imm).to_bytes(2, "little")
-                ln.opcode = op
-            ln.code = bytes(code)
-            if ln.size or code:
-                spans.append((ln.addr, ln.addr + max(ln.size, len(code))))
-                if ln.op in ("DB", "DW", "DS"):
-                    data.append((ln.addr, max(ln.size, len(code))))
-            for i, b in enumerate(code):
-                a = ln.addr + i
-                if a in memory:
-                    raise ValueError(f"overlaps code already at {a:04X}h")
-                memory[a] = b
+            v = evaluate(ln.operands[0], self.symbols, pc, strict=False)
         except ValueError as e:
-            err(ln, str(e))
-    if errors:
-        raise AsmError(_in_line_order(errors, lines))
-    lo = min(a for a, _ in spans) if spans else 0
-    hi = max(b for _, b in spans) if spans else 0
-    return Result(memory, dict(symbols), lines, lo, hi, _merged(data))
+            self.err(ln, str(e))
+            return
+        if ln.op == "EQU":
+            self.define(ln, ln.label, v)
+            return
+        if ln.label in self.fixed and ln.label not in self.settable:
+            self.err(ln, f"{ln.label} was defined with EQU or as a label; SET cannot change it")
+            return
+        self.settable.add(ln.label)
+        self.fixed.add(ln.label)
+        self.symbols[ln.label] = v
+
+    def _size(self, ln, pc: int) -> int:
+        if ln.op == "DS":
+            n = evaluate(ln.operands[0] if ln.operands else "", self.symbols, pc)
+            if n < 0:
+                raise ValueError("DS needs a size of 0 or more")
+            return n
+        if ln.op == "DB":
+            if not ln.operands:
+                raise ValueError("DB needs at least one value")
+            return _db_size(ln.operands)
+        if ln.op == "DW":
+            if not ln.operands:
+                raise ValueError("DW needs at least one value")
+            return 2 * len(ln.operands)
+        if ln.op == "ERROR":
+            return 0                              # (said in pass 2, where it stands)
+        op, _ = _match(ln)
+        return op.size if op is not None else 1
+
+    # --- pass 2: values -----------------------------------------------------------
+    def pass2(self) -> tuple:
+        memory = {}
+        spans, data = [], []
+        for ln in self.lines:
+            if id(ln) in self.failed:
+                continue
+            if ln.op in (None, "EQU", "SET", "ORG"):
+                self._equate_again(ln)
+                continue
+            if ln.op == "END":
+                break
+            try:
+                code = self._bytes(ln)
+                ln.code = bytes(code)
+                if ln.size or code:
+                    spans.append((ln.addr, ln.addr + max(ln.size, len(code))))
+                    if ln.op in ("DB", "DW", "DS"):
+                        data.append((ln.addr, max(ln.size, len(code))))
+                for i, b in enumerate(code):
+                    a = ln.addr + i
+                    if a in memory:
+                        raise ValueError(f"overlaps code already at {a:04X}h")
+                    memory[a] = b
+            except ValueError as e:
+                self.err(ln, str(e))
+        return memory, spans, data
+
+    def _equate_again(self, ln) -> None:
+        """SET and EQU again, strictly: a name still undefined is an error now."""
+        if ln.op not in ("SET", "EQU") or not ln.operands:
+            return
+        try:
+            value = evaluate(ln.operands[0], self.symbols, ln.addr)
+        except ValueError as e:
+            self.err(ln, str(e))
+            return
+        if ln.op == "EQU" and self.symbols.get(ln.label) != value:
+            self.err(ln, f"{ln.label} EQU depends on a name defined later; define that first")
+        self.symbols[ln.label] = value
+
+    def _bytes(self, ln) -> bytearray:
+        symbols, code = self.symbols, bytearray()
+        if ln.op == "DS":
+            if len(ln.operands) > 1:          # DS n, fill
+                code += bytes([_byte(evaluate(ln.operands[1], symbols, ln.addr), ln.operands[1])]) * ln.size
+        elif ln.op == "ERROR":
+            raise ValueError("ERROR " + ", ".join(ln.operands))
+        elif ln.op == "DB":
+            for o in ln.operands:
+                if len(o) >= 2 and o[0] == "'" and o[-1] == "'":
+                    code += o[1:-1].replace("''", "'").encode("latin-1")
+                else:
+                    code.append(_byte(evaluate(o, symbols, ln.addr), o))
+        elif ln.op == "DW":
+            for o in ln.operands:
+                code += _word(evaluate(o, symbols, ln.addr), o).to_bytes(2, "little")
+        else:
+            op, imm = _match(ln)
+            if op is None:                       # RST n
+                n = evaluate(imm, symbols, ln.addr)
+                if not 0 <= n <= 7:
+                    raise ValueError(f"RST {n}: the restart number must be 0-7")
+                op = OPS[0xC7 | n << 3]
+                code.append(op.code)
+            else:
+                code.append(op.code)
+                if op.size == 2:
+                    code.append(_byte(evaluate(imm, symbols, ln.addr), imm))
+                elif op.size == 3:
+                    code += _word(evaluate(imm, symbols, ln.addr), imm).to_bytes(2, "little")
+            ln.opcode = op
+        return code
 
 
 def _merged(spans):

@@ -101,6 +101,18 @@ def run_script(args, lines, summary=None) -> int:
             print(f"scara86: --dump-icode: no program {args.dump_icode.upper()} in the store "
                   "(saved with E?)", file=sys.stderr)
             return 2
+    _tell(args, rep, session, name, summary, stopped)
+    if strict is not None and strict.tripped:
+        print(strict.report(), file=sys.stderr)
+        return 1
+    if lost:
+        return EXIT_STORE_NOT_SAVED
+    return 0 if done and saved_ok else 1
+
+
+def _tell(args, rep: dict, session, name: str, summary, stopped: str | None) -> None:
+    """A scripted run's outcome: the JSON report, or the transcript (and the
+    summary's text); what went wrong, on stderr."""
     if args.json:
         print(json.dumps(rep, indent=1))
     else:
@@ -119,12 +131,6 @@ def run_script(args, lines, summary=None) -> int:
               file=sys.stderr)
     if session.script_error is not None:
         print(f"scara86: {session.script_error}", file=sys.stderr)
-    if strict is not None and strict.tripped:
-        print(strict.report(), file=sys.stderr)
-        return 1
-    if lost:
-        return EXIT_STORE_NOT_SAVED
-    return 0 if done and saved_ok else 1
 
 
 def run_replay(args) -> int:

@@ -163,6 +163,18 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
     stack = 2 if sp_odd else 1
     word_cycles = 2 if odd_word else 1     # (a memory or string word at an odd address)
     rest = [(NEXT, None)] * (length - 1)
+    got = _fixed_program(op, t, total, head, ops, rest, stack, word_cycles, taken, target_odd, odd_port)
+    if got is not _OTHER:
+        return got
+    return _modrm_program(code, op, t, total, head, n, length, ops, rest, stack, word_cycles, target_odd)
+
+
+_OTHER = object()      # (_fixed_program: not one of its instructions)
+
+
+def _fixed_program(op, t, total, head, ops, rest, stack, word_cycles, taken, target_odd, odd_port):
+    """The programs of the instructions without a ModRM byte that move IP,
+    the stack or a port, the plain string ones and XLAT; _OTHER for the rest."""
     if op in JUMP:
         a, b = JUMP[op]
         return ops + rest + _clocks(a) + [(SUSPEND, None)] + _clocks(b) + [(FLUSH, target_odd), (CLOCKS, 1)]
@@ -217,6 +229,11 @@ def program(code: bytes, t: T.Timing, total: int, *, taken: bool = False,
         a, b = XLAT
         tail = total - head - a - 4 - b
         return None if tail < 0 else ops + _clocks(a) + [(READ, 1)] + _clocks(tail)
+    return _OTHER
+
+
+def _modrm_program(code, op, t, total, head, n, length, ops, rest, stack, word_cycles, target_odd):
+    """The programs of the instructions with a ModRM byte (and the plain rest)."""
     modrm = code[n + 1] if t.length > n + 1 else None
     memory = t.memory
     reg = (modrm >> 3) & 7 if modrm is not None else None

@@ -78,21 +78,9 @@ class BlockClock:
                 self._held = self._stop_requested = True
                 uc.emu_stop()
                 return
-        if self.breakpoints and stepping is None and self._split is None and blk.count > 1:
-            # A breakpoint inside the block (gdb's `break f` past f's
-            # prologue, `b FB315h`): the block ends before it, so that the
-            # next block starts there and stops (_debug_stop).
-            # The rest of the block, run as a block of its own when the stop
-            # is over, is charged what it costs here (its own translation
-            # would start its prefetch queue afresh): the run is the run
-            # that never stopped.
-            j = next((k for k in range(1, blk.count) if blk.addrs[k] & 0xFFFFF in self.breakpoints), None)
-            if j is not None:
-                starts = self._starts(blk)
-                self._bp_tail = (blk.addrs[j], blk.count - j, blk.addrs[-1], c - starts[j], blk.branch)
-                if self._begin_split(blk, j):
-                    uc.reg_write(U.UC_X86_REG_EIP, (addr - (self._rd(U.UC_X86_REG_CS) << 4)) & 0xFFFF)
-                    return
+        if (self.breakpoints and stepping is None and self._split is None and blk.count > 1
+                and self._cut_at_breakpoint(uc, addr, blk, c)):
+            return
         tail = self._bp_tail
         if tail is not None and self._split is None:
             self._bp_tail = None
@@ -118,6 +106,23 @@ class BlockClock:
             self._shadow = blk.marks[-1]
         if blk.first is not None:
             self._run_special(blk.first, addr)               # (it writes IP: Unicorn leaves this translation)
+
+    def _cut_at_breakpoint(self, uc, addr, blk, c) -> bool:
+        """A breakpoint inside the block (gdb's `break f` past f's prologue,
+        `b FB315h`): the block ends before it, so that the next block starts
+        there and stops (_debug_stop).  The rest of the block, run as a
+        block of its own when the stop is over, is charged what it costs
+        here (its own translation would start its prefetch queue afresh):
+        the run is the run that never stopped.  True: the block was cut."""
+        j = next((k for k in range(1, blk.count) if blk.addrs[k] & 0xFFFFF in self.breakpoints), None)
+        if j is None:
+            return False
+        starts = self._starts(blk)
+        self._bp_tail = (blk.addrs[j], blk.count - j, blk.addrs[-1], c - starts[j], blk.branch)
+        if not self._begin_split(blk, j):
+            return False
+        uc.reg_write(U.UC_X86_REG_EIP, (addr - (self._rd(U.UC_X86_REG_CS) << 4)) & 0xFFFF)
+        return True
 
     def _rep_block(self, addr, blk) -> int:
         """REP string iterations: Unicorn runs one iteration per block."""

@@ -273,8 +273,8 @@ from .muldiv8086 import (  # noqa: E402,F401  (the multiply and divide figures, 
     AAD, AAM, DIV, DIVIDE_TRAP, IDIV, IMUL, MUL, MULDIV_FIXED, MULDIV_MEM, _REG16, muldiv_clocks)
 
 
-def decode(code: bytes) -> Timing:
-    """Decode one 8086 instruction (8086 semantics, aliases included)."""
+def _prefixes(code: bytes) -> tuple:
+    """(bytes of prefix, the segment override, the REP prefix, LOCK's clocks)."""
     i = 0
     seg = None
     rep = None
@@ -288,6 +288,30 @@ def decode(code: bytes) -> Timing:
         else:
             prefix_clocks += 2          # LOCK
         i += 1
+    return i, seg, rep, prefix_clocks
+
+
+def _effective_address(code: bytes, i: int, mod: int, rm: int, t: Timing) -> tuple:
+    """A memory operand's ModR/M at code[i:]: its registers and displacement
+    into `t`; (the index after it, the EA clocks: Table 2-20)."""
+    if mod == 0 and rm == 6:
+        t.ea_disp = int.from_bytes(code[i:i + 2], "little")
+        return i + 2, 6
+    regs, ea_plain, ea_disp = _RM[rm]
+    t.ea_regs = regs
+    if mod == 0:
+        return i, ea_plain
+    if mod == 1:
+        d = code[i] if i < len(code) else 0
+        t.ea_disp = d - 256 if d & 0x80 else d
+        return i + 1, ea_disp
+    t.ea_disp = int.from_bytes(code[i:i + 2], "little")
+    return i + 2, ea_disp
+
+
+def decode(code: bytes) -> Timing:
+    """Decode one 8086 instruction (8086 semantics, aliases included)."""
+    i, seg, rep, prefix_clocks = _prefixes(code)
     if i >= len(code):
         return Timing(length=max(1, i), mnemonic="(prefix)", static=2 * i, known=False)
     prefixes = i
@@ -319,24 +343,7 @@ def decode(code: bytes) -> Timing:
             clocks = row["r"]
         else:
             mem = True
-            if mod == 0 and rm == 6:
-                t.ea_disp = int.from_bytes(code[i:i + 2], "little")
-                i += 2
-                ea = 6
-            else:
-                regs, ea_plain, ea_disp = _RM[rm]
-                t.ea_regs = regs
-                if mod == 0:
-                    ea = ea_plain
-                elif mod == 1:
-                    d = code[i] if i < len(code) else 0
-                    t.ea_disp = d - 256 if d & 0x80 else d
-                    i += 1
-                    ea = ea_disp
-                else:
-                    t.ea_disp = int.from_bytes(code[i:i + 2], "little")
-                    i += 2
-                    ea = ea_disp
+            i, ea = _effective_address(code, i, mod, rm, t)
             clocks = row["m"]
         if "muldiv" in x:
             lo, hi = x["muldiv"][1 if word else 0]
