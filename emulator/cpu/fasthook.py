@@ -213,6 +213,39 @@ def _reg_reader():
     return reg_read, np.array([getattr(U, f"UC_X86_REG_{r.upper()}") for r in REGS], dtype=np.int32)
 
 
+if numba is not None:
+    @numba.njit(inline="always")
+    def _slot(a, address):
+        """The block at `address` in the table's open addressing: its slot,
+        or -1 (not a plain block: Python's)."""
+        h = (address * 2654435761) & (CAP - 1)
+        while True:
+            k = a[KEYS + h]
+            if k == address:
+                return a[VALS + h]
+            if k == -1:
+                return -1
+            h = (h + 1) & (CAP - 1)
+
+    @numba.njit(inline="always")
+    def _terms(a, t0, n):
+        """The clocks of a block's n operand-dependent terms from t0, with
+        the registers they read in a[VREG:] (fasthook.terms)."""
+        c = 0
+        for k in range(t0, t0 + n):
+            v = a[TCONST + k]
+            m = a[TMASK + k]
+            for r in range(8):
+                if m >> r & 1:
+                    v += a[VREG + r]
+            if a[TKIND + k] == PARITY:
+                if v & 1:
+                    c += a[TWEIGHT + k]
+            else:
+                c += a[TWEIGHT + k] * (v & 0xFF)
+        return c
+
+
 def _compile():
     from unicorn.unicorn_py3.unicorn import uclib
     emu_stop = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p)(ctypes.cast(uclib.uc_emu_stop, ctypes.c_void_p).value)
@@ -243,17 +276,8 @@ def _compile():
         if a[PY] != 0:
             to_python(uch, address, size)
             return
-        h = (address * 2654435761) & (CAP - 1)
-        while True:
-            k = a[KEYS + h]
-            if k == address:
-                break
-            if k == -1:
-                to_python(uch, address, size)
-                return
-            h = (h + 1) & (CAP - 1)
-        i = a[VALS + h]
-        if a[SIZE + i] != size:
+        i = _slot(a, address)
+        if i < 0 or a[SIZE + i] != size:
             to_python(uch, address, size)
             return
         fall = a[PFALL]
@@ -306,18 +330,7 @@ def _compile():
                     a[SCRATCH] = 0
                     reg_read(uch, regid[r], user)
                     a[VREG + r] = a[SCRATCH] & 0xFFFF
-            t0 = a[TSTART + i]
-            for k in range(t0, t0 + n):
-                v = a[TCONST + k]
-                m = a[TMASK + k]
-                for r in range(8):
-                    if m >> r & 1:
-                        v += a[VREG + r]
-                if a[TKIND + k] == PARITY:
-                    if v & 1:
-                        c += a[TWEIGHT + k]
-                else:
-                    c += a[TWEIGHT + k] * (v & 0xFF)
+            c += _terms(a, a[TSTART + i], n)
         if a[COUNT + i] > 1 and a[CYC] + c > a[HORF]:
             # It would run past the horizon: held, the CPU stops before it
             # (I8086._on_block's rule; run_until sees HELD).
