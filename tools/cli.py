@@ -111,7 +111,7 @@ def _main(argv) -> int:
             signal.signal(sig, _early_signal)
     # The tools with their own command lines get theirs whole (so that
     # `scara86 asm85 --help` and `scara86 asm85 -o x.bin t.asm` reach them).
-    if argv and argv[0] in ("asm85", "dis85", "trace", "plot", "symbols"):
+    if argv and argv[0] in ("asm85", "dis85", "trace", "plot", "symbols", "sweep"):
         from importlib import import_module
         return import_module(f"scara86.tools.{'elfsyms' if argv[0] == 'symbols' else argv[0]}").main(argv[1:])
     ap = argparse.ArgumentParser(prog="scara86", description="SCARA robot controller emulator")
@@ -179,6 +179,10 @@ def _main(argv) -> int:
     p.add_argument("rest", nargs=argparse.REMAINDER)
     p = sub.add_parser("symbols", help="write GDB's symbol file (an ELF: the map's symbols, bcc's frames) for "
                        "a main EPROM image (see scara86 symbols --help)", add_help=False)
+    p.add_argument("rest", nargs=argparse.REMAINDER)
+    p = sub.add_parser("sweep", help="a matrix of runs (scripts x images x gains ...) on every core, each "
+                       "checked against its baseline; results.jsonl and JUnit XML (see scara86 sweep --help)",
+                       add_help=False)
     p.add_argument("rest", nargs=argparse.REMAINDER)
     p = sub.add_parser("trace", help="print an I/O trace as readable lines, or --summary", add_help=False)
     p.add_argument("rest", nargs=argparse.REMAINDER)

@@ -1,0 +1,67 @@
+"""`scara86 sweep`: a matrix's cells run on a process pool, checked against
+their baselines, written as results.jsonl and JUnit XML; the same cell
+gives the same result; --resume runs only what is missing."""
+import json
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+
+MATRIX = """\
+[sweep]
+seconds = 1.5
+baselines = "base"
+
+[axes]
+gains = { default = [], soft = [[1, 20, 2, 40]] }
+"""
+
+
+def sweep(cwd, *args):
+    return subprocess.run([sys.executable, "-m", "scara86.tools.cli", "sweep", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=600)
+
+
+def rows(path):
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+def test_a_sweep_checks_each_cell_against_its_baseline_and_says_which_figure_regressed(tmp_path):
+    (tmp_path / "m.toml").write_text(MATRIX)
+    r = sweep(tmp_path, "m.toml", "-j", "2", "--update-baselines")
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in (tmp_path / "base").iterdir()) == ["gains=default.json", "gains=soft.json"]
+    first = rows(tmp_path / "m.out" / "results.jsonl")
+    r = sweep(tmp_path, "m.toml", "-j", "2")
+    assert r.returncode == 0, r.stderr
+    again = rows(tmp_path / "m.out" / "results.jsonl")
+    assert [x["cell"] for x in again] == ["gains=default", "gains=soft"]
+    assert all(x["status"] == "pass" for x in again)
+    for a, b in zip(first, again):                     # the same cell, the same run
+        assert a["signature"] == b["signature"] and a["figures"] == b["figures"] and a["outcome"] == b["outcome"]
+    # (the gains are typed in and change the run)
+    assert again[0]["signature"]["timing_hash"] != again[1]["signature"]["timing_hash"]
+    # One baseline made stricter than its cell: that cell fails, naming the figure.
+    base = tmp_path / "base" / "gains=soft.json"
+    doc = json.loads(base.read_text())
+    doc["figures"]["main.latency.max"]["value"] -= 40
+    base.write_text(json.dumps(doc))
+    r = sweep(tmp_path, "m.toml", "--resume")
+    assert r.returncode == 1 and "0 to run" in r.stderr and "gains=soft: regressed: main.latency.max" in r.stderr
+    suite = ET.parse(tmp_path / "m.out" / "junit.xml").getroot()
+    assert suite.get("tests") == "2" and suite.get("failures") == "1"
+    cases = {c.get("name"): c for c in suite.iter("testcase")}
+    assert cases["gains=default"].find("failure") is None
+    msg = cases["gains=soft"].find("failure").get("message")
+    assert msg.startswith("main.latency.max: ") and "against the baseline's" in msg
+    assert rows(tmp_path / "m.out" / "results.jsonl")[0]["signature"] == again[0]["signature"]
+
+
+def test_a_bad_matrix_or_option_is_exit_2_in_one_line(tmp_path):
+    (tmp_path / "m.toml").write_text(MATRIX.replace("gains = {", "payload = { x = 1 }\ngains = {"))
+    r = sweep(tmp_path, "m.toml")
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "m.toml:6: [axes] payload: unknown axis" in r.stderr
+    (tmp_path / "m.toml").write_text(MATRIX)
+    r = sweep(tmp_path, "m.toml", "--only", "nothing-like-this")
+    assert r.returncode == 2 and "matches no cell" in r.stderr
+    assert not (tmp_path / "m.out" / "results.jsonl").exists()

@@ -1,0 +1,145 @@
+"""One cell of a sweep (tools/sweep.py): a machine built from the cell's
+images, its gains typed in as a program, its script run for the matrix's
+emulated seconds; what comes out of it:
+
+- `figures`: servo-timing's (tools/servotiming.py), the same names;
+- `outcome`: where each block ended against its pallet cell (mm, as the
+  demo reports it), the peak following error per joint (counts, the servo
+  board's AX_FERR sampled as each servo tick ends), the faults, whether
+  the script finished;
+- `signature`: both CPUs' clocks and instructions and the SHA-256 of the
+  timing records (the interrupt and doorbell events servo-timing reads):
+  the same cell gives the same signature, byte for byte;
+- `wall_s`: the host's seconds (the only field that differs between two
+  runs of a cell).
+
+A cell is data in and data out (plain dicts), so that a worker process
+or a Ray task can run it.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+
+from scara86.resources import image
+
+
+def script_lines(params: dict) -> list:
+    """What the cell types: its gains as a program run first (GAIN is a
+    program command), then its script."""
+    from scara86.emulator.script import script_lines as parse_text
+    lines = []
+    if params.get("gains"):
+        lines += ["EDIT GSET"] + [f"GAIN {a}, {kp}, {ki}, {kd}" for a, kp, ki, kd in params["gains"]]
+        lines += ["STOP", "E", "RUN GSET"]
+    if params.get("script"):
+        with open(params["script"], encoding="latin-1") as f:
+            lines += parse_text(f.read())
+    return lines
+
+
+class FollowingErrors:
+    """The probe's sink that samples each axis' following error (the
+    dual-port RAM's AX_FERR) as each servo tick's handler returns."""
+
+    needs = {"ret"}
+
+    def __init__(self, machine):
+        from scara86.emulator import board as B
+        self.dpram = machine.servo.dpram
+        self.offsets = [B.DPRAM_LAYOUT["DP_AXIS"] + n * B.DPRAM_AXIS["AX_SIZE"] + B.DPRAM_AXIS["AX_FERR"]
+                        for n in range(len(B.AXIS_NAMES))]
+        self.names = B.AXIS_NAMES
+        self.peak = [0] * len(self.offsets)
+
+    def may_keep(self, rec: dict) -> bool:
+        return rec.get("cpu", "i8085") == "i8085" and rec.get("line", "RST7.5") == "RST7.5"
+
+    def record(self, rec: dict) -> None:
+        if rec["kind"] == "ret" and rec["cpu"] == "i8085" and rec["line"] == "RST7.5":
+            dp = self.dpram
+            for n, off in enumerate(self.offsets):
+                v = abs(int.from_bytes(dp[off:off + 2], "little", signed=True))
+                if v > self.peak[n]:
+                    self.peak[n] = v
+
+    def close(self) -> None:
+        pass
+
+
+class RecordHash:
+    """The probe's sink that hashes the records it is handed (as the trace
+    writes them): the timing part of a run's signature."""
+
+    needs = {"irq", "ack", "ret", "doorbell"}
+
+    def __init__(self):
+        self.h = hashlib.sha256()
+        self.count = 0
+
+    def record(self, rec: dict) -> None:
+        from scara86.tools.trace import as_json
+        self.h.update(as_json(rec).encode("ascii"))
+        self.count += 1
+
+    def close(self) -> None:
+        pass
+
+
+def run_cell(params: dict, seconds: float) -> dict:
+    """Run one cell (its parameters as the matrix resolves them)."""
+    from scara86.emulator.clock import MASTER_HZ
+    from scara86.emulator.console import ConsoleSession
+    from scara86.emulator.machine import Machine
+    from scara86.emulator.probe import Probe
+    from scara86.emulator.romimage import load, load_servo
+    from scara86.emulator.symbols import SymbolMap
+    from scara86.sim.arm import POWER_ON_POSE, Arm
+    from scara86.tools import servotiming
+    from scara86.tools.demo import pallet_targets
+    t0 = time.perf_counter()
+    main_rom = params.get("main_rom") or image("main.rom")
+    servo_rom = params.get("servo_rom") or image("servo.rom")
+    m = Machine(load(main_rom), symbols=SymbolMap.beside(main_rom), servo_rom=load_servo(servo_rom),
+                arm=Arm(initial=POWER_ON_POSE))
+    timing, ferr, hashed = servotiming.TimingSink(m), FollowingErrors(m), RecordHash()
+    probe = Probe(m, [timing, ferr, hashed])
+    session = ConsoleSession(m)
+    limit = int(seconds * MASTER_HZ)
+    finished = session.run_script(script_lines(params), limit)
+    if m.clock.now < limit:
+        m.run(limit)
+    probe.close()
+    underruns = None
+    if "_seg_starved" in m.main.symbols:
+        underruns = int.from_bytes(m.main.read_symbol("_seg_starved", 2), "little")
+    figs = servotiming.figures(timing, underruns)
+    blocks = m.bridge.arm.blocks_mm()
+    off = [round(((x - tx) ** 2 + (y - ty) ** 2) ** 0.5, 3) for (x, y, _), (tx, ty) in zip(blocks, pallet_targets())]
+    outcome = {"finished": bool(finished), "blocks_off_mm": off,
+               "blocks_off_max_mm": max(off) if off else None,
+               "following_error_peak": dict(zip(ferr.names, ferr.peak)),
+               "faults": [str(f) for f in m.faults]}
+    cpu, core = m.main.cpu, m.servo.cpu
+    signature = {"i8086": [cpu.cycles, cpu.busy_cycles, cpu.instructions],
+                 "i8085": [core.cycles, core.instructions],
+                 "timing_records": hashed.count, "timing_hash": hashed.h.hexdigest()}
+    m.power_off()
+    return {"figures": servotiming.flat(figs), "outcome": outcome, "signature": signature,
+            "wall_s": round(time.perf_counter() - t0, 3)}
+
+
+def result_key(params: dict, seconds: float, version: str) -> str:
+    """The hash a cell's result is stored under: its images' contents, its
+    parameters and seconds, the emulator's version -- a changed image runs
+    its cells again, nothing else does."""
+    h = hashlib.sha256()
+    for axis in ("main_rom", "servo_rom", "script"):
+        path = params.get(axis) or (image(f"{axis.split('_')[0]}.rom") if axis != "script" else None)
+        if path:
+            with open(path, "rb") as f:
+                h.update(axis.encode() + b"\0" + hashlib.sha256(f.read()).digest())
+    h.update(json.dumps({"gains": params.get("gains") or [], "seconds": seconds, "version": version},
+                        sort_keys=True).encode())
+    return h.hexdigest()[:24]
