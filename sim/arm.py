@@ -50,6 +50,9 @@ def _fixed_fields(model, fresh) -> tuple:
     return tuple(out)
 
 
+MAX_PAYLOAD_KG = 5.0      # what the sweep's payload axis allows (the drives' model is not sized past it)
+
+
 class Arm:
     # The model's fields a run changes (set_damping: the brakes; drop_part:
     # a block let go of): a snapshot keeps them with MjData's.
@@ -58,8 +61,10 @@ class Arm:
     # never a state file's.
     SNAPSHOT_SKIP = ("_eye", "_qadr", "_vadr", "_act", "_grip", "_tip", "blocks", "parts", "_fields")
 
-    def __init__(self, initial=(0.0, 0.0, 0.0, 0.0), blocks=9, parts=P.INFEED_PARTS):
-        self.model = mujoco.MjModel.from_xml_string(mjcf(blocks, parts))
+    def __init__(self, initial=(0.0, 0.0, 0.0, 0.0), blocks=9, parts=P.INFEED_PARTS, payload_kg: float = 0.0):
+        if not 0 <= payload_kg <= MAX_PAYLOAD_KG:
+            raise ValueError(f"a payload of {payload_kg} kg: the arm carries 0 to {MAX_PAYLOAD_KG} kg")
+        self.model = mujoco.MjModel.from_xml_string(mjcf(blocks, parts, payload_kg))
         self.data = mujoco.MjData(self.model)
         self._fields = _fixed_fields(self.model, self.data)
         self.blocks = blocks

@@ -17,7 +17,18 @@ def _joint(d: P.Drive) -> str:
 PART_STORE = (-1.5, -1.0, 2.5)
 
 
-def mjcf(blocks=9, parts=P.INFEED_PARTS) -> str:
+def _payload(kg: float) -> str:
+    """A payload on the wrist: mass only (it touches nothing), at the flange."""
+    if not kg:
+        return ""
+    return (f'<geom name="payload" type="box" size="0.015 0.015 0.005" pos="0 0 0.015" mass="{kg}" '
+            'contype="0" conaffinity="0" rgba="0.8 0.5 0.1 1"/>')
+
+
+def mjcf(blocks=9, parts=P.INFEED_PARTS, payload_kg: float = 0.0) -> str:
+    """The cell's MJCF; `payload_kg`: a mass carried on the wrist beside the
+    gripper (a tool or a load, for a sweep's payload axis; 0: the model of
+    every other run, unchanged)."""
     j1, j2, z, j4 = P.DRIVES
     h = P.BASE_HEIGHT
     table_top = P.TABLE_HEIGHT
@@ -46,6 +57,8 @@ def mjcf(blocks=9, parts=P.INFEED_PARTS) -> str:
     # the worst is 0.62 mm, for a third less of mj_step); the dense Jacobian
     # gives the same run as the sparse one (nv = 84, mostly asleep) in
     # 12.5 us a step instead of 15.6.
+    flange = (f'<geom name="flange" type="box" size="0.030 0.035 0.010" mass="{m["gripper"]}" '
+              f'rgba="0.4 0.4 0.4 1"/>' + _payload(payload_kg))
     return f"""<mujoco model="scara86">
   <compiler angle="radian"/>
   <option timestep="{P.PHYSICS_DT}" gravity="0 0 -9.81" integrator="implicitfast" cone="elliptic" impratio="10"
@@ -75,7 +88,7 @@ def mjcf(blocks=9, parts=P.INFEED_PARTS) -> str:
                 rgba="0.6 0.6 0.6 1" contype="0" conaffinity="0"/>
           <body name="wrist" pos="0 0 {-tip_drop + 0.060}">
             {_joint(j4)}
-            <geom name="flange" type="box" size="0.030 0.035 0.010" mass="{m['gripper']}" rgba="0.4 0.4 0.4 1"/>
+            {flange}
             <body name="finger_l" pos="0 0.025 -0.035">
               <joint name="grip_l" type="slide" axis="0 -1 0" limited="true" range="0 0.025" damping="5"/>
               <geom type="box" size="0.012 0.004 0.025" mass="0.05" friction="1.5 0.02 0.002" rgba="0.2 0.2 0.2 1"/>

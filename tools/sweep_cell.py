@@ -3,6 +3,7 @@ images, its gains typed in as a program, its script run for the matrix's
 emulated seconds; what comes out of it:
 
 - `figures`: servo-timing's (tools/servotiming.py), the same names;
+- the arm carries the cell's payload (kg, on the wrist);
 - `outcome`: where each block ended against its pallet cell (mm, as the
   demo reports it), the peak following error per joint (counts, the servo
   board's AX_FERR sampled as each servo tick ends), the faults, whether
@@ -102,7 +103,7 @@ def run_cell(params: dict, seconds: float) -> dict:
     main_rom = params.get("main_rom") or image("main.rom")
     servo_rom = params.get("servo_rom") or image("servo.rom")
     m = Machine(load(main_rom), symbols=SymbolMap.beside(main_rom), servo_rom=load_servo(servo_rom),
-                arm=Arm(initial=POWER_ON_POSE))
+                arm=Arm(initial=POWER_ON_POSE, payload_kg=float(params.get("payload") or 0.0)))
     timing, ferr, hashed = servotiming.TimingSink(m), FollowingErrors(m), RecordHash()
     probe = Probe(m, [timing, ferr, hashed])
     session = ConsoleSession(m)
@@ -140,6 +141,7 @@ def result_key(params: dict, seconds: float, version: str) -> str:
         if path:
             with open(path, "rb") as f:
                 h.update(axis.encode() + b"\0" + hashlib.sha256(f.read()).digest())
-    h.update(json.dumps({"gains": params.get("gains") or [], "seconds": seconds, "version": version},
+    h.update(json.dumps({"gains": params.get("gains") or [], "payload": float(params.get("payload") or 0.0),
+                         "seconds": seconds, "version": version},
                         sort_keys=True).encode())
     return h.hexdigest()[:24]

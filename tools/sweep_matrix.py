@@ -25,7 +25,8 @@ or, instead of the product, `[[cell]]` tables naming a value of every axis.
 The axes (AXES below): script (a console script, as `boot --script`
 takes: beside the matrix file, else the shipped examples), main_rom and
 servo_rom (an image; "" the committed one), gains (GAIN lines typed
-before the script: [axis, kp, ki, kd] each, the ranges GAIN checks).
+before the script: [axis, kp, ki, kd] each, the ranges GAIN checks),
+payload (kg carried on the wrist: sim/model.py).
 A cell is named by its values' names in the axes' order:
 "script=demo,servo_rom=slow,gains=soft".
 """
@@ -70,12 +71,20 @@ def _check_gains(where: str, v, base: str, fallback):
     return None
 
 
+def _check_payload(where: str, v, base: str, fallback):
+    from scara86.sim.arm import MAX_PAYLOAD_KG
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v <= MAX_PAYLOAD_KG:
+        return f"{where}: a payload in kg, 0 to {MAX_PAYLOAD_KG}, not {v!r}"
+    return None
+
+
 # axis -> (its check, the folder a bare name falls back to)
 AXES = {
     "script": (_check_path, EXAMPLES),
     "main_rom": (_check_path, None),
     "servo_rom": (_check_path, None),
     "gains": (_check_gains, None),
+    "payload": (_check_payload, None),
 }
 
 

@@ -58,9 +58,9 @@ def test_a_sweep_checks_each_cell_against_its_baseline_and_says_which_figure_reg
 
 
 def test_a_bad_matrix_or_option_is_exit_2_in_one_line(tmp_path):
-    (tmp_path / "m.toml").write_text(MATRIX.replace("gains = {", "payload = { x = 1 }\ngains = {"))
+    (tmp_path / "m.toml").write_text(MATRIX.replace("gains = {", "friction = { x = 1 }\ngains = {"))
     r = sweep(tmp_path, "m.toml")
-    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "m.toml:6: [axes] payload: unknown axis" in r.stderr
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "m.toml:6: [axes] friction: unknown axis" in r.stderr
     (tmp_path / "m.toml").write_text(MATRIX)
     r = sweep(tmp_path, "m.toml", "--only", "nothing-like-this")
     assert r.returncode == 2 and "matches no cell" in r.stderr

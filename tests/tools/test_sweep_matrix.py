@@ -55,6 +55,8 @@ def test_a_list_of_cells_instead_of_the_product(tmp_path):
 @pytest.mark.parametrize("change,says,line", [
     # an unknown axis
     (("gains = {", "payload_kg = { light = 0.5 }\ngains = {"), "payload_kg: unknown axis", 9),
+    # a payload the arm cannot carry
+    (("gains = {", "payload = { light = 0.5, huge = 50.0 }\ngains = {"), "payload.huge: a payload in kg", 9),
     # a value of the wrong type
     (("soft = [[1, 20, 2, 40], [2, 8, 2, 20]]", 'soft = "high"'), "gains.soft: a list of [axis, kp, ki, kd]", 9),
     # a gain out of its range
