@@ -61,7 +61,7 @@ def _baseline_of(matrix, cell):
     from scara86.tools.servotiming import load_baseline
     if matrix.baselines is None:
         return None
-    path = os.path.join(matrix.baselines, cell.name + ".json")
+    path = os.path.join(matrix.baselines, matrix.baseline_name(cell) + ".json")
     return load_baseline(path) if os.path.exists(path) else None
 
 
@@ -143,12 +143,13 @@ def write_junit(path: str, matrix, rows: list) -> None:
 
 
 def table(rows: list) -> str:
-    head = f"{'cell':<48} {'status':<12} {'wall s':>7} {'servo.dur.max':>13} {'main.lat.max':>12} {'blocks off':>10}"
+    w = max([len(r["cell"]) for r in rows] + [4])
+    head = f"{'cell':<{w}} {'status':<12} {'wall s':>7} {'servo.dur.max':>13} {'main.lat.max':>12} {'blocks off':>10}"
     lines = [head, "-" * len(head)]
     for r in rows:
         f = r.get("figures", {})
         off = r.get("outcome", {}).get("blocks_off_max_mm")
-        lines.append(f"{r['cell'][:48]:<48} {r['status']:<12} {r.get('wall_s', 0):7.1f} "
+        lines.append(f"{r['cell']:<{w}} {r['status']:<12} {r.get('wall_s', 0):7.1f} "
                      f"{f.get('servo.duration.max', '-'):>13} {f.get('main.latency.max', '-'):>12} "
                      f"{'-' if off is None else f'{off:.2f}':>10}")
     return "\n".join(lines) + "\n"
@@ -243,7 +244,8 @@ def main(argv=None) -> int:
         return 130
     if a.update_baselines:
         _update_baselines(matrix, cells, results, a.matrix)
-        print(f"scara86 sweep: {len(rows)} baselines written into {matrix.baselines}", file=sys.stderr)
+        names = {matrix.baseline_name(c) for c in cells if c.name in results and "error" not in results[c.name]}
+        print(f"scara86 sweep: {len(names)} baselines written into {matrix.baselines}", file=sys.stderr)
         return 0
     bad = [r for r in rows if r["status"] not in ("pass", "ran")]
     for r in bad:
@@ -257,11 +259,15 @@ def main(argv=None) -> int:
 def _update_baselines(matrix, cells, results, matrix_path) -> None:
     from scara86.tools.servotiming import baseline_text, load_baseline, make_baseline
     os.makedirs(matrix.baselines, exist_ok=True)
+    written = set()
     for c in cells:
         res = results.get(c.name)
         if res is None or "error" in res:
             continue
-        path = os.path.join(matrix.baselines, c.name + ".json")
+        path = os.path.join(matrix.baselines, matrix.baseline_name(c) + ".json")
+        if path in written:
+            continue                       # (a cell of the same baseline came first: the matrix's order)
+        written.add(path)
         old = load_baseline(path) if os.path.exists(path) else None
         run = {"matrix": os.path.basename(matrix_path), "cell": c.name, "seconds": matrix.seconds}
         with open(path, "w") as f:

@@ -7,6 +7,8 @@ anything runs.
     seconds = 25.0                    # emulated seconds a cell runs
     baselines = "baselines"           # a servo-timing baseline per cell, <cell>.json (beside this file)
     check = ["servo.duration.max"]    # the figures checked (default: every figure of the baseline)
+    baseline_axes = ["script", "gains"]   # the axes a baseline is named by (default: all); the others
+                                      # are under test: their cells share the baseline
 
     [axes]                            # each axis: a table of named values
     script = { demo = "palletize.txt" }
@@ -110,6 +112,12 @@ class Matrix:
     tolerance: dict
     axes: dict                   # axis -> {value name: value}
     cells: list = field(default_factory=list)
+    baseline_axes: list = field(default_factory=list)
+
+    def baseline_name(self, cell: Cell) -> str:
+        """The name of the cell's baseline (its file: NAME.json): its values on
+        the baseline axes (cells that differ only on the others share it)."""
+        return ",".join(f"{a}={cell.values[a]}" for a in self.baseline_axes) or "all"
 
     def only(self, pattern: str | None) -> list:
         """The cells whose name matches `pattern` (a regular expression; all if None)."""
@@ -161,8 +169,8 @@ class _Checker:
                 self.fail(k, f"unknown table [{k}] (a matrix has [sweep], [axes], [[exclude]], [[cell]], [tolerance])")
         sweep = self._table("sweep", required=True)
         for k in sweep:
-            if k not in ("seconds", "baselines", "check"):
-                self.fail(k, f"[sweep] {k}: unknown key (seconds, baselines, check)")
+            if k not in ("seconds", "baselines", "check", "baseline_axes"):
+                self.fail(k, f"[sweep] {k}: unknown key (seconds, baselines, check, baseline_axes)")
         seconds = sweep.get("seconds")
         if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or not 0 < seconds <= 3600:
             self.fail("seconds", f"[sweep] seconds: emulated seconds a cell, above 0 and at most 3600, not {seconds!r}")
@@ -181,8 +189,14 @@ class _Checker:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 0:
                 self.fail(k, f"[tolerance] {k}: a number of 0 or more, not {v!r}")
         axes = self._axes()
+        by = sweep.get("baseline_axes", list(axes))
+        if not (isinstance(by, list) and all(isinstance(a, str) for a in by)):
+            self.fail("baseline_axes", f"[sweep] baseline_axes: a list of axes, not {by!r}")
+        for a in by:
+            if a not in axes:
+                self.fail("baseline_axes", f"[sweep] baseline_axes: {a!r} is not an axis of [axes] ({', '.join(axes)})")
         m = Matrix(self.path, float(seconds), os.path.join(self.base, baselines) if baselines else None,
-                   check, dict(tolerance), axes)
+                   check, dict(tolerance), axes, baseline_axes=[a for a in axes if a in by])
         m.cells = self._cells(axes)
         return m
 

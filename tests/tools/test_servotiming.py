@@ -71,22 +71,9 @@ def test_the_committed_roms_hold_the_idle_baseline():
 @pytest.fixture(scope="module")
 def slow_servo_rom(tmp_path_factory):
     """The servo ROM with 200 T-states more in its tick handler: 50 NOPs
-    where TICK returns (every path through it comes by TICKX)."""
-    d = tmp_path_factory.mktemp("slow")
-    for f in SERVO_DIR.glob("*.asm"):
-        (d / f.name).write_text(f.read_text())
-    tick = d / "servo_tick.asm"
-    src = tick.read_text()
-    assert src.count("TICKX:  POP     H") == 1
-    tick.write_text(src.replace("TICKX:  POP     H", "TICKX:  NOP\n" + "        NOP\n" * 49 + "        POP     H"))
-    gen = subprocess.run([sys.executable, "-m", "scara86.tools.genheader", str(d)], capture_output=True, text=True,
-                         cwd=ROOT)
-    assert gen.returncode == 0, gen.stderr
-    rom = d / "slow.rom"
-    r = subprocess.run([sys.executable, "-m", "scara86.tools.asm85", str(d / "servo.asm"), "-I", str(d),
-                        "-o", str(rom), "--size", "0x2000", "--checksum"], capture_output=True, text=True, cwd=ROOT)
-    assert r.returncode == 0, r.stdout + r.stderr
-    return rom
+    where TICK returns (tools/servo_variants.py)."""
+    from scara86.tools.servo_variants import slowed
+    return slowed(str(tmp_path_factory.mktemp("slow") / "slow.rom"), 50)
 
 
 def test_a_slower_servo_handler_fails_the_baseline_naming_the_figure_and_excess(slow_servo_rom):

@@ -6,6 +6,8 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ET
 
+from tests.conftest import ROOT
+
 
 MATRIX = """\
 [sweep]
@@ -65,3 +67,24 @@ def test_a_bad_matrix_or_option_is_exit_2_in_one_line(tmp_path):
     r = sweep(tmp_path, "m.toml", "--only", "nothing-like-this")
     assert r.returncode == 2 and "matches no cell" in r.stderr
     assert not (tmp_path / "m.out" / "results.jsonl").exists()
+
+
+def test_the_example_matrix_fails_the_slow_servo_image_and_passes_the_committed_one(tmp_path):
+    example = ROOT / "examples" / "sweep"
+    r = sweep(example, "servo_gains.toml", "--only", "payload=none", "--out", str(tmp_path / "out"))
+    assert r.returncode == 1, r.stderr
+    suite = ET.parse(tmp_path / "out" / "junit.xml").getroot()
+    cases = {c.get("name"): c for c in suite.iter("testcase")}
+    assert len(cases) == 6 and suite.get("failures") == "3"
+    for name, case in cases.items():
+        failures = [f.get("message") for f in case.iter("failure")]
+        if "servo_rom=slow" in name:
+            assert any(m.startswith("servo.duration.max: ") for m in failures), (name, failures)
+        else:
+            assert failures == [], (name, failures)
+
+
+def test_the_example_s_slow_servo_image_is_its_source_with_the_nops(tmp_path):
+    from scara86.tools.servo_variants import slowed
+    built = slowed(str(tmp_path / "slow.rom"), 50)
+    assert open(built, "rb").read() == (ROOT / "examples" / "sweep" / "slow_servo.rom").read_bytes()
