@@ -27,6 +27,7 @@ import json
 import multiprocessing
 import os
 import sys
+import threading
 import time
 from xml.sax.saxutils import quoteattr
 
@@ -48,6 +49,13 @@ def version() -> str:
                     with open(os.path.join(dirpath, name), "rb") as f:
                         h.update(name.encode() + hashlib.sha256(f.read()).digest())
     return h.hexdigest()[:16]
+
+
+def _quiet_worker() -> None:
+    """A worker leaves Ctrl-C to the sweep (which keeps what finished and
+    stops the workers itself)."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _worker(params: dict, seconds: float) -> dict:
@@ -183,6 +191,11 @@ def main(argv=None) -> int:
     if a.update_baselines and matrix.baselines is None:
         print(f"scara86 sweep: {a.matrix}: --update-baselines needs [sweep] baselines = FOLDER", file=sys.stderr)
         return 2
+    import signal
+    if threading.current_thread() is threading.main_thread():
+        # (Ctrl-C is the sweep's own: it keeps what finished; `scara86`'s
+        # start-up handler would end it with nothing written)
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     out = a.out or os.path.splitext(os.path.basename(a.matrix))[0] + ".out"
     store = os.path.join(out, "cells")
     os.makedirs(store, exist_ok=True)
@@ -201,7 +214,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     interrupted = False
     if todo:
-        pool = cf.ProcessPoolExecutor(max_workers=min(a.jobs, len(todo)),
+        pool = cf.ProcessPoolExecutor(max_workers=min(a.jobs, len(todo)), initializer=_quiet_worker,
                                       mp_context=multiprocessing.get_context("spawn"))
         futures = {pool.submit(_worker, c.params, matrix.seconds): c for c in todo}
         try:
@@ -217,6 +230,12 @@ def main(argv=None) -> int:
                       flush=True)
         except KeyboardInterrupt:
             interrupted = True
+            for fut in futures:
+                fut.cancel()
+            # (the cells under way are dropped: their workers are stopped,
+            # not waited for -- the pool has no public way to)
+            for proc in list(getattr(pool, "_processes", {}).values()):
+                proc.terminate()
             pool.shutdown(wait=False, cancel_futures=True)
         else:
             pool.shutdown()

@@ -88,3 +88,30 @@ def test_the_example_s_slow_servo_image_is_its_source_with_the_nops(tmp_path):
     from scara86.tools.servo_variants import slowed
     built = slowed(str(tmp_path / "slow.rom"), 50)
     assert open(built, "rb").read() == (ROOT / "examples" / "sweep" / "slow_servo.rom").read_bytes()
+
+
+def test_an_interrupted_sweep_keeps_what_finished_and_resume_runs_only_the_rest(tmp_path):
+    import signal
+    import time
+    text = MATRIX.replace('soft = [[1, 20, 2, 40]] }', 'soft = [[1, 20, 2, 40]], stiff = [[1, 44, 6, 110]] }')
+    (tmp_path / "m.toml").write_text(text.replace('baselines = "base"\n', "").replace("seconds = 1.5", "seconds = 6.0"))
+    whole = sweep(tmp_path, "m.toml", "-j", "1", "--out", "whole")
+    assert whole.returncode == 0, whole.stderr
+    p = subprocess.Popen([sys.executable, "-m", "scara86.tools.cli", "sweep", "m.toml", "-j", "1", "--out", "cut"],
+                         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    seen = ""
+    while "[1/3]" not in seen:                      # (the first cell done, the second under way)
+        line = p.stderr.readline()
+        assert line, seen
+        seen += line
+    time.sleep(0.3)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=120)
+    assert p.returncode == 130 and "interrupted: 1 of 3 cells kept" in err and "--resume" in err, err
+    assert len(rows(tmp_path / "cut" / "results.jsonl")) == 1
+    r = sweep(tmp_path, "m.toml", "-j", "1", "--out", "cut", "--resume")
+    assert r.returncode == 0 and "3 cells, 2 to run" in r.stderr, r.stderr
+
+    def same(path):
+        return [{k: v for k, v in x.items() if k != "wall_s"} for x in rows(path)]
+    assert same(tmp_path / "cut" / "results.jsonl") == same(tmp_path / "whole" / "results.jsonl")
