@@ -1,9 +1,10 @@
 """`scara86 sweep MATRIX.toml`: a matrix of runs (tools/sweep_matrix.py),
 each cell a deterministic single-threaded run (tools/sweep_cell.py), on
-every core of this machine; each checked against its servo-timing
-baseline.
+every core of this machine or on a Ray cluster (tools/sweep_engines.py);
+each checked against its servo-timing baseline.
 
-    scara86 sweep MATRIX.toml [-j N] [--out DIR] [--only PATTERN] [--resume] [--update-baselines]
+    scara86 sweep MATRIX.toml [-j N | --ray auto|HOST:PORT] [--out DIR] [--only PATTERN] [--resume]
+                  [--update-baselines]
 
 Writes into DIR (default: MATRIX.out beside where it is run):
   results.jsonl   a line a cell, in the matrix's order: its values and
@@ -21,17 +22,15 @@ Ctrl-C keeps every finished cell and says how many are left.
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import hashlib
 import json
-import multiprocessing
 import os
 import sys
 import threading
 import time
 from xml.sax.saxutils import quoteattr
 
-from scara86.tools.sweep_cell import result_key, run_cell
+from scara86.tools.sweep_cell import result_key
 from scara86.tools.sweep_matrix import MatrixError, load
 
 
@@ -49,20 +48,6 @@ def version() -> str:
                     with open(os.path.join(dirpath, name), "rb") as f:
                         h.update(name.encode() + hashlib.sha256(f.read()).digest())
     return h.hexdigest()[:16]
-
-
-def _quiet_worker() -> None:
-    """A worker leaves Ctrl-C to the sweep (which keeps what finished and
-    stops the workers itself)."""
-    import signal
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _worker(params: dict, seconds: float) -> dict:
-    try:
-        return run_cell(params, seconds)
-    except Exception as e:                  # (one cell's failure is its result, not the sweep's end)
-        return {"error": f"{type(e).__name__}: {e}"}
 
 
 def _baseline_of(matrix, cell):
@@ -174,6 +159,9 @@ def main(argv=None) -> int:
                     "(default: MATRIX.out here)")
     ap.add_argument("--only", metavar="PATTERN", help="only the cells whose name matches this regular expression")
     ap.add_argument("--resume", action="store_true", help="run only the cells without a stored result")
+    ap.add_argument("--ray", metavar="auto|HOST:PORT",
+                    help="run the cells as Ray tasks: auto starts or joins a local Ray instance, HOST:PORT "
+                    "joins that cluster (pip install '.[cluster]'; docs/sweep.md)")
     ap.add_argument("--update-baselines", action="store_true",
                     help="write each cell's figures as its baseline (the matrix's baselines folder)")
     a = ap.parse_args(argv)
@@ -209,18 +197,17 @@ def main(argv=None) -> int:
                 with open(p) as f:
                     results[c.name] = json.load(f)
     todo = [c for c in cells if c.name not in results]
-    print(f"scara86 sweep: {len(cells)} cells, {len(todo)} to run, {min(a.jobs, max(len(todo), 1))} at a time"
+    where = f"on Ray ({a.ray})" if a.ray else f"{min(a.jobs, max(len(todo), 1))} at a time"
+    print(f"scara86 sweep: {len(cells)} cells, {len(todo)} to run, {where}"
           + (f" ({len(cells) - len(todo)} stored)" if a.resume else ""), file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     interrupted = False
     if todo:
-        pool = cf.ProcessPoolExecutor(max_workers=min(a.jobs, len(todo)), initializer=_quiet_worker,
-                                      mp_context=multiprocessing.get_context("spawn"))
-        futures = {pool.submit(_worker, c.params, matrix.seconds): c for c in todo}
         try:
-            for n, fut in enumerate(cf.as_completed(futures), 1):
-                c = futures[fut]
-                res = fut.result()
+            from scara86.tools import sweep_engines
+            run = (sweep_engines.ray_engine(todo, matrix.seconds, a.ray) if a.ray else
+                   sweep_engines.local(todo, matrix.seconds, a.jobs))
+            for n, (c, res) in enumerate(run, 1):
                 results[c.name] = res
                 if "error" not in res:
                     with open(os.path.join(store, keys[c.name] + ".json"), "w") as f:
@@ -230,15 +217,9 @@ def main(argv=None) -> int:
                       flush=True)
         except KeyboardInterrupt:
             interrupted = True
-            for fut in futures:
-                fut.cancel()
-            # (the cells under way are dropped: their workers are stopped,
-            # not waited for -- the pool has no public way to)
-            for proc in list(getattr(pool, "_processes", {}).values()):
-                proc.terminate()
-            pool.shutdown(wait=False, cancel_futures=True)
-        else:
-            pool.shutdown()
+        except (RuntimeError, ConnectionError) as e:        # (--ray: no Ray, or no cluster at the address)
+            print(f"scara86 sweep: {e}", file=sys.stderr)
+            return 2
     rows = []
     for c in cells:
         if c.name not in results:

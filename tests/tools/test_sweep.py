@@ -115,3 +115,17 @@ def test_an_interrupted_sweep_keeps_what_finished_and_resume_runs_only_the_rest(
     def same(path):
         return [{k: v for k, v in x.items() if k != "wall_s"} for x in rows(path)]
     assert same(tmp_path / "cut" / "results.jsonl") == same(tmp_path / "whole" / "results.jsonl")
+
+
+def test_the_same_cells_through_a_local_ray_instance_give_the_local_engine_s_results(tmp_path):
+    example = ROOT / "examples" / "sweep"
+    only = "gains=default,payload=none"
+    local = sweep(example, "servo_gains.toml", "--only", only, "--out", str(tmp_path / "local"))
+    ray = sweep(example, "servo_gains.toml", "--only", only, "--out", str(tmp_path / "ray"), "--ray", "auto")
+    assert local.returncode == ray.returncode == 1, ray.stderr[-2000:]     # (the slow image's cell fails)
+    assert "on Ray (auto)" in ray.stderr
+
+    def same(path):
+        return [{k: v for k, v in x.items() if k != "wall_s"} for x in rows(path)]
+    got = same(tmp_path / "ray" / "results.jsonl")
+    assert len(got) == 2 and got == same(tmp_path / "local" / "results.jsonl")
