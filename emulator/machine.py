@@ -225,7 +225,7 @@ class Machine:
                 raise ValueError("the arm needs the servo board (give a servo ROM)")
             from scara86.sim.bridge import ServoBridge
             from scara86.sim.cell import WorkCell
-            self.bridge = ServoBridge(self.clock, self.servo.io, arm)
+            self.bridge = ServoBridge(self.clock, self.servo.io, arm, drives=arm.drives)
             self.cell = WorkCell(arm)              # its part sensor on an external input
             self.bridge.attach_cell(self.cell)
             world["cell"] = self.cell

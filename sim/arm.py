@@ -2,6 +2,8 @@
 It knows nothing of the firmware: `bridge.py` gives it torques."""
 from __future__ import annotations
 
+import dataclasses
+
 import math
 
 import mujoco
@@ -51,6 +53,8 @@ def _fixed_fields(model, fresh) -> tuple:
 
 
 MAX_PAYLOAD_KG = 5.0      # what the sweep's payload axis allows (the drives' model is not sized past it)
+FRICTION_RANGE = (0.25, 4.0)          # the friction factor a sweep may set
+PHYSICS_DT_RANGE = (0.0001, 0.002)    # s: the physics steps a sweep may set (a convergence check)
 
 
 class Arm:
@@ -59,12 +63,23 @@ class Arm:
     MODEL_STATE = ("dof_damping", "body_gravcomp")
     # The model's numbering (what indexes MuJoCo's arrays) is the build's,
     # never a state file's.
-    SNAPSHOT_SKIP = ("_eye", "_qadr", "_vadr", "_act", "_grip", "_tip", "blocks", "parts", "_fields")
+    SNAPSHOT_SKIP = ("_eye", "_qadr", "_vadr", "_act", "_grip", "_tip", "blocks", "parts", "_fields", "drives")
 
-    def __init__(self, initial=(0.0, 0.0, 0.0, 0.0), blocks=9, parts=P.INFEED_PARTS, payload_kg: float = 0.0):
+    def __init__(self, initial=(0.0, 0.0, 0.0, 0.0), blocks=9, parts=P.INFEED_PARTS, payload_kg: float = 0.0,
+                 friction: float = 1.0, physics_dt: float = P.PHYSICS_DT):
+        """`payload_kg` on the wrist; `friction` scales every joint's viscous
+        and Coulomb friction; `physics_dt` the physics step (s).  The
+        defaults are the arm of sim/params.py (a sweep varies them)."""
         if not 0 <= payload_kg <= MAX_PAYLOAD_KG:
             raise ValueError(f"a payload of {payload_kg} kg: the arm carries 0 to {MAX_PAYLOAD_KG} kg")
-        self.model = mujoco.MjModel.from_xml_string(mjcf(blocks, parts, payload_kg))
+        if not FRICTION_RANGE[0] <= friction <= FRICTION_RANGE[1]:
+            raise ValueError(f"a friction factor of {friction}: {FRICTION_RANGE[0]} to {FRICTION_RANGE[1]}")
+        if not PHYSICS_DT_RANGE[0] <= physics_dt <= PHYSICS_DT_RANGE[1]:
+            raise ValueError(f"a physics step of {physics_dt} s: {PHYSICS_DT_RANGE[0]} to {PHYSICS_DT_RANGE[1]} s")
+        # (the drives the bridge turns volts into torques with: the same as the model's joints)
+        self.drives = P.DRIVES if friction == 1.0 else tuple(
+            dataclasses.replace(d, viscous=d.viscous * friction, coulomb=d.coulomb * friction) for d in P.DRIVES)
+        self.model = mujoco.MjModel.from_xml_string(mjcf(blocks, parts, payload_kg, self.drives, physics_dt))
         self.data = mujoco.MjData(self.model)
         self._fields = _fixed_fields(self.model, self.data)
         self.blocks = blocks

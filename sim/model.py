@@ -25,11 +25,13 @@ def _payload(kg: float) -> str:
             'contype="0" conaffinity="0" rgba="0.8 0.5 0.1 1"/>')
 
 
-def mjcf(blocks=9, parts=P.INFEED_PARTS, payload_kg: float = 0.0) -> str:
+def mjcf(blocks=9, parts=P.INFEED_PARTS, payload_kg: float = 0.0, drives=P.DRIVES,
+         timestep: float = P.PHYSICS_DT) -> str:
     """The cell's MJCF; `payload_kg`: a mass carried on the wrist beside the
-    gripper (a tool or a load, for a sweep's payload axis; 0: the model of
-    every other run, unchanged)."""
-    j1, j2, z, j4 = P.DRIVES
+    gripper (a tool or a load, for a sweep's payload axis); `drives` and
+    `timestep`: the joints' drives and the physics step (a sweep's friction
+    and physics_dt axes).  The defaults are the model of every other run."""
+    j1, j2, z, j4 = drives
     h = P.BASE_HEIGHT
     table_top = P.TABLE_HEIGHT
     tip_drop = h - table_top - P.QUILL_TOP              # from the arm plane to the tip at Z = 0
@@ -61,7 +63,7 @@ def mjcf(blocks=9, parts=P.INFEED_PARTS, payload_kg: float = 0.0) -> str:
               f'rgba="0.4 0.4 0.4 1"/>' + _payload(payload_kg))
     return f"""<mujoco model="scara86">
   <compiler angle="radian"/>
-  <option timestep="{P.PHYSICS_DT}" gravity="0 0 -9.81" integrator="implicitfast" cone="elliptic" impratio="10"
+  <option timestep="{timestep}" gravity="0 0 -9.81" integrator="implicitfast" cone="elliptic" impratio="10"
           noslip_iterations="4" jacobian="dense"
           o_solref="0.002 1" o_solimp="0.95 0.99 0.001"><flag override="enable" sleep="enable"/></option>
   <worldbody>

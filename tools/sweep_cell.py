@@ -3,7 +3,8 @@ images, its gains typed in as a program, its script run for the matrix's
 emulated seconds; what comes out of it:
 
 - `figures`: servo-timing's (tools/servotiming.py), the same names;
-- the arm carries the cell's payload (kg, on the wrist);
+- the arm carries the cell's payload (kg, on the wrist), its joints'
+  friction scaled by the cell's factor, MuJoCo stepped at its physics_dt;
 - `outcome`: where each block ended against its pallet cell (mm, as the
   demo reports it), the peak following error per joint (counts, the servo
   board's AX_FERR sampled as each servo tick ends), the faults, whether
@@ -88,6 +89,18 @@ class RecordHash:
         pass
 
 
+def arm_args(params: dict) -> dict:
+    """The arm's parameters a cell sets (the others: sim/params.py's)."""
+    out = {}
+    if params.get("payload") is not None:
+        out["payload_kg"] = float(params["payload"])
+    if params.get("friction") is not None:
+        out["friction"] = float(params["friction"])
+    if params.get("physics_dt") is not None:
+        out["physics_dt"] = float(params["physics_dt"])
+    return out
+
+
 def run_cell(params: dict, seconds: float) -> dict:
     """Run one cell (its parameters as the matrix resolves them)."""
     from scara86.emulator.clock import MASTER_HZ
@@ -103,7 +116,7 @@ def run_cell(params: dict, seconds: float) -> dict:
     main_rom = params.get("main_rom") or image("main.rom")
     servo_rom = params.get("servo_rom") or image("servo.rom")
     m = Machine(load(main_rom), symbols=SymbolMap.beside(main_rom), servo_rom=load_servo(servo_rom),
-                arm=Arm(initial=POWER_ON_POSE, payload_kg=float(params.get("payload") or 0.0)))
+                arm=Arm(initial=POWER_ON_POSE, **arm_args(params)))
     timing, ferr, hashed = servotiming.TimingSink(m), FollowingErrors(m), RecordHash()
     probe = Probe(m, [timing, ferr, hashed])
     session = ConsoleSession(m)
@@ -141,7 +154,7 @@ def result_key(params: dict, seconds: float, version: str) -> str:
         if path:
             with open(path, "rb") as f:
                 h.update(axis.encode() + b"\0" + hashlib.sha256(f.read()).digest())
-    h.update(json.dumps({"gains": params.get("gains") or [], "payload": float(params.get("payload") or 0.0),
+    h.update(json.dumps({"gains": params.get("gains") or [], "arm": arm_args(params),
                          "seconds": seconds, "version": version},
                         sort_keys=True).encode())
     return h.hexdigest()[:24]

@@ -28,7 +28,9 @@ The axes (AXES below): script (a console script, as `boot --script`
 takes: beside the matrix file, else the shipped examples), main_rom and
 servo_rom (an image; "" the committed one), gains (GAIN lines typed
 before the script: [axis, kp, ki, kd] each, the ranges GAIN checks),
-payload (kg carried on the wrist: sim/model.py).
+payload (kg carried on the wrist: sim/model.py), friction (a factor on
+every joint's viscous and Coulomb friction), physics_dt (the physics
+step, s: a convergence check).
 A cell is named by its values' names in the axes' order:
 "script=demo,servo_rom=slow,gains=soft".
 """
@@ -80,6 +82,19 @@ def _check_payload(where: str, v, base: str, fallback):
     return None
 
 
+def _check_factor(lo: float, hi: float, what: str):
+    def check(where: str, v, base: str, fallback):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not lo <= v <= hi:
+            return f"{where}: {what}, {lo:g} to {hi:g}, not {v!r}"
+        return None
+    return check
+
+
+def _ranges():
+    from scara86.sim.arm import FRICTION_RANGE, PHYSICS_DT_RANGE
+    return FRICTION_RANGE, PHYSICS_DT_RANGE
+
+
 # axis -> (its check, the folder a bare name falls back to)
 AXES = {
     "script": (_check_path, EXAMPLES),
@@ -87,6 +102,8 @@ AXES = {
     "servo_rom": (_check_path, None),
     "gains": (_check_gains, None),
     "payload": (_check_payload, None),
+    "friction": (_check_factor(*_ranges()[0], "a factor on every joint's viscous and Coulomb friction"), None),
+    "physics_dt": (_check_factor(*_ranges()[1], "the physics step in seconds"), None),
 }
 
 

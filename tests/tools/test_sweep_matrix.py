@@ -55,6 +55,9 @@ def test_a_list_of_cells_instead_of_the_product(tmp_path):
 @pytest.mark.parametrize("change,says,line", [
     # an unknown axis
     (("gains = {", "payload_kg = { light = 0.5 }\ngains = {"), "payload_kg: unknown axis", 9),
+    # a friction factor out of range, a physics step of the wrong type
+    (("gains = {", "friction = { x = 10 }\ngains = {"), "friction.x: a factor on every joint", 9),
+    (("gains = {", 'physics_dt = { fine = "0.1 ms" }\ngains = {'), "physics_dt.fine: the physics step", 9),
     # a payload the arm cannot carry
     (("gains = {", "payload = { light = 0.5, huge = 50.0 }\ngains = {"), "payload.huge: a payload in kg", 9),
     # a value of the wrong type
