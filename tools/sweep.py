@@ -12,6 +12,8 @@ Writes into DIR (default: MATRIX.out beside where it is run):
                   the signature, the wall time, its regressions
   junit.xml       a testcase a cell (a failure names the figure, the
                   baseline's value and the excess): what CI systems read
+  report.html     one page, nothing fetched: the table, and each checked
+                  figure against each swept axis (regressions marked)
   cells/KEY.json  each cell's result under the hash of its images,
                   parameters, seconds and the emulator's version
                   (--resume runs only the cells without one)
@@ -236,6 +238,9 @@ def main(argv=None) -> int:
         for r in rows:
             f.write(json.dumps(r, sort_keys=True) + "\n")
     write_junit(os.path.join(out, "junit.xml"), matrix, rows)
+    if rows:
+        from scara86.tools import sweep_report
+        sweep_report.write(os.path.join(out, "report.html"), matrix, rows)
     sys.stdout.write(table(rows))
     if interrupted:
         left = len(cells) - len(rows)

@@ -60,9 +60,9 @@ def test_a_sweep_checks_each_cell_against_its_baseline_and_says_which_figure_reg
 
 
 def test_a_bad_matrix_or_option_is_exit_2_in_one_line(tmp_path):
-    (tmp_path / "m.toml").write_text(MATRIX.replace("gains = {", "friction = { x = 1 }\ngains = {"))
+    (tmp_path / "m.toml").write_text(MATRIX.replace("gains = {", "stiffness = { x = 1 }\ngains = {"))
     r = sweep(tmp_path, "m.toml")
-    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "m.toml:6: [axes] friction: unknown axis" in r.stderr
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "m.toml:6: [axes] stiffness: unknown axis" in r.stderr
     (tmp_path / "m.toml").write_text(MATRIX)
     r = sweep(tmp_path, "m.toml", "--only", "nothing-like-this")
     assert r.returncode == 2 and "matches no cell" in r.stderr
@@ -76,6 +76,9 @@ def test_the_example_matrix_fails_the_slow_servo_image_and_passes_the_committed_
     suite = ET.parse(tmp_path / "out" / "junit.xml").getroot()
     cases = {c.get("name"): c for c in suite.iter("testcase")}
     assert len(cases) == 6 and suite.get("failures") == "3"
+    page = (tmp_path / "out" / "report.html").read_text()
+    assert page.count("<img ") == 2 * 8 and "http" not in page        # (gains and servo_rom x 8 figures; offline)
+    assert page.count("class='regressed'") == 3 and page.count("class='pass'") == 3
     for name, case in cases.items():
         failures = [f.get("message") for f in case.iter("failure")]
         if "servo_rom=slow" in name:
