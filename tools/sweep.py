@@ -110,6 +110,40 @@ def _image_hashes(params: dict) -> dict:
     return out
 
 
+class _Progress:
+    """Cells done / not passed / left and the time to go: a bar at a
+    terminal (rich), a line a cell otherwise (a CI log)."""
+
+    def __init__(self, total: int):
+        self.total, self.bad = total, 0
+        self.bar = None
+        if sys.stderr.isatty():
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+            self.bar = Progress(TextColumn("sweep"), BarColumn(), MofNCompleteColumn(),
+                                TextColumn("{task.fields[bad]} not passed"), TimeRemainingColumn(),
+                                transient=False)
+            self.task = self.bar.add_task("cells", total=total, bad=0)
+
+    def __enter__(self):
+        if self.bar is not None:
+            self.bar.start()
+        return self
+
+    def done(self, n: int, name: str, status: str, wall: float) -> None:
+        self.bad += status not in ("pass", "ran")
+        if self.bar is not None:
+            self.bar.update(self.task, completed=n, bad=self.bad)
+            if status not in ("pass", "ran"):
+                self.bar.console.print(f"{name}: {status}")
+        else:
+            print(f"[{n}/{self.total}] {name}: {status}, {wall:.1f} s", file=sys.stderr, flush=True)
+
+    def __exit__(self, *exc):
+        if self.bar is not None:
+            self.bar.stop()
+        return False
+
+
 def write_junit(path: str, matrix, rows: list) -> None:
     name = os.path.splitext(os.path.basename(matrix.path))[0]
     failures = sum(1 for r in rows if r["status"] in ("regressed", "no baseline"))
@@ -209,14 +243,13 @@ def main(argv=None) -> int:
             from scara86.tools import sweep_engines
             run = (sweep_engines.ray_engine(todo, matrix.seconds, a.ray) if a.ray else
                    sweep_engines.local(todo, matrix.seconds, a.jobs))
-            for n, (c, res) in enumerate(run, 1):
-                results[c.name] = res
-                if "error" not in res:
-                    with open(os.path.join(store, keys[c.name] + ".json"), "w") as f:
-                        json.dump(res, f)
-                status = _status(matrix, c, res)[0]
-                print(f"[{n}/{len(todo)}] {c.name}: {status}, {res.get('wall_s', 0):.1f} s", file=sys.stderr,
-                      flush=True)
+            with _Progress(len(todo)) as progress:
+                for n, (c, res) in enumerate(run, 1):
+                    results[c.name] = res
+                    if "error" not in res:
+                        with open(os.path.join(store, keys[c.name] + ".json"), "w") as f:
+                            json.dump(res, f)
+                    progress.done(n, c.name, _status(matrix, c, res)[0], res.get("wall_s", 0))
         except KeyboardInterrupt:
             interrupted = True
         except (RuntimeError, ConnectionError) as e:        # (--ray: no Ray, or no cluster at the address)
