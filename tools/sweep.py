@@ -32,7 +32,7 @@ import threading
 import time
 from xml.sax.saxutils import quoteattr
 
-from scara86.tools.sweep_cell import result_key
+from scara86.tools.sweep_cell import cell_files, result_key
 from scara86.tools.sweep_matrix import MatrixError, load
 
 
@@ -60,13 +60,10 @@ def _baseline_of(matrix, cell):
     return load_baseline(path) if os.path.exists(path) else None
 
 
-def regressions(matrix, cell, result) -> list:
+def regressions(matrix, base: dict, result) -> list:
     """(figure, measured, baseline, tol, excess) of the cell's checked figures
-    outside their tolerance (the matrix's [tolerance] over the baseline's)."""
+    outside their tolerance (the matrix's [tolerance] over its baseline's)."""
     from scara86.tools.servotiming import check
-    base = _baseline_of(matrix, cell)
-    if base is None or "figures" not in result:
-        return []
     figs = dict(base["figures"])
     if matrix.check is not None:
         figs = {k: v for k, v in figs.items() if k in matrix.check}
@@ -94,18 +91,18 @@ def _status(matrix, cell, result) -> tuple:
         return "error", []
     if matrix.baselines is None:
         return "ran", []
-    if _baseline_of(matrix, cell) is None:
+    base = _baseline_of(matrix, cell)
+    if base is None:
         return "no baseline", []
-    bad = regressions(matrix, cell, result)
+    bad = regressions(matrix, base, result)
     return ("regressed" if bad else "pass"), bad
 
 
 def _image_hashes(params: dict) -> dict:
-    from scara86.resources import image
+    files = cell_files(params)
     out = {}
-    for axis, default in (("main_rom", "main.rom"), ("servo_rom", "servo.rom")):
-        path = params.get(axis) or image(default)
-        with open(path, "rb") as f:
+    for axis in ("main_rom", "servo_rom"):
+        with open(files[axis], "rb") as f:
             out[axis] = hashlib.sha256(f.read()).hexdigest()[:16]
     return out
 
@@ -226,6 +223,7 @@ def main(argv=None) -> int:
     ver = version()
     keys = {c.name: result_key(c.params, matrix.seconds, ver) for c in cells}
     results = {}
+    statuses = {}                     # cell -> (status, regressions), each worked out once
     if a.resume:
         for c in cells:
             p = os.path.join(store, keys[c.name] + ".json")
@@ -249,7 +247,8 @@ def main(argv=None) -> int:
                     if "error" not in res:
                         with open(os.path.join(store, keys[c.name] + ".json"), "w") as f:
                             json.dump(res, f)
-                    progress.done(n, c.name, _status(matrix, c, res)[0], res.get("wall_s", 0))
+                    statuses[c.name] = _status(matrix, c, res)
+                    progress.done(n, c.name, statuses[c.name][0], res.get("wall_s", 0))
         except KeyboardInterrupt:
             interrupted = True
         except (RuntimeError, ConnectionError) as e:        # (--ray: no Ray, or no cluster at the address)
@@ -260,7 +259,7 @@ def main(argv=None) -> int:
         if c.name not in results:
             continue
         res = results[c.name]
-        status, bad = _status(matrix, c, res)
+        status, bad = statuses.get(c.name) or _status(matrix, c, res)    # (a stored cell: checked now)
         rows.append({"cell": c.name, "values": c.values, "key": keys[c.name],
                      "params": {**{k: v for k, v in c.params.items() if k not in ("main_rom", "servo_rom")},
                                 "images": _image_hashes(c.params)},

@@ -27,6 +27,19 @@ import time
 from scara86.resources import image
 
 
+FILE_AXES = ("script", "main_rom", "servo_rom")
+
+
+def cell_files(params: dict) -> dict:
+    """The files a cell reads, by axis: its script (if any) and its two
+    images, the committed ones where the cell names none."""
+    out = {"main_rom": params.get("main_rom") or image("main.rom"),
+           "servo_rom": params.get("servo_rom") or image("servo.rom")}
+    if params.get("script"):
+        out["script"] = params["script"]
+    return out
+
+
 def script_lines(params: dict) -> list:
     """What the cell types: its gains as a program run first (GAIN is a
     program command), then its script."""
@@ -113,8 +126,8 @@ def run_cell(params: dict, seconds: float) -> dict:
     from scara86.tools import servotiming
     from scara86.tools.demo import pallet_targets
     t0 = time.perf_counter()
-    main_rom = params.get("main_rom") or image("main.rom")
-    servo_rom = params.get("servo_rom") or image("servo.rom")
+    files = cell_files(params)
+    main_rom, servo_rom = files["main_rom"], files["servo_rom"]
     m = Machine(load(main_rom), symbols=SymbolMap.beside(main_rom), servo_rom=load_servo(servo_rom),
                 arm=Arm(initial=POWER_ON_POSE, **arm_args(params)))
     timing, ferr, hashed = servotiming.TimingSink(m), FollowingErrors(m), RecordHash()
@@ -149,10 +162,10 @@ def result_key(params: dict, seconds: float, version: str) -> str:
     parameters and seconds, the emulator's version -- a changed image runs
     its cells again, nothing else does."""
     h = hashlib.sha256()
+    files = cell_files(params)
     for axis in ("main_rom", "servo_rom", "script"):
-        path = params.get(axis) or (image(f"{axis.split('_')[0]}.rom") if axis != "script" else None)
-        if path:
-            with open(path, "rb") as f:
+        if axis in files:
+            with open(files[axis], "rb") as f:
                 h.update(axis.encode() + b"\0" + hashlib.sha256(f.read()).digest())
     h.update(json.dumps({"gains": params.get("gains") or [], "arm": arm_args(params),
                          "seconds": seconds, "version": version},

@@ -20,7 +20,7 @@ import multiprocessing
 import os
 import tempfile
 
-FILE_AXES = ("script", "main_rom", "servo_rom")
+from scara86.tools.sweep_cell import FILE_AXES, cell_files
 
 
 def _quiet_worker() -> None:
@@ -64,12 +64,8 @@ def local(todo: list, seconds: float, jobs: int):
 def _shipped_files(params: dict) -> list:
     """(axis, file name, bytes) of the files a cell reads: its script and
     images, and a main image's symbol map beside it."""
-    from scara86.resources import image
     out = []
-    for axis in FILE_AXES:
-        path = params.get(axis) or (image(f"{axis.split('_')[0]}.rom") if axis != "script" else None)
-        if not path:
-            continue
+    for axis, path in cell_files(params).items():
         with open(path, "rb") as f:
             out.append((axis, os.path.basename(path), f.read()))
         if axis == "main_rom":
