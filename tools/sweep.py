@@ -217,9 +217,20 @@ def main(argv=None) -> int:
         # (Ctrl-C is the sweep's own: it keeps what finished; `scara86`'s
         # start-up handler would end it with nothing written)
         signal.signal(signal.SIGINT, signal.default_int_handler)
+    from scara86.tools.servotiming import BaselineError
+    try:
+        for c in cells:
+            _baseline_of(matrix, c)            # (a bad baseline is said before anything runs)
+    except BaselineError as e:
+        print(f"scara86 sweep: {e}", file=sys.stderr)
+        return 2
     out = a.out or os.path.splitext(os.path.basename(a.matrix))[0] + ".out"
     store = os.path.join(out, "cells")
-    os.makedirs(store, exist_ok=True)
+    try:
+        os.makedirs(store, exist_ok=True)
+    except OSError as e:
+        print(f"scara86 sweep: --out {out}: cannot make {store}: {e.strerror}", file=sys.stderr)
+        return 2
     ver = version()
     keys = {c.name: result_key(c.params, matrix.seconds, ver) for c in cells}
     results = {}
@@ -228,8 +239,17 @@ def main(argv=None) -> int:
         for c in cells:
             p = os.path.join(store, keys[c.name] + ".json")
             if os.path.exists(p):
-                with open(p) as f:
-                    results[c.name] = json.load(f)
+                try:
+                    with open(p) as f:
+                        stored = json.load(f)
+                except (OSError, ValueError) as e:
+                    print(f"scara86 sweep: {p}: a stored result that cannot be read ({e}): its cell runs again",
+                          file=sys.stderr)
+                    continue
+                if isinstance(stored, dict) and isinstance(stored.get("figures"), dict):
+                    results[c.name] = stored
+                else:
+                    print(f"scara86 sweep: {p}: not a cell's result: its cell runs again", file=sys.stderr)
     todo = [c for c in cells if c.name not in results]
     where = f"on Ray ({a.ray})" if a.ray else f"{min(a.jobs, max(len(todo), 1))} at a time"
     print(f"scara86 sweep: {len(cells)} cells, {len(todo)} to run, {where}"

@@ -37,12 +37,16 @@ A cell is named by its values' names in the axes' order:
 from __future__ import annotations
 
 import itertools
+import math
 import os
 import re
 import tomllib
 from dataclasses import dataclass, field
 
 from scara86.resources import EXAMPLES, shipped
+
+
+MAX_CELLS = 100_000      # (a sweep of "dozens to thousands": past this a matrix is a mistake)
 
 
 class MatrixError(ValueError):
@@ -256,6 +260,10 @@ class _Checker:
         order = list(axes)
         listed = self.doc.get("cell")
         excludes = self.doc.get("exclude", [])
+        size = math.prod(len(axes[a]) for a in order)
+        if listed is None and size > MAX_CELLS:
+            self.fail("axes", f"[axes]: a product of {size:,} cells, over the {MAX_CELLS:,} a sweep takes "
+                      "(fewer values, or [[cell]] to list them)")
         if listed is not None and excludes:
             self.fail("exclude", "[[exclude]] goes with the product; with [[cell]] list only the cells wanted")
         rows = listed if listed is not None else [dict(zip(order, combo)) for combo in

@@ -132,3 +132,24 @@ def test_the_same_cells_through_a_local_ray_instance_give_the_local_engine_s_res
         return [{k: v for k, v in x.items() if k != "wall_s"} for x in rows(path)]
     got = same(tmp_path / "ray" / "results.jsonl")
     assert len(got) == 2 and got == same(tmp_path / "local" / "results.jsonl")
+
+
+def test_hostile_stores_and_folders_are_said_and_lose_nothing(tmp_path):
+    (tmp_path / "m.toml").write_text(MATRIX)
+    r = sweep(tmp_path, "m.toml", "--update-baselines")
+    assert r.returncode == 0, r.stderr
+    # a stored result cut short: said, and its cell runs again
+    stored = sorted((tmp_path / "m.out" / "cells").iterdir())
+    assert len(stored) == 2
+    stored[0].write_text('{"figures": [')
+    r = sweep(tmp_path, "m.toml", "--resume")
+    assert r.returncode == 0 and "cannot be read" in r.stderr and "2 cells, 1 to run" in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr
+    # --out a file: exit 2, one line
+    (tmp_path / "afile").write_text("x")
+    r = sweep(tmp_path, "m.toml", "--out", "afile")
+    assert r.returncode == 2 and "cannot make" in r.stderr and r.stderr.count("\n") == 1, r.stderr
+    # a baseline that is not one: said before anything runs
+    (tmp_path / "base" / "gains=soft.json").write_text("nope")
+    r = sweep(tmp_path, "m.toml", "--out", "other")
+    assert r.returncode == 2 and "gains=soft.json: not JSON" in r.stderr and not (tmp_path / "other").exists()

@@ -72,6 +72,12 @@ def test_a_list_of_cells_instead_of_the_product(tmp_path):
     (('"servo.duration.max" = 60', '"servo.durations.max" = 60'), "servo.durations.max: no such figure", 16),
     # a key [sweep] does not know
     (("seconds = 25.0", "second = 25.0"), "second: unknown key", 2),
+    # a product past what a sweep takes (100 x 100 x 100 cells)
+    (('script = { demo = "palletize.txt" }',
+      "script = { " + ", ".join(f's{i} = "palletize.txt"' for i in range(100)) + " }\n"
+      "payload = { " + ", ".join(f"p{i} = {i / 100}" for i in range(100)) + " }\n"
+      "friction = { " + ", ".join(f"f{i} = {1 + i / 100}" for i in range(100)) + " }"),
+     "a product of 6,000,000 cells, over the 100,000", 6),
     # not TOML at all
     (("[axes]", "[axes"), "not TOML", None),
 ])
