@@ -359,23 +359,23 @@ def plot(sink: TimingSink, figs: dict, path: str) -> None:
 
 
 # --- running ----------------------------------------------------------------
-def measure(machine, lines, limit_ticks: int, symbols=None):
+def measure(machine, lines, limit_ticks: int, symbols=None, extra=()):
     """Run `machine` through the script `lines` (typed at its prompts) for at
-    most `limit_ticks`; return (sink, figures)."""
+    most `limit_ticks`, the probe handing its records to `extra` sinks too
+    (a sweep's); return (sink, figures, session, whether the script finished)."""
     from scara86.emulator.console import ConsoleSession
     from scara86.emulator.probe import Probe
     sink = TimingSink(machine)
-    probe = Probe(machine, [sink])
+    probe = Probe(machine, [sink, *extra])
     session = ConsoleSession(machine)
-    if lines:
-        session.run_script(lines, limit_ticks)
+    done = session.run_script(lines, limit_ticks) if lines else True
     if machine.clock.now < limit_ticks:
         machine.run(limit_ticks)
     probe.close()
     underruns = None
     if symbols is not None and "_seg_starved" in symbols:
         underruns = int.from_bytes(machine.main.read_symbol("_seg_starved", 2), "little")
-    return sink, figures(sink, underruns), session
+    return sink, figures(sink, underruns), session, done
 
 
 def isr_durations(machine, ticks: int) -> list:
@@ -428,7 +428,7 @@ def main(args) -> int:
         return _fail(str(e))
     if machine.servo is None:
         return _fail("servo-timing: needs the servo board (--servo-rom none leaves it out)")
-    sink, figs, _ = measure(machine, lines, int(args.seconds * MASTER_HZ), machine.main.symbols)
+    sink, figs, _, _ = measure(machine, lines, int(args.seconds * MASTER_HZ), machine.main.symbols)
     machine.power_off()
     if args.plot:
         plot(sink, figs, args.plot)

@@ -117,9 +117,7 @@ def arm_args(params: dict) -> dict:
 def run_cell(params: dict, seconds: float) -> dict:
     """Run one cell (its parameters as the matrix resolves them)."""
     from scara86.emulator.clock import MASTER_HZ
-    from scara86.emulator.console import ConsoleSession
     from scara86.emulator.machine import Machine
-    from scara86.emulator.probe import Probe
     from scara86.emulator.romimage import load, load_servo
     from scara86.emulator.symbols import SymbolMap
     from scara86.sim.arm import POWER_ON_POSE, Arm
@@ -130,18 +128,9 @@ def run_cell(params: dict, seconds: float) -> dict:
     main_rom, servo_rom = files["main_rom"], files["servo_rom"]
     m = Machine(load(main_rom), symbols=SymbolMap.beside(main_rom), servo_rom=load_servo(servo_rom),
                 arm=Arm(initial=POWER_ON_POSE, **arm_args(params)))
-    timing, ferr, hashed = servotiming.TimingSink(m), FollowingErrors(m), RecordHash()
-    probe = Probe(m, [timing, ferr, hashed])
-    session = ConsoleSession(m)
-    limit = int(seconds * MASTER_HZ)
-    finished = session.run_script(script_lines(params), limit)
-    if m.clock.now < limit:
-        m.run(limit)
-    probe.close()
-    underruns = None
-    if "_seg_starved" in m.main.symbols:
-        underruns = int.from_bytes(m.main.read_symbol("_seg_starved", 2), "little")
-    figs = servotiming.figures(timing, underruns)
+    ferr, hashed = FollowingErrors(m), RecordHash()
+    _, figs, _, finished = servotiming.measure(m, script_lines(params), int(seconds * MASTER_HZ), m.main.symbols,
+                                               extra=[ferr, hashed])
     blocks = m.bridge.arm.blocks_mm()
     off = [round(((x - tx) ** 2 + (y - ty) ** 2) ** 0.5, 3) for (x, y, _), (tx, ty) in zip(blocks, pallet_targets())]
     outcome = {"finished": bool(finished), "blocks_off_mm": off,
