@@ -39,13 +39,17 @@ toolchain:
 		$$SUDO apt-get update -qq && $$SUDO apt-get install -y -qq gcc; \
 	fi
 
+# (warm: the native code compiled into the user's cache first, once a
+# version, so that the demo's figures are a warm run's: emulator/jitcache.py)
 demo: $(STAMP)
+	$(VENV)/bin/scara86 warm
 	$(VENV)/bin/scara86 demo --nvram none
 
 firmware: $(STAMP) toolchain
 	$(MAKE) -C firmware PY=$(abspath $(PY))
 
 test: lint $(STAMP) toolchain
+	$(VENV)/bin/scara86 warm
 	$(PY) -m pytest -q
 
 # pyflakes and pycodestyle over the tree; the import graph against the

@@ -9,7 +9,8 @@ and writes in place.
   DAC codes out: both work on `ServoIO.regs` (chips/servo_io.py), whose
   rows and offsets are these.
 - `pointer_to` turns an address into a typed pointer inside numba code
-  (the 8086's shared table, MuJoCo's arrays).
+  (the 8086's shared table, MuJoCo's arrays); `external` names a C
+  function by its address, so that compiled code calling it can be cached.
 
 The board hands the arrays to the cores and the bridge when it wires them
 (emulator/servoboard.py); this module holds only their shape.
@@ -19,9 +20,12 @@ from __future__ import annotations
 import contextlib
 import os
 
+from . import jitcache
+
 try:
     import numba
     from numba.core import types
+    jitcache.install()       # before any project function is decorated with cache=True
 except ImportError:          # pragma: no cover - numba is a dependency; the reference paths stand alone
     numba = None
 
@@ -59,6 +63,18 @@ def pointer_to(item):
             return builder.inttoptr(args[0], cgctx.get_value_type(sig.return_type))
         return sig, codegen
     return typer
+
+
+def external(name: str, sig, address: int):
+    """A C function known only by its address in this process (a Unicorn
+    entry point, a ctypes callback into Python), callable from compiled code
+    by `name`.  A ctypes function used in compiled code is its address frozen
+    into the code, which numba will not cache; a name is bound when cached
+    code is loaded, so bound here first (at import, before any function
+    calling it is compiled or loaded), every process its own address."""
+    import llvmlite.binding as llvm
+    llvm.add_symbol(name, address)
+    return types.ExternalFunction(name, sig)
 
 
 # --- the servo I/O block's registers (ServoIO.regs) ------------------------------

@@ -80,6 +80,9 @@ def run_script(args, lines, summary=None) -> int:
     if lost:
         rep["nvram_error"] = lost
     stopped = None
+    if args.seconds == 0:                     # start-up only: asked for, not a script cut short
+        done = True
+        rep["stopped"] = "started up and stopped before the first instruction (--seconds 0)"
     if session.unmet is None and session.script_error is None and not done and not (strict and strict.tripped):
         stopped = (f"stopped after {rep['emulated_s']} emulated seconds (--seconds) before the script "
                    "finished and the machine idled")
@@ -197,7 +200,7 @@ def run_debug(args) -> int:
     machine, session, runner = got
     try:
         servo_map = os.path.splitext(args.servo_rom or SERVO_ROM)[0] + ".map.json"
-        return DebugCLI(machine, session, runner, limit_s=args.seconds or 600.0,
+        return DebugCLI(machine, session, runner, limit_s=600.0 if args.seconds is None else args.seconds,
                         servo_map=servo_map if os.path.exists(servo_map) else None).run(sys.stdin)
     finally:
         _power_off(machine)

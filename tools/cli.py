@@ -28,18 +28,27 @@ def cmd_demo(args) -> int:
     return run_demo(args)
 
 
-def _seconds(text: str) -> float:
-    """--seconds: a number of emulated seconds above 0, at most the clock's
-    range (emulator/script.py's MAX_SECONDS)."""
+def _warm(args) -> int:
+    from scara86.tools.warm import cmd_warm
+    return cmd_warm(args)
+
+
+def _seconds(text: str, zero: bool = False) -> float:
+    """--seconds: a number of emulated seconds above 0 (or 0 itself, where
+    `zero`), at most the clock's range (emulator/script.py's MAX_SECONDS)."""
     from scara86.emulator.script import MAX_SECONDS
     try:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"'{text}' is not a number of seconds") from None
-    if not 0 < v <= MAX_SECONDS:
-        raise argparse.ArgumentTypeError(f"'{text}': give a finite number of emulated seconds above 0, "
-                                         f"at most {MAX_SECONDS:g}")
+    if not (0 <= v if zero else 0 < v) or not v <= MAX_SECONDS:
+        raise argparse.ArgumentTypeError(f"'{text}': give a finite number of emulated seconds "
+                                         f"{'from 0' if zero else 'above 0'}, at most {MAX_SECONDS:g}")
     return v
+
+
+def _seconds_from_zero(text: str) -> float:
+    return _seconds(text, zero=True)
 
 
 def _port(text: str) -> int:
@@ -125,9 +134,10 @@ def _main(argv) -> int:
                    "line: a bare RETURN); lines starting with @ are directives in emulated time: @input N "
                    "on|off [at T], @estop on|off [at T], @pendant KEY [hold S], @part [at T], @wait S, "
                    "@expect TEXT, @# a comment (see README)")
-    p.add_argument("--seconds", type=_seconds, default=None,
+    p.add_argument("--seconds", type=_seconds_from_zero, default=None,
                    help="emulated time to run to at most, counted from power-on (script default 60 s; "
-                   "after --load-state, 60 s more)")
+                   "after --load-state, 60 s more); 0: start up (images, store, physics, compiled "
+                   "code) and stop before the first instruction")
     p.add_argument("--record", metavar="FILE", help="keep every input (console, pendant, external inputs, "
                    "E-stop, deliveries) with its emulated time, for --replay")
     p.add_argument("--replay", metavar="FILE", help="run a --record recording again: the same run, "
@@ -199,6 +209,9 @@ def _main(argv) -> int:
     p.add_argument("--update-baseline", action="store_true", help="write the figures as the new baseline B.json")
     p.add_argument("--plot", metavar="OUT.png", help="draw the histograms and the per-tick timeline (matplotlib)")
     p.set_defaults(fn=_servo_timing)
+    p = sub.add_parser("warm", help="compile the native code into the user's cache ahead of the first run "
+                       "(once a version; make's install step runs it)")
+    p.set_defaults(fn=_warm)
     p = sub.add_parser("lint", help="report instructions an 8086 does not have")
     p.add_argument("image", help="a main-board EPROM image (raw 64 KB or Intel HEX), its .map.json beside it "
                    "for the functions' names")

@@ -110,7 +110,7 @@ def run_interactive(args) -> int:
     print("scara86: console on this terminal, paced to real time; Ctrl-] leaves; "
           "Ctrl-T 1..8 toggles an external input, Ctrl-T e the E-stop chain; "
           "Ctrl-P: the keys to the teach pendant (1-4 + - s m r d x) and back.\r", file=sys.stderr)
-    limit = int(args.seconds * MASTER_HZ) if args.seconds else None
+    limit = int(args.seconds * MASTER_HZ) if args.seconds is not None else None
     code = 0
     if getattr(args, "record", None):
         machine.inputs.record(args.record, step=CONSOLE_STEP)

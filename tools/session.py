@@ -34,6 +34,7 @@ def _fail(msg: str) -> int:
 def _machine(args):
     from scara86.emulator.chips.nvram import NVRAMError
     from scara86.emulator.machine import Machine
+    _say_compiling()
     rom_path = args.rom or MAIN_ROM
     rom = load(rom_path, verify_checksum=not args.no_checksum)
     symbols = SymbolMap.beside(rom_path)
@@ -54,6 +55,16 @@ def _machine(args):
     # terminal, and the run goes on: the next prompt tries again)
     machine.main.nvram.on_error = lambda msg: print(f"\r\nscara86: {msg}\r", file=sys.stderr, flush=True)
     return machine
+
+
+def _say_compiling() -> None:
+    """At a terminal, a run that has to compile the native code first says
+    so (the wait is tens of seconds, once a version: emulator/jitcache.py)."""
+    from scara86.emulator import jitcache, native
+    if native.enabled() and sys.stderr.isatty():
+        text = jitcache.notice()
+        if text:
+            print(f"scara86: {text}", file=sys.stderr, flush=True)
 
 
 # The exit status of a run whose CMOS store could not be written at its end

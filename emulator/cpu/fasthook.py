@@ -203,14 +203,27 @@ def loop_code(t) -> int:
     return code | REGS.index(src) << 5
 
 
-def _reg_reader():
-    """(uc_reg_read as a ctypes function the cfuncs call, REGS' Unicorn ids):
-    a read writes the register into the shared array's SCRATCH slot."""
-    from unicorn import x86_const as U
-    from unicorn.unicorn_py3.unicorn import uclib
-    reg_read = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_int, ctypes.POINTER(ctypes.c_int64))(
-        ctypes.cast(uclib.uc_reg_read, ctypes.c_void_p).value)
-    return reg_read, np.array([getattr(U, f"UC_X86_REG_{r.upper()}") for r in REGS], dtype=np.int32)
+if numba is not None:
+    # The C functions the compiled hooks call, by name (native.external: so
+    # that the hooks are cached, not compiled in every process): Unicorn's
+    # register read (it writes the register into the shared array's SCRATCH
+    # slot) and stop, and the trampolines back into Python.
+    from unicorn import x86_const as _U
+    from unicorn.unicorn_py3.unicorn import uclib as _uclib
+
+    from ..native import external as _external
+
+    def _address(fn) -> int:
+        return ctypes.cast(fn, ctypes.c_void_p).value
+
+    REGID = np.array([getattr(_U, f"UC_X86_REG_{r.upper()}") for r in REGS], dtype=np.int32)
+    reg_read = _external("scara86_uc_reg_read", types.int32(types.voidptr, types.int32, types.CPointer(types.int64)),
+                         _address(_uclib.uc_reg_read))
+    emu_stop = _external("scara86_uc_emu_stop", types.int32(types.voidptr), _address(_uclib.uc_emu_stop))
+    block_to_python = _external("scara86_block_to_python", types.void(types.voidptr, types.uint64, types.uint32),
+                                _address(_TRAMPOLINE))
+    in_to_python = _external("scara86_in_to_python", types.uint32(types.voidptr, types.uint32, types.int32),
+                             _address(_IN_TRAMPOLINE))
 
 
 if numba is not None:
@@ -246,39 +259,36 @@ if numba is not None:
         return c
 
 
-def _compile():
-    from unicorn.unicorn_py3.unicorn import uclib
-    emu_stop = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p)(ctypes.cast(uclib.uc_emu_stop, ctypes.c_void_p).value)
-    reg_read, regid = _reg_reader()
-    to_python = _TRAMPOLINE
-
-    @numba.njit(inline="always")
+if numba is not None:
+    @numba.njit(inline="always", cache=True)
     def odd_words(uch, user, a, rf):
         """A REP iteration's odd-address word penalties: +4 from SI, +4 to DI
         (rf: RFLAGS' bits 1 and 2), the registers as they stand."""
         odd = 0
         if rf & 2:
             a[SCRATCH] = 0
-            reg_read(uch, regid[6], user)
+            reg_read(uch, REGID[6], user)
             if a[SCRATCH] & 1:
                 odd += 4
         if rf & 4:
             a[SCRATCH] = 0
-            reg_read(uch, regid[7], user)
+            reg_read(uch, REGID[7], user)
             if a[SCRATCH] & 1:
                 odd += 4
         return odd
 
+
+def _compile():
     @numba.cfunc(types.void(types.voidptr, types.uint64, types.uint32, types.CPointer(types.int64)),
-                 nopython=True)           # (no cache: it holds two ctypes function pointers)
+                 nopython=True, cache=True)
     def hook(uch, address, size, user):
         a = carray(user, (LENGTH,))
         if a[PY] != 0:
-            to_python(uch, address, size)
+            block_to_python(uch, address, size)
             return
         i = _slot(a, address)
         if i < 0 or a[SIZE + i] != size:
-            to_python(uch, address, size)
+            block_to_python(uch, address, size)
             return
         fall = a[PFALL]
         if fall >= 0:
@@ -294,7 +304,7 @@ def _compile():
             # SI/DI as they stand now (I8086._resolve_pending).
             a[PREP] = -1
             a[SCRATCH] = 0
-            reg_read(uch, regid[1], user)
+            reg_read(uch, REGID[1], user)
             cx = a[SCRATCH] & 0xFFFF
             cxk = a[PREPCX]
             did = address == pr or (cxk > 0 if cxk >= 0 else cx != 0)
@@ -317,7 +327,7 @@ def _compile():
                 c += a[RSTATIC + i]
             a[REPACT] = address
             a[SCRATCH] = 0
-            reg_read(uch, regid[1], user)
+            reg_read(uch, REGID[1], user)
             if a[SCRATCH] & 0xFFFF:
                 c += a[RPER + i] + odd_words(uch, user, a, rf) + (T.REP_END if first else 0)
         else:
@@ -328,7 +338,7 @@ def _compile():
             for r in range(8):
                 if need >> r & 1:
                     a[SCRATCH] = 0
-                    reg_read(uch, regid[r], user)
+                    reg_read(uch, REGID[r], user)
                     a[VREG + r] = a[SCRATCH] & 0xFFFF
             c += _terms(a, a[TSTART + i], n)
         if a[COUNT + i] > 1 and a[CYC] + c > a[HORF]:
@@ -343,7 +353,7 @@ def _compile():
             # A REP ends this block: its first iteration waits for the next block.
             if first == -2:
                 a[SCRATCH] = 0
-                reg_read(uch, regid[1], user)
+                reg_read(uch, REGID[1], user)
                 first = a[SCRATCH] & 0xFFFF
             a[PREP] = a[RADDR + i]
             a[PREPCX] = first
@@ -373,11 +383,8 @@ def native_hook():
 
 
 def _compile_loop():
-    reg_read, regid = _reg_reader()
-    loop_clocks = T.muldiv_clocks                 # (compiled: the same function the Python path calls)
-
     @numba.cfunc(types.void(types.voidptr, types.uint64, types.uint32, types.CPointer(types.int64)),
-                 nopython=True)           # (no cache: it holds a ctypes function pointer)
+                 nopython=True, cache=True)
     def hook(uch, address, size, user):
         a = carray(user, (LENGTH,))
         h = (address * 2654435761) & (NL - 1)
@@ -387,20 +394,20 @@ def _compile_loop():
             h = (h + 1) & (NL - 1)
         code = a[LCODE + h]
         a[SCRATCH] = 0
-        reg_read(uch, regid[0], user)
+        reg_read(uch, REGID[0], user)
         ax = a[SCRATCH] & 0xFFFF
         if code & 15 == T.AAM:
             src = (code >> 16) & 0xFF
         else:
             a[SCRATCH] = 0
-            reg_read(uch, regid[(code >> 5) & 7], user)
+            reg_read(uch, REGID[(code >> 5) & 7], user)
             src = a[SCRATCH] & 0xFFFF
             if code & MD_HIGH:
                 src >>= 8
         if code & MD_WORD:
-            clk, _ = loop_clocks(code & 15, 16, 0, ax, src, (code & MD_REP) != 0)
+            clk, _ = T.muldiv_clocks(code & 15, 16, 0, ax, src, (code & MD_REP) != 0)
         else:
-            clk, _ = loop_clocks(code & 15, 8, ax >> 8, ax & 0xFF, src, (code & MD_REP) != 0)
+            clk, _ = T.muldiv_clocks(code & 15, 8, ax >> 8, ax & 0xFF, src, (code & MD_REP) != 0)
         d = clk - a[LEST + h]
         a[CYC] += d
         a[BUSY] += d
@@ -422,14 +429,13 @@ def loop_hook():
 
 
 def _compile_in():
-    to_python = _IN_TRAMPOLINE
-
-    @numba.cfunc(types.uint32(types.voidptr, types.uint32, types.int32, types.CPointer(types.int64)), nopython=True)
+    @numba.cfunc(types.uint32(types.voidptr, types.uint32, types.int32, types.CPointer(types.int64)),
+                 nopython=True, cache=True)
     def hook(uch, port, size, user):
         p = carray(user, (PORTS_LEN,))
         if size == 1 and port < 256 and p[PGEN + port] == p[PGEN_NOW]:
             return p[PVAL + port]
-        return to_python(uch, port, size)
+        return in_to_python(uch, port, size)
     return hook
 
 

@@ -10,8 +10,8 @@ import ctypes
 import numpy as np
 
 from ..native import enabled, path, pointer_to  # noqa: F401  (the native paths' switch: emulator/native.py)
-from .fasthook import (
-    BIOOFF, BSTART, _CPUS, CUR, IADDR, ICOUNT, IOFF, ISTART, LASTPY, LENGTH, LOOPSUM, _reg_reader, SCRATCH)
+from .fasthook import BIOOFF, BSTART, _CPUS, CUR, IADDR, ICOUNT, IOFF, ISTART, LASTPY, LENGTH, LOOPSUM, SCRATCH
+from .i8085_native_state import P_END, P_HEAD
 
 try:
     import numba
@@ -39,16 +39,16 @@ _mmio = {}
 
 
 def native_mmio(lo: int, hi: int) -> tuple:
-    """(read, write) cfuncs for a buffer at bytes lo..hi of a page."""
+    """(read, write) cfuncs for a buffer at bytes lo..hi of a page (each
+    (lo, hi) its own compiled pair, cached by numba as a closure's values)."""
     if (lo, hi) not in _mmio:
-        hole = _MMIO_TRAMPOLINE
         n = hi - lo
 
         @numba.cfunc(types.uint64(types.voidptr, types.uint64, types.uint32, types.CPointer(types.uint8)),
-                     nopython=True)
+                     nopython=True, cache=True)
         def read(uch, offset, size, user):
             if offset < lo or offset + size > hi:
-                hole(uch, offset, size, 0, 0)
+                mmio_to_python(uch, offset, size, 0, 0)
                 return (1 << (8 * size)) - 1
             buf = carray(user, (n,))
             v = 0
@@ -57,10 +57,10 @@ def native_mmio(lo: int, hi: int) -> tuple:
             return v
 
         @numba.cfunc(types.void(types.voidptr, types.uint64, types.uint32, types.uint64, types.CPointer(types.uint8)),
-                     nopython=True)
+                     nopython=True, cache=True)
         def write(uch, offset, size, value, user):
             if offset < lo or offset + size > hi:
-                hole(uch, offset, size, value, 1)
+                mmio_to_python(uch, offset, size, value, 1)
                 return
             buf = carray(user, (n,))
             for k in range(size):
@@ -96,53 +96,64 @@ _PEER_READ_TRAMPOLINE = _PY_PEER_READ(_peer_read_to_python)
 _PEER_WRITE_TRAMPOLINE = _PY_PEER_WRITE(_peer_write_to_python)
 _peer_mmio = None
 
-
-
-
-
 # the callbacks' user data: addresses of the shared array and the list, its
 # capacity, lo, hi, ticks per clock
 PEER_CTX = 6
+
+if numba is not None:
+    # The C functions the compiled callbacks call, by name (native.external:
+    # so that they are cached, not compiled in every process).
+    from numba.extending import intrinsic as _intrinsic
+    from unicorn import x86_const as _U
+
+    from ..native import external as _external
+    from .fasthook import reg_read
+
+    def _address(fn) -> int:
+        return ctypes.cast(fn, ctypes.c_void_p).value
+
+    mmio_to_python = _external("scara86_mmio_to_python",
+                               types.void(types.voidptr, types.uint64, types.uint32, types.uint64, types.int32),
+                               _address(_MMIO_TRAMPOLINE))
+    peer_read_to_python = _external("scara86_peer_read_to_python",
+                                    types.uint64(types.voidptr, types.uint64, types.uint32),
+                                    _address(_PEER_READ_TRAMPOLINE))
+    peer_write_to_python = _external("scara86_peer_write_to_python",
+                                     types.void(types.voidptr, types.uint64, types.uint32, types.uint64),
+                                     _address(_PEER_WRITE_TRAMPOLINE))
+    address = _intrinsic(pointer_to(types.int64))
+    R_IP, R_CS = _U.UC_X86_REG_IP, _U.UC_X86_REG_CS
 
 
 def peer_mmio() -> tuple:
     """(read, write) cfuncs for the dual-port RAM's page with a peer."""
     global _peer_mmio
     if _peer_mmio is None:
-        from numba.extending import intrinsic
-        from unicorn import x86_const as U
-        from . import i8085_native as N
-        address = intrinsic(pointer_to(types.int64))
-        reg_read, _ = _reg_reader()
-        r_ip, r_cs = U.UC_X86_REG_IP, U.UC_X86_REG_CS
-        to_read, to_write = _PEER_READ_TRAMPOLINE, _PEER_WRITE_TRAMPOLINE
-        p_end, p_head = N.P_END, N.P_HEAD
-
         @numba.cfunc(types.uint64(types.voidptr, types.uint64, types.uint32, types.CPointer(types.int64)),
-                     nopython=True)
+                     nopython=True, cache=True)
         def read(uch, offset, size, user):
-            return to_read(uch, offset, size)
+            return peer_read_to_python(uch, offset, size)
 
         @numba.cfunc(types.void(types.voidptr, types.uint64, types.uint32, types.uint64, types.CPointer(types.int64)),
-                     nopython=True)
+                     nopython=True, cache=True)
         def write(uch, offset, size, value, user):
             ctx = carray(user, (PEER_CTX,))
             ap = address(ctx[0])
             a = carray(ap, (LENGTH,))
-            pend = carray(address(ctx[1]), (p_head + 3 * ctx[2],))
-            end = pend[p_end]
+            pend = carray(address(ctx[1]), (P_HEAD + 3 * ctx[2],))
+            end = pend[P_END]
             i = a[CUR]
             if (offset < ctx[3] or offset + size > ctx[4] or end == 0 or a[LASTPY] != 0 or i < 0
                     or end + size > ctx[2]):
-                to_write(uch, offset, size, value)
+                peer_write_to_python(uch, offset, size, value)
                 return
             off = a[BIOOFF + i]
             if off < 0:
                 a[SCRATCH] = 0
-                reg_read(uch, r_cs, ap)
+                reg_read(uch, R_CS, ap)
                 cs = a[SCRATCH] & 0xFFFF
                 a[SCRATCH] = 0
-                reg_read(uch, r_ip, ap)
+                reg_read(uch, R_IP, ap)
                 lin = (cs << 4) + (a[SCRATCH] & 0xFFFF)
                 k0 = a[ISTART + i]
                 for k in range(k0, k0 + a[ICOUNT + i]):
@@ -150,16 +161,16 @@ def peer_mmio() -> tuple:
                         off = a[IOFF + k]
                         break
                 if off < 0:
-                    to_write(uch, offset, size, value)
+                    peer_write_to_python(uch, offset, size, value)
                     return
             tick = (a[BSTART] + off + a[LOOPSUM]) * ctx[5]
             lo = ctx[3]
             for k in range(size):
-                at = p_head + 3 * (end + k)
+                at = P_HEAD + 3 * (end + k)
                 pend[at] = tick
                 pend[at + 1] = offset - lo + k
                 pend[at + 2] = (value >> (8 * k)) & 0xFF
-            pend[p_end] = end + size
+            pend[P_END] = end + size
 
         _peer_mmio = (read, write)
     return _peer_mmio

@@ -4,6 +4,8 @@ native hook calls them too).
 """
 from __future__ import annotations
 
+from .. import native as _native   # noqa: F401  (numba's cache located first: emulator/jitcache.py)
+
 # MUL, IMUL, DIV, IDIV, AAM and AAD run loops in the 8086's microcode whose
 # length depends on the operands: CORX (multiply: shift and add, one pass a
 # bit, the add only for a 1 bit), CORD (divide: shift and subtract, one pass
