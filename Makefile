@@ -10,6 +10,7 @@
 # and for the tests (which rebuild the firmware) Debian's bcc and bin86.
 
 PYTHON ?= python3
+TEST_WORKERS ?= 2
 VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
@@ -48,9 +49,10 @@ demo: $(STAMP)
 firmware: $(STAMP) toolchain
 	$(MAKE) -C firmware PY=$(abspath $(PY))
 
+# two workers (pytest-xdist): the suite's runs are single-threaded
 test: lint $(STAMP) toolchain
 	$(VENV)/bin/scara86 warm
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_WORKERS)
 
 # pyflakes and pycodestyle over the tree; the import graph against the
 # layers (docs/architecture.md)
