@@ -64,8 +64,9 @@ def _run(installed, tmp_path, *args, timeout=300):
 
 
 def test_it_is_the_wheels_code_that_runs(installed, tmp_path):
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}     # (as _run: the wheel's own path)
     r = subprocess.run([str(installed / "bin" / "python"), "-c", "import scara86.resources as r; print(r.ROOT)"],
-                       cwd=tmp_path, capture_output=True, text=True)
+                       cwd=tmp_path, capture_output=True, text=True, env=env)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().startswith(str(installed)) and r.stdout.strip() != str(ROOT)
 
