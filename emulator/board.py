@@ -48,8 +48,13 @@ class PortRange:
 MAIN_MEMORY = (
     Region("ram", 0x00000, 0x10000, "ram", "64 KB static RAM; vector table at 00000-003FF"),
     Region("nvram", 0x10000, 0x08000, "nvram", "32 KB battery-backed CMOS RAM"),
+    # Revision B: a second 64 KB EPROM (bank 2) in the socket beside the
+    # first, decoded at D0000h, clear of the dual-port RAM; empty, it reads
+    # FFh like an erased part.  The firmware reaches it by far gates
+    # (firmware/Makefile, tools/banks.py).
+    Region("rom2", 0xD0000, 0x10000, "rom", "64 KB EPROM, bank 2 (revision B); its header at D000:0000"),
     Region("dpram", 0xE0000, 0x00800, "dpram", "2 KB dual-port RAM shared with the servo board"),
-    Region("rom", 0xF0000, 0x10000, "rom", "64 KB EPROM; reset at FFFF:0000"),
+    Region("rom", 0xF0000, 0x10000, "rom", "64 KB EPROM, bank 1; reset at FFFF:0000"),
 )
 
 MAIN_PORTS = (
@@ -100,6 +105,8 @@ FIRMWARE_CONSTANTS = {
     "PIC_VECTOR_BASE": PIC_VECTOR_BASE,
     "PIC_EOI": PIC_EOI,
     "DATA_SEG": DATA_SEGMENT,
+    "ROM_SEG": 0xF000,              # bank 1 (the reset bank)
+    "BANK2_SEG": 0xD000,            # bank 2 (revision B)
     "STACK_TOP": STACK_TOP,
     "NV_OFFSET": 0x10000 - DATA_SEGMENT * 16,   # DS offset of the CMOS RAM
     "PIT_TICK_COUNT": PIT_TICK_COUNT,

@@ -41,7 +41,7 @@ class Inputs:
         console), else in one run (a script)."""
         m = self.machine
         self._out = open(path, "w")
-        header = {"format": FORMAT, "rom": image_hash(m.main.rom),
+        header = {"format": FORMAT, "rom": image_hash(m.main.image()),
                   "servo_rom": image_hash(m.servo.rom) if m.servo is not None else None,
                   "arm": m.bridge is not None, "step": step,
                   "nvram": base64.b64encode(bytes(m.main.nvram.data)).decode("ascii")}
@@ -106,7 +106,7 @@ class Replay:
     def check(self, machine) -> None:
         """The machine must be the one the recording was made on."""
         h = self.header
-        if image_hash(machine.main.rom) != h["rom"]:
+        if image_hash(machine.main.image()) != h["rom"]:
             raise ReplayError(f"{self.path}: recorded with another main ROM (give the same --rom)")
         servo = image_hash(machine.servo.rom) if machine.servo is not None else None
         if servo != h["servo_rom"]:

@@ -51,7 +51,7 @@ HALTED_QUANTUM = MASTER_HZ // 100
 class MainBoard:
     """The 8086 board: CPU, memories, and the chips of board.md."""
 
-    SNAPSHOT_SKIP = ("rom",)          # (the EPROM is the image's: a state file cannot change it)
+    SNAPSHOT_SKIP = ("rom", "rom2")   # (the EPROMs are the image's: a state file cannot change them)
 
     def __init__(self, clock: Clock, rom: bytes, nvram_path: str | None = None,
                  symbols: SymbolMap | None = None, dpram=None, nvram_read_only: bool = False):
@@ -62,9 +62,13 @@ class MainBoard:
         self.ram = bytearray(sizes["ram"])
         self.nvram = NVRAM(sizes["nvram"], nvram_path, read_only=nvram_read_only)
         self.dpram = dpram if dpram is not None else bytearray(sizes["dpram"])
-        self.rom = bytearray(rom)
-        if len(self.rom) != sizes["rom"]:
-            raise ValueError(f"ROM image is {len(self.rom)} bytes; the EPROM holds {sizes['rom']}")
+        # One bank (64 KB: bank 2's socket reads FFh, erased) or both (128 KB,
+        # bank 2 first: romimage.py).
+        if len(rom) not in (sizes["rom"], sizes["rom"] + sizes["rom2"]):
+            raise ValueError(f"ROM image is {len(rom)} bytes; the EPROMs hold {sizes['rom']} (bank 1) "
+                             f"or {sizes['rom'] + sizes['rom2']} (both banks)")
+        self.rom = bytearray(rom[-sizes["rom"]:])
+        self.rom2 = bytearray(rom[:sizes["rom2"]]) if len(rom) > sizes["rom"] else bytearray(b"\xff" * sizes["rom2"])
 
         self.pic = I8259("pic")
         self.pit = I8253(clock, B.PIT_CLK.ticks, "pit")
@@ -89,12 +93,21 @@ class MainBoard:
         self.bus = PortBus(B.MAIN_PORTS, devices)
         self.bus.on_fault = self._fault
 
-        buffers = {"ram": self.ram, "nvram": self.nvram.data, "dpram": self.dpram, "rom": self.rom}
+        buffers = {"ram": self.ram, "nvram": self.nvram.data, "dpram": self.dpram, "rom": self.rom,
+                   "rom2": self.rom2}
         self.cpu = I8086(clock, B.CPU8086, B.MAIN_MEMORY, buffers, self.bus)
         self.cpu.intr_source = self.pic                 # the INTA cycles' answer
         self.cpu.on_fault = self._fault
         self.devices = {**devices, "estop": self.estop, "i8086": self.cpu}
         assert set(self.devices) == set(B.MAIN_DEVICES), set(self.devices) ^ set(B.MAIN_DEVICES)
+
+    def image(self) -> bytes:
+        """The EPROM image as loaded: bank 1, or both banks (bank 2 first)
+        when bank 2 holds anything (what a state file or a recording is
+        tied to)."""
+        if self.rom2.count(0xFF) == len(self.rom2):
+            return bytes(self.rom)
+        return bytes(self.rom2) + bytes(self.rom)
 
     def _fault(self, kind: str, where: int, detail: str = "") -> None:
         cs, ip = self.cpu.cs_ip if hasattr(self, "cpu") else (0, 0)
@@ -107,7 +120,8 @@ class MainBoard:
         wanted, cheaply (the buffers stay the same objects for the board's
         life; a snapshot's restore refills them in place)."""
         for r, buf in ((B.region("ram"), self.ram), (B.region("nvram"), self.nvram.data),
-                       (B.region("dpram"), self.dpram), (B.region("rom"), self.rom)):
+                       (B.region("dpram"), self.dpram), (B.region("rom"), self.rom),
+                       (B.region("rom2"), self.rom2)):
             if r.base <= addr and addr + size <= r.end:
                 return buf, addr - r.base
         raise ValueError(f"{addr:05X}h+{size} is not inside one memory region")

@@ -103,7 +103,7 @@ def _roots(machine, extra) -> dict:
 
 
 def _header_of(machine) -> dict:
-    return {"format": FORMAT, "rom": image_hash(machine.main.rom),
+    return {"format": FORMAT, "rom": image_hash(machine.main.image()),
             "servo_rom": image_hash(machine.servo.rom) if machine.servo is not None else None,
             "arm": machine.bridge is not None}
 

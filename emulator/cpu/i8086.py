@@ -134,8 +134,12 @@ class I8086(MemoryMap, InterruptBoundary, BlockClock, StepSupport, Lines):
         self._pending = None           # branch or REP awaiting the next block's address
         self._rep_active = None
         self._void_pages = []
-        # Code in the EPROM cannot change: its blocks are never re-checked.
-        self._rom_base = min((r.base for r in regions if r.kind == "rom"), default=1 << 20)
+        # Code in the EPROMs cannot change: its blocks are never re-checked.
+        # The top one (bank 1, up to 1 MB) by one comparison; a second one
+        # below it (revision B's bank 2) by its range.
+        roms = sorted((r.base, r.base + r.size) for r in regions if r.kind == "rom")
+        self._rom_base = roms[-1][0] if roms else 1 << 20
+        self._rom2 = roms[-2] if len(roms) > 1 else (1 << 20, 1 << 20)
         self._cs = capstone.Cs(capstone.CS_ARCH_X86, capstone.CS_MODE_16)
         self._cs.detail = True
         self._insn_info = {}           # instruction bytes -> (Capstone id, size, registers written) or None

@@ -37,7 +37,7 @@ class BlockClock:
         if stepping is not None:
             size = min(size, self._step_len)     # (step(): the one instruction's clocks)
         blk = self._blocks.get(addr)
-        if blk is None or blk.size != size or (addr < self._rom_base and blk.code != uc.mem_read(addr, size)):
+        if blk is None or blk.size != size or (not self._in_rom(addr) and blk.code != uc.mem_read(addr, size)):
             blk = self._decode_block(addr, size)
             if blk.rehook:
                 # An 8086 form Unicorn lacks (or the instruction after a
@@ -177,7 +177,7 @@ class BlockClock:
         change).  True if the address was not hooked yet."""
         if lin in self._loops:
             return False
-        if self._native is not None and lin >= self._rom_base and self._native.add_loop(self.uc, lin, t):
+        if self._native is not None and self._in_rom(lin) and self._native.add_loop(self.uc, lin, t):
             self._loops[lin] = "native"
             self.uc.ctl_remove_cache(lin, lin + 1)
             return True
@@ -465,9 +465,13 @@ class BlockClock:
         if self._native is not None and self._plain(addr, blk):
             self._native.add(addr, blk, blk.branch, _SHADOW_CODES.get(blk.marks[-1], 0))
 
+    def _in_rom(self, addr) -> bool:
+        """Whether `addr` lies in an EPROM (code that cannot change)."""
+        return addr >= self._rom_base or self._rom2[0] <= addr < self._rom2[1]
+
     def _plain(self, addr, blk) -> bool:
         """A block the native hook can charge as it is (fasthook.py)."""
-        return (addr >= self._rom_base and blk.count > 0
+        return (self._in_rom(addr) and blk.count > 0
                 and (blk.rep is None or blk.rep_at_start or blk.rep_first is not None)
                 and blk.first is None and not blk.rehook and blk.addrs[-1] not in self._special)
 

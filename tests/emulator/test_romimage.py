@@ -6,8 +6,8 @@ from tests.conftest import MAIN_ROM, make_rom
 
 
 def test_committed_image_passes():
-    img = load(str(MAIN_ROM))
-    assert len(img) == 0x10000 and sum(img) % 256 == 0
+    img = load(str(MAIN_ROM))               # both banks (revision B): bank 2 (D0000h) first
+    assert len(img) == 0x20000 and sum(img[:0x10000]) % 256 == 0 and sum(img[0x10000:]) % 256 == 0
 
 
 def test_reset_jump_outside_the_eprom_is_refused():
