@@ -284,18 +284,44 @@ class Debugger:
         first instruction (cdecl: [SP] is the return address)."""
         return self.word(f"ss:sp+{2 + 2 * k:x}")
 
+    def _gate_returns(self):
+        """A call through an EPROM bank's gate (tools/banks.py) returns near
+        into the gate's shim, which far-returns to the address it keeps on
+        the gate stack.  {shim's linear address: the segment it returns
+        to}, and a reader of the gate stack's k-th address from the top."""
+        names = {"gate1_back": B.region("rom2").base >> 4, "gate2_back": B.region("rom").base >> 4}
+        shims = {self.symbols.linear(n): seg for n, seg in names.items() if n in self.symbols}
+        if not shims or "_gate_sp" not in self.symbols:
+            return {}, None
+        top = self.word(self.symbols.linear("_gate_sp"))
+        ds = self.symbols.linear("_gate_sp") - int(self.symbols.entries["_gate_sp"]["addr"].split(":")[1], 16)
+        return shims, (lambda k: self.word(ds + ((top - 2 * (k + 1)) & 0xFFFF)))
+
     def backtrace(self, depth: int = 16) -> list:
-        """[(linear address, "function+off")] from here up bcc's BP chain."""
+        """[(linear address, "function+off")] from here up bcc's BP chain,
+        through the EPROM banks' gates (their shims are left out: the caller
+        on the other side is the frame)."""
         cs = self.cpu.reg("cs")
         out = [(self.linear_ip(), self.symbols.name_at(self.linear_ip()))]
         bp = self.cpu.reg("bp")
+        shims, gate_stack = self._gate_returns()
+        crossed = 0
+
+        def caller(ret_off):
+            nonlocal cs, crossed
+            ret = (cs << 4) + ret_off
+            if ret in shims:                                 # through a gate: the address it keeps
+                cs = shims[ret]
+                ret = (cs << 4) + gate_stack(crossed)
+                crossed += 1
+            return ret
         if self.symbols.name_at(self.linear_ip(), reach=0):
-            ret = (cs << 4) + self.word("ss:sp")            # (at a function's entry: no frame yet)
+            ret = caller(self.word("ss:sp"))                 # (at a function's entry: no frame yet)
             out.append((ret, self.symbols.name_at(ret)))
         seen = set()
         while bp and bp not in seen and len(out) < depth:
             seen.add(bp)
-            ret = (cs << 4) + self.word(f"ss:{bp:x}+2")
+            ret = caller(self.word(f"ss:{bp:x}+2"))
             if not self.symbols.name_at(ret):
                 break
             out.append((ret, self.symbols.name_at(ret)))

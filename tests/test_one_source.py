@@ -45,6 +45,8 @@ LITERALS = [
      'kind = {19: "read", 20: "write"}'),
     ("the EPROM's base in the 8086 core (board.MAIN_MEMORY)", r"0xF0000\b", (".py",),
      {"emulator/board.py", "emulator/romimage.py"}, "(addr < 0xF0000 and blk.code != ...)"),
+    ("bank 2's place (board.MAIN_MEMORY's rom2)", r"0xD000\b|0xD0000\b", (".py",), {"emulator/board.py"},
+     "seg == 0xD000"),
 ]
 
 

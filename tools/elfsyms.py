@@ -30,6 +30,8 @@ import os
 import struct
 import sys
 
+from scara86.emulator import board as B
+
 # ELF (System V ABI, Intel386 supplement): the constants this writer uses.
 ELFCLASS32, ELFDATA2LSB, EV_CURRENT, ET_EXEC, EM_386 = 1, 1, 1, 2, 3
 SHT_PROGBITS, SHT_SYMTAB, SHT_STRTAB, SHT_NOBITS = 1, 2, 3, 8
@@ -135,15 +137,33 @@ def _pad4(b: bytes) -> bytes:
     return b + b"\0" * (-len(b) % 4)              # (DW_CFA_nop is 0)
 
 
-def debug_frame(frames: Frames, funcs: list) -> bytes:
-    """.debug_frame: one CIE, one FDE per (address, size, code)."""
+def debug_frame(frames: Frames, funcs: list, shims: list = (), out: bytearray | None = None) -> bytes:
+    """.debug_frame: a CIE for one code segment (`frames`), one FDE per
+    (address, size, code), and one per gate shim (address, size, rules)
+    of its bank; appended to `out` (another bank's) when given."""
+    out = bytearray() if out is None else out
+    at = len(out)
     body = struct.pack("<IB", 0xFFFFFFFF, 3) + b"\0" + _uleb(1) + _sleb(-1) + _uleb(EIP) + frames.entry_rules()
     cie = _pad4(struct.pack("<I", 0) + body)
-    out = bytearray(struct.pack("<I", len(cie) - 4) + cie[4:])
-    for addr, size, code in funcs:
-        fde = _pad4(struct.pack("<III", 0, addr, size) + frames.function(code))
+    out += struct.pack("<I", len(cie) - 4) + cie[4:]
+    for addr, size, rules in [(a, s, frames.function(c)) for a, s, c in funcs] + list(shims):
+        fde = _pad4(struct.pack("<III", at, addr, size) + rules)
         out += struct.pack("<I", len(fde)) + fde
     return bytes(out)
+
+
+def shim_rules(frames: Frames, gate_sp: int, ds_base: int, to_base: int) -> bytes:
+    """A gate's return shim (tools/banks.py), as the frame of the function
+    that returned into it: nothing of its own on the stack, its return
+    address the top of the gate stack -- the word below the one the gate
+    stack's pointer (at linear `gate_sp`) points to, in the data segment
+    -- in the other bank's code segment (`to_base`).  The innermost gate
+    only: a backtrace through two gates at once reads the same top twice."""
+    ra = (bytes([OP_constu]) + _uleb(gate_sp) + bytes([OP_deref_size, 2, OP_plus_uconst]) + _uleb(ds_base)
+          + _lit(2) + bytes([OP_minus, OP_deref_size, 2, OP_plus_uconst]) + _uleb(to_base))
+    sp = bytes([OP_constu]) + _uleb(frames.ss_base) + bytes([OP_minus])
+    return (frames._cfa(ESP, 0) + bytes([CFA_val_expression]) + _uleb(EIP) + _uleb(len(ra)) + ra
+            + bytes([CFA_val_expression]) + _uleb(ESP) + _uleb(len(sp)) + sp)
 
 
 def functions(rom: bytes, base: int, addr: int, size: int) -> list:
@@ -166,20 +186,44 @@ def build(rom: bytes, symbol_map: dict) -> bytes:
     """The ELF for an EPROM image and its map (main.map.json's content)."""
     syms = symbol_map["symbols"]
     cs = int(symbol_map["rom_base"].split(":")[0], 16)
+    reset = (cs << 4) + 0xFFF0
+    if len(rom) == 0x20000:
+        # Both EPROM banks (bank 2 at D0000h first: romimage.py): one span
+        # from D0000h, the dual-port RAM's 64 KB between them as zeros.
+        rom = bytes(rom[:0x10000]) + bytes(0x10000) + bytes(rom[0x10000:])
+        cs = B.region("rom2").base >> 4
     base, end = cs << 4, (cs << 4) + len(rom)
     data = [(n, e) for n, e in syms.items() if e.get("section") != "text"]
     ss = int(data[0][1]["addr"].split(":")[0], 16) if data else 0
-    frames = Frames(base, ss << 4)
+    # A CIE a bank: its functions' near returns are in its own code segment.
+    spans = [(b, b + 0x10000) for b in ((B.region("rom2").base, B.region("rom").base) if len(rom) > 0x10000
+                                       else (base,))]
     names = {}
     for n in syms:
         c = n[1:] if n.startswith("_") and len(n) > 1 else n
         names[n] = c if c not in syms else n              # (a C name that is also a label keeps its _)
+        # A gate's stub or bank 2's copy of a helper (name@gate1, name@bank2: tools/mkrom.py) as
+        # name.gate1: gdb reads an @ in a symbol as a version and would take it for the function.
+        names[n] = names[n].replace("@", ".")
     funcs = sorted((_linear(e["addr"]), e.get("size", 0), n) for n, e in syms.items()
                    if e.get("section") == "text" and base <= _linear(e["addr"]) < end)
     objs = sorted((_linear(e["addr"]), e.get("size", 0), n) for n, e in data)
     d_lo = min((a for a, _, _ in objs), default=ss << 4)
     d_hi = max((a + max(s, 1) for a, s, _ in objs), default=d_lo)
-    frame = debug_frame(frames, [piece for a, s, _ in funcs if s for piece in functions(rom, base, a, s)])
+    frame = bytearray()
+    other = {B.region("rom").base: B.region("rom2").base, B.region("rom2").base: B.region("rom").base}
+    for lo, hi in spans:
+        frames = Frames(lo, ss << 4)
+        shims = []
+        shim_names = ("gate1_ret", "gate1_back", "gate2_ret", "gate2_back")    # (tools/banks.py)
+        for name in ("gate1_ret", "gate2_ret"):
+            if name in syms and "_gate_sp" in syms and lo <= _linear(syms[name]["addr"]) < hi:
+                back = syms[name.replace("_ret", "_back")]
+                shims.append((_linear(syms[name]["addr"]), 1 + back.get("size", 1),
+                              shim_rules(frames, _linear(syms["_gate_sp"]["addr"]), ss << 4, other[lo])))
+        debug_frame(frames, [piece for a, s, n in funcs if s and lo <= a < hi and n not in shim_names
+                             for piece in functions(rom, base, a, s)], shims, frame)
+    frame = bytes(frame)
 
     strtab = bytearray(b"\0")
     symtab = bytearray(b"\0" * 16)
@@ -216,7 +260,7 @@ def build(rom: bytes, symbol_map: dict) -> bytes:
           struct.pack("<10I", sname(".strtab"), SHT_STRTAB, 0, 0, *layout["strtab"], 0, 0, 1, 0),
           struct.pack("<10I", sname(".shstrtab"), SHT_STRTAB, 0, 0, *layout["shstr"], 0, 0, 1, 0)]
     ident = b"\x7fELF" + bytes([ELFCLASS32, ELFDATA2LSB, EV_CURRENT]) + b"\0" * 9
-    header = ident + struct.pack("<HHIIIIIHHHHHH", ET_EXEC, EM_386, EV_CURRENT, base + 0xFFF0 if len(rom) >= 0x10000
+    header = ident + struct.pack("<HHIIIIIHHHHHH", ET_EXEC, EM_386, EV_CURRENT, reset if len(rom) >= 0x10000
                                  else base, 52, shoff, 0, 52, 32, 1, 40, len(sh), len(sh) - 1)
     phdr = struct.pack("<8I", PT_LOAD, layout["text"][0], base, base, len(rom), len(rom), PF_R | PF_X, 16)
     out = bytearray(header + phdr)

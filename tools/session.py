@@ -12,7 +12,7 @@ import sys
 import time
 
 from scara86.emulator.clock import MASTER_HZ
-from scara86.emulator.romimage import ROMError, load, load_servo
+from scara86.emulator.romimage import ROM_SIZE, ROMError, load, load_servo
 from scara86.emulator.symbols import SymbolMap
 from scara86.resources import image
 
@@ -38,6 +38,9 @@ def _machine(args):
     rom_path = args.rom or MAIN_ROM
     rom = load(rom_path, verify_checksum=not args.no_checksum)
     symbols = SymbolMap.beside(rom_path)
+    if len(rom) == ROM_SIZE and any(e["addr"].startswith("D000:") for e in symbols.entries.values()):
+        raise ROMError(f"{rom_path}: one EPROM bank (64 KB), but its map puts code in bank 2 (D000h, the "
+                       "board's revision B): give the 128 KB image of both banks (make -C firmware builds it)")
     servo = None
     if args.servo_rom != "none":
         servo = load_servo(args.servo_rom or SERVO_ROM, verify_checksum=not args.no_checksum)

@@ -55,6 +55,28 @@ _start:
 	xor	al,al
 	rep
 	stosb
+! bank 2 (D000, the board's revision B): its initialised data and its bss
+! by its header (tools/banks.py, tools/mkrom.py): "B2", ROM offset, data
+! segment offset and length of the data, offset and length of the bss.
+! Without its header (the socket empty: FFh) the firmware cannot run.
+	mov	ax,#BANK2_SEG
+	mov	ds,ax
+	cmp	word ptr [0],#$3242
+	je	bank2
+	br	_no_bank2
+bank2:
+	mov	si,[2]
+	mov	di,[4]
+	mov	cx,[6]
+	rep
+	movsb
+	mov	di,[8]
+	mov	cx,[10]
+	xor	al,al
+	rep
+	stosb
+	mov	ax,es
+	mov	ds,ax
 ! the interrupt vector table: everything to int_ignore first ...
 	xor	ax,ax
 	mov	es,ax
@@ -111,6 +133,14 @@ dead:
 	cli
 	hlt
 	jmp	dead
+
+! Bank 2's EPROM holds no firmware: stopped here (the host's loader says
+! so before it comes to this: tools/session.py).
+export _no_bank2
+_no_bank2:
+	cli
+	hlt
+	br	_no_bank2
 
 ! Where a host tool's call into the firmware returns (tools/fwcall.py):
 ! HLT, and HLT again after any interrupt.

@@ -1,6 +1,7 @@
-! io.s -- the main board's I/O in 8086 assembly (as the paper did): port
-! access for C, the interrupt handlers and the dual-port RAM's access.
-! The serial links (console, pendant): serial.s.  MLIB-C's maths: mlibmath.s.
+! io.s -- the main board's I/O in 8086 assembly (as the paper did): the
+! interrupt handlers and their counts.  Port and dual-port RAM access for C:
+! ioport.s.  The serial links (console, pendant): serial.s.  MLIB-C's
+! maths: mlibmath.s.
 !
 ! C calling convention of bcc: arguments on the stack (first at [bp+4]),
 ! result in AX, SI/DI/BP preserved, caller pops.
@@ -9,47 +10,19 @@ include board.inc
 
 
 .text
-export _inb
-export _outb
 export _irq_enable
 export _irq_disable
 export _irq_wait
 export _int_tick
 export _int_irq_other
 export _int_servo
-export _dp_peek
-export _dp_poke
-export _servo_ring
 import _servo_tick
-export _dp_peekw
-export _dp_pokew
-export _dp_copy
 export _int_ignore
 export _trap_divide
 export _trap_step
 export _trap_nmi
 export _trap_break
 export _trap_overflow
-
-! int inb(int port)
-_inb:
-	push	bp
-	mov	bp,sp
-	mov	dx,4[bp]
-	in	al,dx
-	xor	ah,ah
-	pop	bp
-	ret
-
-! void outb(int port, int value)
-_outb:
-	push	bp
-	mov	bp,sp
-	mov	dx,4[bp]
-	mov	al,6[bp]
-	out	dx,al
-	pop	bp
-	ret
 
 _irq_enable:
 	sti
@@ -90,93 +63,6 @@ _int_tick:
 	pop	ds
 	pop	ax
 	iret
-
-! int dp_peek(int offset): a byte of the dual-port RAM (at DPRAM_SEG:0).
-_dp_peek:
-	push	bp
-	mov	bp,sp
-	push	es
-	mov	ax,#DPRAM_SEG
-	mov	es,ax
-	mov	bx,4[bp]
-	seg	es
-	mov	al,[bx]
-	xor	ah,ah
-	pop	es
-	pop	bp
-	ret
-
-! void dp_poke(int offset, int value)
-_dp_poke:
-	push	bp
-	mov	bp,sp
-	push	es
-	mov	ax,#DPRAM_SEG
-	mov	es,ax
-	mov	bx,4[bp]
-	mov	al,6[bp]
-	seg	es
-	mov	[bx],al
-	pop	es
-	pop	bp
-	ret
-
-! unsigned dp_peekw(int offset): a 16-bit word of the dual-port RAM, in one
-! access (so the other CPU cannot write between its bytes).
-_dp_peekw:
-	push	bp
-	mov	bp,sp
-	push	es
-	mov	ax,#DPRAM_SEG
-	mov	es,ax
-	mov	bx,4[bp]
-	seg	es
-	mov	ax,[bx]
-	pop	es
-	pop	bp
-	ret
-
-! void dp_pokew(int offset, unsigned value)
-_dp_pokew:
-	push	bp
-	mov	bp,sp
-	push	es
-	mov	ax,#DPRAM_SEG
-	mov	es,ax
-	mov	bx,4[bp]
-	mov	ax,6[bp]
-	seg	es
-	mov	[bx],ax
-	pop	es
-	pop	bp
-	ret
-
-! void dp_copy(int offset, char *src, int n): n bytes from DS:src into the
-! dual-port RAM at offset (a ring segment in one go).
-_dp_copy:
-	push	bp
-	mov	bp,sp
-	push	si
-	push	di
-	push	es
-	mov	ax,#DPRAM_SEG
-	mov	es,ax
-	mov	di,4[bp]
-	mov	si,6[bp]
-	mov	cx,8[bp]
-	cld
-	rep
-	movsb
-	pop	es
-	pop	di
-	pop	si
-	pop	bp
-	ret
-
-! void servo_ring(void): the doorbell, RST 6.5 on the servo board.
-_servo_ring:
-	out	DOORBELL,al
-	ret
 
 ! IRQ4: the E-stop chain opened.  The brake at once (8255 PC1 low, a bit
 ! reset), and counted; the servo board switches its amplifiers off itself

@@ -14,7 +14,6 @@
 
 #define HOME_TIMEOUT 6000      /* ticks: 60 s per axis */
 
-int homed;                     /* ZERO-RETURN done: joint zeros known */
 long home_count[NAXES];        /* each axis' encoder position at its home edge */
 
 /* Default gains for the arm (Kp, Kd, Ki shift, bias): docs/dpram.md;
@@ -22,7 +21,6 @@ long home_count[NAXES];        /* each axis' encoder position at its home edge *
 static unsigned char default_gains[NAXES][4] = DEFAULT_GAINS;
 /* Homing speeds, counts per 2 ms servo tick: 5 deg/s, 5 deg/s, 20 mm/s, 5 deg/s. */
 static int home_step[NAXES] = {11, 9, 8, 6};
-char *axis_names[NAXES] = AXIS_NAMES;
 
 int axis_block(axis)
 int axis;

@@ -26,7 +26,6 @@ static long l_j4;                             /* the wrist on the line, last tic
 #define VIA_MAX 8
 static long via_pose[VIA_MAX][4];
 static char *via_name[VIA_MAX];
-int via_n;                                    /* VPNT points waiting for MOVEP */
 static long p_len[VIA_MAX + 1];               /* MOVEP: each leg's length (ticks x 1000 at top speed) */
 static long p_joint[VIA_MAX + 2][NAXES];      /* its corners, counts */
 static int p_legs;

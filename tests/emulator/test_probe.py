@@ -118,7 +118,8 @@ def test_the_pc_of_an_access_is_its_instruction(run):
                                                                   0x34, 0x35}), (r, hex(op))
         else:
             cs, ip = (int(x, 16) for x in r["pc"].split(":"))
-            off = (cs << 4) + ip - 0xF0000
+            lin = (cs << 4) + ip                                      # (the image: bank 2 at D0000h, then bank 1)
+            off = lin - 0xD0000 if lin < 0xE0000 else 0x10000 + lin - 0xF0000
             ins = next(md.disasm(rom86[off:off + 8], ip))
             assert "ptr" in ins.op_str or ins.mnemonic.startswith(("movs", "stos", "lods")), (r, ins.mnemonic,
                                                                                               ins.op_str)

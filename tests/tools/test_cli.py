@@ -139,7 +139,9 @@ def test_rom_without_reset_jump_is_refused(tmp_path):
 def test_intel_hex_rom_boots(tmp_path, hello):
     from intelhex import IntelHex
     ih = IntelHex()
-    ih.frombytes(MAIN_ROM.read_bytes(), offset=0xF0000)
+    img = MAIN_ROM.read_bytes()                 # both banks, at their CPU addresses
+    ih.frombytes(img[:0x10000], offset=0xD0000)
+    ih.frombytes(img[0x10000:], offset=0xF0000)
     path = tmp_path / "main.hex"
     ih.write_hex_file(str(path))
     r = scara86("boot", "--rom", str(path), "--script", hello, "--json", "--nvram", "none")

@@ -26,7 +26,8 @@ def test_every_map_symbol_is_in_it_by_its_c_name_at_its_linear_address():
     assert elf[:4] == b"\x7fELF" and struct.unpack_from("<H", elf, 18)[0] == elfsyms.EM_386
     sec = _sections(elf)
     text = sec[".text"]
-    assert text[3] == 0xF0000 and elf[text[4]:text[4] + text[5]] == MAIN_ROM.read_bytes()
+    img = MAIN_ROM.read_bytes()                 # both banks: one span from D0000h, the 64 KB between them zeros
+    assert text[3] == 0xD0000 and elf[text[4]:text[4] + text[5]] == img[:0x10000] + bytes(0x10000) + img[0x10000:]
     symtab, strtab = sec[".symtab"], sec[".strtab"]
     got = {}
     for k in range(1, symtab[5] // 16):

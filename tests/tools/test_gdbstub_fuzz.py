@@ -124,7 +124,7 @@ def test_ten_thousand_bad_packets_then_gdb_as_usual(tmp_path):
         assert sum(kinds.values()) == PACKETS and errors > 1000 and kinds["nak"] > 500
         c.s.sendall(frame(b"mffff0,5"))
         assert c.byte() == b"+"
-        assert bytes.fromhex(c.reply()) == MAIN_ROM.read_bytes()[0xFFF0:0xFFF5]     # (the EPROM as it was)
+        assert bytes.fromhex(c.reply()) == MAIN_ROM.read_bytes()[-0x10:-0xB]       # (bank 1 as it was: the reset JMP)
         c.s.sendall(frame(b"mffff0,ffffffff"))
         assert c.byte() == b"+" and c.reply() == "E03"
         c.s.close()                                         # (hung up without detaching)

@@ -32,7 +32,7 @@ def test_a_replay_refuses_other_images_and_broken_files(tmp_path):
     assert scara86("boot", "--script", str(script), "--nvram", "none", "--no-arm", "--record", str(rec)).returncode == 0
     other = tmp_path / "other.rom"
     img = bytearray(MAIN_ROM.read_bytes())
-    img[0x8000] ^= 0xFF                      # one byte changed (and the seal fixed): another image
+    img[-0x8000] ^= 0xFF                     # one byte of bank 1 changed (and its seal fixed): another image
     checksum_fix(img)
     other.write_bytes(bytes(img))
     r = scara86("boot", "--replay", str(rec), "--rom", str(other))

@@ -81,7 +81,7 @@ def test_bad_state_files_and_options_are_refused_before_anything_runs(tmp_path):
     damaged.write_bytes(bytes(blob2))
     other = tmp_path / "other.rom"
     img = bytearray(MAIN_ROM.read_bytes())
-    img[0x8000] ^= 0xFF
+    img[-0x8000] ^= 0xFF                     # (a byte of bank 1: its seal is the last byte)
     checksum_fix(img)
     other.write_bytes(bytes(img))
     junk = tmp_path / "junk.state"
