@@ -94,6 +94,12 @@ def banks(img: bytes) -> tuple:
     return bytes(img), None
 
 
+def load_bank2(path: str, verify_checksum: bool = True) -> bytearray:
+    """Bank 2's EPROM from a file of its own (64 KB, raw or Intel HEX at
+    D0000h or from 0): no reset vector in it, its own checksum."""
+    return load(path, verify_checksum, size=ROM_SIZE, base=ROM2_BASE, board="main board's bank 2")
+
+
 def load_servo(path: str, verify_checksum: bool = True) -> bytearray:
     """The servo board's 8 KB EPROM (reset at 0000h): raw or Intel HEX."""
     return load(path, verify_checksum, size=SERVO_ROM_SIZE, base=0, board="servo board's")
@@ -129,7 +135,7 @@ def load(path: str, verify_checksum: bool = True, size: int = ROM_SIZE, base: in
         check(img[ROM_SIZE:], path, verify_checksum)
         if verify_checksum:
             _checksum(img[:ROM_SIZE], f"{path} (bank 2, D0000h)")
-    elif size == ROM_SIZE:
+    elif size == ROM_SIZE and base == ROM_BASE:
         check(img, path, verify_checksum)
     elif verify_checksum:
         _checksum(img, path)

@@ -63,8 +63,10 @@ def _port(text: str) -> int:
 
 
 def _machine_args(p, nvram_default=DEFAULT_NVRAM):
-    p.add_argument("--rom", help="main board EPROM image (raw 64 KB or Intel HEX); "
-                   "default: the committed firmware/images/main.rom")
+    p.add_argument("--rom", help="main board EPROM image: bank 1 (raw 64 KB), both banks (raw 128 KB, bank 2 "
+                   "first), or Intel HEX; default: the committed firmware/images/main.rom")
+    p.add_argument("--rom2", metavar="BANK2", help="bank 2's EPROM (D0000h, the board's revision B) from a file "
+                   "of its own (raw 64 KB or Intel HEX), beside a one-bank --rom")
     p.add_argument("--nvram", default=nvram_default,
                    help=(f"battery-backed RAM file (default ./{nvram_default}, in the directory it is run "
                          "from: two runs there share it, and the second is refused; " if nvram_default != "none" else

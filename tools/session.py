@@ -12,7 +12,7 @@ import sys
 import time
 
 from scara86.emulator.clock import MASTER_HZ
-from scara86.emulator.romimage import ROM_SIZE, ROMError, load, load_servo
+from scara86.emulator.romimage import ROM_SIZE, ROMError, load, load_bank2, load_servo
 from scara86.emulator.symbols import SymbolMap
 from scara86.resources import image
 
@@ -37,6 +37,10 @@ def _machine(args):
     _say_compiling()
     rom_path = args.rom or MAIN_ROM
     rom = load(rom_path, verify_checksum=not args.no_checksum)
+    if getattr(args, "rom2", None):
+        if len(rom) != ROM_SIZE:
+            raise ROMError(f"--rom2 {args.rom2}: {rom_path} holds both banks already")
+        rom = load_bank2(args.rom2, verify_checksum=not args.no_checksum) + rom
     symbols = SymbolMap.beside(rom_path)
     if len(rom) == ROM_SIZE and any(e["addr"].startswith("D000:") for e in symbols.entries.values()):
         raise ROMError(f"{rom_path}: one EPROM bank (64 KB), but its map puts code in bank 2 (D000h, the "

@@ -105,6 +105,17 @@ def test_an_image_of_both_banks_in_either_form_and_a_bad_second_bank_said(tmp_pa
     r = subprocess.run([sys.executable, "-m", "scara86.tools.cli", "boot", "--rom", str(tmp_path / "alone.rom"),
                         "--nvram", "none", "--seconds", "1"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "one EPROM bank (64 KB), but its map puts code in bank 2" in r.stderr, r.stderr
+    # ... and with bank 2 from a file of its own (two EPROMs read out apart), it boots.
+    (tmp_path / "bank2.rom").write_bytes(two)
+    r = subprocess.run([sys.executable, "-m", "scara86.tools.cli", "boot", "--rom", str(tmp_path / "alone.rom"),
+                        "--rom2", str(tmp_path / "bank2.rom"), "--nvram", "none", "--json", "--seconds", "1"],
+                       capture_output=True, text=True, timeout=120)
+    assert "Servo board: 8085 answered PING" in json.loads(r.stdout)["console"], r.stderr
+    (tmp_path / "bank2.rom").write_bytes(bytes([two[0] ^ 1]) + two[1:])
+    r = subprocess.run([sys.executable, "-m", "scara86.tools.cli", "boot", "--rom", str(tmp_path / "alone.rom"),
+                        "--rom2", str(tmp_path / "bank2.rom"), "--nvram", "none", "--seconds", "1"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "bank2.rom: checksum error" in r.stderr, r.stderr
 
 
 def test_the_tools_reach_bank_2_and_a_backtrace_crosses_its_gates():
