@@ -24,6 +24,13 @@ times the clocks per instruction our model charges for the same loop; the
 8085 -- the reference Python core alone, and the native loop alone, on
 benchmarks/i8085_speed.py's servo-like loop.
 
+The ceiling ratio (issue 31's goal: <= 1.5): the native run's wall time
+over the sum of its parts' ceilings for the same work, all measured in
+this run -- the physics alone (MuJoCo's own timer of the run's mj_step
+calls), the 8086's busy clocks at Unicorn's bare rate, the 8085's at the
+native loop's rate alone.  1.0 would be a machine that costs nothing but
+its parts.
+
 "Reference" is SCARA86_REFERENCE=1: both CPUs through their Python
 paths (the 8086's block hook, the 8085's core); "native" the default.
 
@@ -166,13 +173,25 @@ def warm_up() -> None:
     m.run(m.clock.now + MASTER_HZ // 4)
 
 
+def ceiling_ratio(wall: float, parts, busy86: int, busy85: int, bare86: float, native85: float) -> str:
+    """wall / (physics alone + the 8086 bare + the 8085 native alone): the figures in emulated MHz."""
+    mj = parts.t[Split.MJ]
+    c86, c85 = busy86 / (bare86 * 1e6), busy85 / (native85 * 1e6)
+    return (f"ceiling ratio {wall / (mj + c86 + c85):.2f} (wall {wall:.2f} s over the parts alone "
+            f"{mj + c86 + c85:.2f} s: physics {mj:.2f}, 8086 bare {c86:.2f}, 8085 native {c85:.2f})")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--idle-seconds", type=float, default=20.0)
     args = ap.parse_args()
     warm_up()
+    bare, ours = ceiling_8086()
+    native85 = ceiling_8085(True)
+    walls = {}
     for reference in (True, False):
         m, wall, _ = demo(False, reference)
+        walls[reference] = wall
         emulated = m.clock.now / MASTER_HZ
         c = m.main.cpu
         paths = "reference (Python) paths" if reference else "native paths"
@@ -189,20 +208,22 @@ def main() -> int:
               f"MuJoCo {m2.bridge.steps / wall2:.0f} steps per wall s ({m2.bridge.steps} steps)")
         print(f"  {cpu_mhz(parts, c86.busy_cycles, c85.busy_cycles)}")
         print(f"  wall time: {parts.report(wall2)}")
+        if not reference:
+            print(f"  {ceiling_ratio(walls[False], parts, c86.busy_cycles, c85.busy_cycles, bare, native85)}")
 
-    m, wall, _, start = idle(args.idle_seconds, False)
-    print(f"an idle console: {args.idle_seconds:.0f} emulated s in {wall:.2f} wall s: "
-          f"real-time factor {args.idle_seconds / wall:.2f}")
+    m, wall_idle, _, start = idle(args.idle_seconds, False)
+    print(f"an idle console: {args.idle_seconds:.0f} emulated s in {wall_idle:.2f} wall s: "
+          f"real-time factor {args.idle_seconds / wall_idle:.2f}")
     m, wall, parts, start = idle(args.idle_seconds, True)
-    print(f"  {cpu_mhz(parts, m.main.cpu.busy_cycles - start[1], m.servo.cpu.busy_cycles - start[2])}; "
-          f"MuJoCo {(m.bridge.steps - start[3]) / wall:.0f} steps per wall s")
+    b86, b85 = m.main.cpu.busy_cycles - start[1], m.servo.cpu.busy_cycles - start[2]
+    print(f"  {cpu_mhz(parts, b86, b85)}; MuJoCo {(m.bridge.steps - start[3]) / wall:.0f} steps per wall s")
     print(f"  wall time: {parts.report(wall)}")
+    print(f"  {ceiling_ratio(wall_idle, parts, b86, b85, bare, native85)}")
 
-    bare, ours = ceiling_8086()
     print(f"ceilings: the 8086 under Unicorn with no hook {bare:.0f} emulated MHz "
           f"(with our clock model, on the same loop: {ours:.1f}); "
           f"the 8085 alone: the reference core {ceiling_8085():.1f} emulated MHz, "
-          f"the native loop {ceiling_8085(True):.0f}")
+          f"the native loop {native85:.0f}")
     return 0
 
 
