@@ -118,6 +118,46 @@ def source_digest(path: str) -> str:
     return h.hexdigest()
 
 
+_touched: set = set()
+
+
+def _touch(folder: str) -> None:
+    """A folder's time set to now, once a process: when it was last used
+    (numba only reads a cache it hits; prune() goes by this)."""
+    if folder not in _touched:
+        _touched.add(folder)
+        os.utime(folder)
+
+
+def prune(days: float = 30.0) -> list:
+    """Remove the compiled code of versions no run has used for `days`
+    (each version of the code leaves a folder of a few MB; two checkouts at
+    different commits keep theirs while they are used).  Returns the
+    folders removed."""
+    import re
+    import shutil
+    import time
+    root = cache_dir()
+    try:
+        names = os.listdir(root)
+    except OSError:
+        return []
+    current = {os.path.basename(folder_of(rel)) for rel in NATIVE_MODULES}
+    old = time.time() - days * 86400
+    gone = []
+    for name in names:
+        path = os.path.join(root, name)
+        if name in current or not re.fullmatch(r"[a-z0-9_]+-[0-9a-f]{20}", name) or not os.path.isdir(path):
+            continue
+        try:
+            if os.path.getmtime(path) < old:
+                shutil.rmtree(path)
+                gone.append(path)
+        except OSError:
+            pass
+    return gone
+
+
 def _ours(py_file: str) -> bool:
     try:
         rel = os.path.relpath(os.path.abspath(py_file), _ROOT)
@@ -154,6 +194,7 @@ def _make_locator():
             self = cls(py_func, py_file)
             try:
                 self.ensure_cache_path()
+                _touch(self._path)
             except OSError:      # no writable cache directory: numba's own locators
                 return None
             return self

@@ -13,6 +13,7 @@ import time
 # to the first run; after 1 s the demo compiles nothing: tests/emulator/
 # test_jitcache.py checks a boot past the handshake.)
 WARM_SECONDS = 1.0
+PRUNE_DAYS = 30               # a version's compiled code no run has used this long goes (jitcache.prune)
 
 
 def cmd_warm(args) -> int:
@@ -38,6 +39,8 @@ def cmd_warm(args) -> int:
               "(not writable?): each run compiles it", file=sys.stderr)
         return 1
     what = f"compiled {len(todo)} modules" if todo else "already compiled"
-    print(f"scara86 warm: {what} in {time.perf_counter() - t0:.1f} s; kept in {jitcache.cache_dir()}",
+    gone = jitcache.prune(PRUNE_DAYS)
+    pruned = f"; {len(gone)} folders of versions unused for {PRUNE_DAYS} days removed" if gone else ""
+    print(f"scara86 warm: {what} in {time.perf_counter() - t0:.1f} s; kept in {jitcache.cache_dir()}{pruned}",
           file=sys.stderr)
     return 0

@@ -111,3 +111,23 @@ def test_warm_fills_the_cache_and_a_run_after_it_compiles_nothing(tmp_path):
                         "--json"], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
     rep = json.loads(r.stdout)
     assert r.returncode == 0 and rep["emulated_s"] == 0 and "before the first instruction" in rep["stopped"]
+
+
+def test_warm_removes_the_code_of_versions_unused_for_a_month_and_keeps_the_rest(tmp_path):
+    cache = tmp_path / "cache"
+    stale, recent, other = cache / ("i8085_native-" + "a" * 20), cache / ("stepper-" + "b" * 20), cache / "notes"
+    for d in (stale, recent, other):
+        d.mkdir(parents=True)
+        (d / "x.nbi").write_text("")
+    month = 31 * 86400
+    import time
+    for d in (stale, other):
+        os.utime(d, (time.time() - month, time.time() - month))
+    env = {**os.environ, "SCARA86_CACHE_DIR": str(cache)}
+    env.pop("SCARA86_REFERENCE", None)
+    r = subprocess.run([sys.executable, "-m", "scara86.tools.cli", "warm"], cwd=tmp_path, env=env,
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0 and "1 folders of versions unused for 30 days removed" in r.stderr, r.stderr
+    assert not stale.exists() and recent.exists() and other.exists()
+    state = "from scara86.emulator import jitcache; import json; print(json.dumps(jitcache.missing()))"
+    assert py(ROOT, state, cache=cache) == []                  # (the current version's kept, used just now)
