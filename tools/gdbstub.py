@@ -122,12 +122,19 @@ class GDBStub:
             self.log(f"<- {payload[:80]}")
 
     def _interrupted(self) -> bool:
-        """Between quanta while running: has GDB sent Ctrl-C?"""
+        """Between quanta while running: has GDB sent Ctrl-C -- or hung up?
+        (A GDB gone while the target runs stops it: the stop reply then finds
+        no one, and the stub waits for a GDB again, instead of running on for
+        the continue's hour with nobody to tell.)"""
         self.conn.setblocking(False)
         try:
             data = self.conn.recv(4096)
-        except (BlockingIOError, ConnectionError):
+            if not data:
+                return True                   # (the other end closed)
+        except BlockingIOError:
             data = b""
+        except ConnectionError:
+            return True
         finally:
             self.conn.setblocking(True)
         self._buf += data

@@ -139,3 +139,23 @@ def test_ten_thousand_bad_packets_then_gdb_as_usual(tmp_path):
     eips = re.findall(r"^eip\s+0x([0-9a-f]+)", out.stdout, re.M)
     assert len(eips) == 2 and eips[0] != eips[1], out.stdout + out.stderr
     assert re.search(r"0xffff0:\s+0xea", out.stdout), out.stdout      # (the reset vector's far jump)
+
+
+def test_a_gdb_that_hangs_up_while_the_target_runs_stops_it_and_another_may_attach(tmp_path):
+    emu = subprocess.Popen([sys.executable, "-m", "scara86.tools.cli", "boot", "--nvram", "none", "--gdb", "0",
+                            "--script", "/dev/null", "--seconds", "1", "--no-arm"], cwd=ROOT,
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        port = int(re.search(r"127\.0\.0\.1:(\d+)", emu.stderr.readline()).group(1))
+        c = Conn(port)
+        c.s.sendall(frame(b"c"))                        # run (for up to an emulated hour) ...
+        assert c.byte() == b"+"
+        c.s.close()                                     # ... and hang up without a word
+        again = Conn(port)                              # the stub stopped it, and is listening again
+        again.s.sendall(frame(b"?"))
+        assert again.byte() == b"+" and again.reply().startswith("S")
+        again.s.sendall(frame(b"D"))
+        assert again.byte() == b"+" and again.reply() == "OK"
+        assert emu.wait(timeout=120) == 0
+    finally:
+        emu.kill()
