@@ -9,7 +9,9 @@ else: a lever is applied to the run's own MjModel after it is built.
 Levers:
 - noslip 0: no noslip iterations (the model: 4), whatever is gripped;
 - pyramidal: the friction cone as pyramids instead of the model's elliptic
-  (fewer rows when few contacts, more when many: measured, not assumed).
+  (fewer rows when few contacts, more when many: measured, not assumed);
+- noslip gripped: the model's noslip iterations only while the gripper is
+  closed (the switch is Python's already: sim/bridge.py).
 (Not yet here: the resting blocks' contacts, and collision pairs that can
 never touch -- each needs the model's own change, not an option.)
 
@@ -40,13 +42,28 @@ def pyramidal(model):
     model.opt.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
 
 
-LEVERS = {"as the model is": None, "noslip 0": noslip_off, "pyramidal": pyramidal}
+def noslip_gripped(model, arm):
+    """The model's noslip iterations only while the gripper is closed."""
+    n = model.opt.noslip_iterations
+    model.opt.noslip_iterations = n if arm.gripper_closed else 0
+    grip = arm.set_gripper
+
+    def set_gripper(closed):
+        grip(closed)
+        model.opt.noslip_iterations = n if closed else 0
+    arm.set_gripper = set_gripper
+
+
+LEVERS = {"as the model is": None, "noslip 0": noslip_off, "pyramidal": pyramidal,
+          "noslip gripped": noslip_gripped}
 
 
 def run(lever) -> tuple:
     m = machine()
     model, data = m.bridge.arm.model, m.bridge.arm.data
-    if lever is not None:
+    if lever is noslip_gripped:
+        lever(model, m.bridge.arm)
+    elif lever is not None:
         lever(model)
     timer = data.timer[mujoco.mjtTimer.mjTIMER_STEP]
     s = ConsoleSession(m)
