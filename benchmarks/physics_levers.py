@@ -77,6 +77,7 @@ def run(lever) -> tuple:
 
 
 def main() -> int:
+    run(None)                                   # (a first run warms what a first run warms; not counted)
     base = None
     for label, lever in LEVERS.items():
         wall, mj, steps, blocks = run(lever)
