@@ -27,6 +27,12 @@ try:
     from numba.core import types
     jitcache.install()       # before any project function is decorated with cache=True
 except ImportError:          # pragma: no cover - numba is a dependency; the reference paths stand alone
+    import importlib.util
+    if importlib.util.find_spec("numba") is not None:
+        # Installed, but its import failed: a stop signal that landed inside
+        # its extension's start-up comes out as this ImportError.  Raised,
+        # never taken for "no numba" (the run would go on, slower, silently).
+        raise
     numba = None
 
 from . import board as B
