@@ -391,28 +391,30 @@ class I8085(BlockCache, Lines, EdgeTaker):
             return
         st, arrays = self._native_arrays()
         st[BLEFT] = 0
-        st[SHIELD] = 0
-        st[N.ACK_PYTHON] = self.on_ack is not None
-        st[N.EDGE_PYTHON] = self.on_edge is not None
+        ack_python, edge_python, shield = int(self.on_ack is not None), int(self.on_edge is not None), 0
+        RISE, FALL, RISEN = N.RISE, N.FALL, N.RISEN
         pins = self.pins
         while True:
-            # (in the order of the state array's slots: i8085_native.REGS)
+            # (in the order of the state array's slots: i8085_native.REGS; then
+            # IRQ .. WATCH_SP in one write, and everything back in one read --
+            # each numpy element access is ~0.1 us, and this runs ~80,000
+            # times in the demo)
             st[:BLEFT] = (self.a, self.f, self.b, self.c, self.d, self.e, self.h, self.l, self.sp, self.pc,
                           self.t, self.icount, self.limit, self.ie, self.halted, self.ei_pending)
-            st[IRQ] = ((self.r75 and N.IRQ_R75) | (pins["rst65"] and N.IRQ_RST65) | (pins["rst55"] and N.IRQ_RST55)
-                       | (pins["intr"] and N.IRQ_INTR) | (self._trap_latch and pins["trap"] and N.IRQ_TRAP))
-            st[N.MASKS] = self.masks
-            st[HALTED_T] = 0
-            st[N.RISE], st[N.RPERIOD], st[N.FALL], st[N.RISEN] = self.rise_at, self.rise_period, self.fall_at, 0
-            st[N.WATCH_PC], st[N.WATCH_SP] = self.watch_pc, self.watch_sp
+            st[IRQ:N.NSTATE] = (
+                (self.r75 and N.IRQ_R75) | (pins["rst65"] and N.IRQ_RST65) | (pins["rst55"] and N.IRQ_RST55)
+                | (pins["intr"] and N.IRQ_INTR) | (self._trap_latch and pins["trap"] and N.IRQ_TRAP),
+                self.masks, ack_python, 0, shield, self.rise_at, self.rise_period, self.fall_at, edge_python, 0,
+                self.watch_pc, self.watch_sp)
             why = run(st, *arrays)
+            v = st.tolist()
             (self.a, self.f, self.b, self.c, self.d, self.e, self.h, self.l, self.sp, self.pc, self.t,
-             self.icount, _, ie, halted, ei_pending) = st[:BLEFT].tolist()
+             self.icount, _, ie, halted, ei_pending) = v[:BLEFT]
             self.ie, self.halted, self.ei_pending = ie != 0, halted != 0, ei_pending != 0
-            self.r75 = bool(st[IRQ] & N.IRQ_R75)
-            self.halted_t += int(st[HALTED_T])
-            self.rise_at, self.fall_at = int(st[N.RISE]), int(st[N.FALL])
-            if st[N.RISEN]:
+            self.r75 = bool(v[IRQ] & N.IRQ_R75)
+            self.halted_t += v[HALTED_T]
+            self.rise_at, self.fall_at, shield = v[RISE], v[FALL], v[SHIELD]
+            if v[RISEN]:
                 pins["rst75"] = True
             if why == AT_LIMIT:
                 if self.on_edge is not None and self.t >= self.fall_at:
@@ -445,12 +447,12 @@ class I8085(BlockCache, Lines, EdgeTaker):
                 # native block goes on after it (no interrupt looked at in
                 # between, as in the reference's block) unless it changed
                 # the block's own bytes.
-                lo, ln = int(st[BLO]), int(st[BLEN])
+                lo, ln = v[BLO], v[BLEN]
                 before = self._span(lo, ln)
                 self._exec(self._single(self.pc))
                 st[BLEFT] -= 1
-                if st[SHIELD]:
-                    st[SHIELD] = 0             # (EI's shielded instruction)
+                if shield:
+                    shield = 0                 # (EI's shielded instruction)
                     self.ie = True
                 if st[BLEFT] and self._span(lo, ln) != before:
                     st[BLEFT] = 0
