@@ -17,10 +17,14 @@ import signal
 import sys
 import threading
 
-from scara86.tools.boot import cmd_boot
-from scara86.tools.icode import cmd_icode
-from scara86.tools.lint import cmd_lint
-from scara86.tools.session import _early_signal, _early_stop, _SIGNALS, DEFAULT_NVRAM
+if __name__ == "__main__":              # (python -m: the stop signals before the imports below, tools/command.py)
+    from scara86.tools.command import install
+    install()
+
+from scara86.tools.boot import cmd_boot  # noqa: E402
+from scara86.tools.icode import cmd_icode  # noqa: E402
+from scara86.tools.lint import cmd_lint  # noqa: E402
+from scara86.tools.session import _early_signal, _early_stop, _SIGNALS, DEFAULT_NVRAM  # noqa: E402
 
 
 def cmd_demo(args) -> int:

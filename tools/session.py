@@ -187,31 +187,8 @@ def _report(machine, session, wall: float, done: bool, iolog=None) -> dict:
     }
 
 
-# SIGTERM, SIGHUP (the terminal closed) and SIGINT stop a run between two
-# quanta, never inside one: the run loops look at this list.
-_SIGNALS = (signal.SIGTERM, signal.SIGHUP, signal.SIGINT)
-
-
-_signalled: list = []
-
-
-_critical = [0]      # > 0: writing the store, a signal waits for it to finish
-
-
-def _early_signal(signum, frame) -> None:
-    """A stop asked for outside a run (starting up, writing the report):
-    one line and the signal's exit status -- or, while the store is being
-    written, once that is done."""
-    if _critical[0]:
-        _signalled.append(signum)
-        return
-    print(f"\r\nscara86: stopped by {signal.Signals(signum).name} outside the run "
-          "(the CMOS store as last saved)\r", file=sys.stderr)
-    _early_stop.append(signum)
-    raise SystemExit(128 + signum)
-
-
-_early_stop: list = []     # the signal _early_signal stopped on (see main)
+# The stop signals' state (defined with the entry point, first of all: tools/command.py).
+from scara86.tools.command import _critical, _early_signal, _early_stop, _signalled, _SIGNALS  # noqa: E402,F401
 
 
 def _power_off(machine, whole_only: bool = False) -> None:
