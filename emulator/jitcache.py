@@ -63,10 +63,7 @@ def _module_file(dotted: str) -> str | None:
 
 
 def _package_of(path: str) -> str:
-    rel = os.path.relpath(os.path.splitext(path)[0], _ROOT).split(os.sep)
-    if rel[-1] == "__init__":
-        return ".".join(rel[:-1])
-    return ".".join(rel[:-1])
+    return ".".join(os.path.relpath(os.path.dirname(path), _ROOT).split(os.sep))   # (an __init__.py's too)
 
 
 @functools.lru_cache(maxsize=None)

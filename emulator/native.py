@@ -71,15 +71,17 @@ def pointer_to(item):
     return typer
 
 
-def external(name: str, sig, address: int):
+def external(name: str, sig, fn):
     """A C function known only by its address in this process (a Unicorn
-    entry point, a ctypes callback into Python), callable from compiled code
-    by `name`.  A ctypes function used in compiled code is its address frozen
+    entry point, a ctypes callback into Python: `fn`, a ctypes function),
+    callable from compiled code by `name`.  A ctypes function used in compiled code is its address frozen
     into the code, which numba will not cache; a name is bound when cached
     code is loaded, so bound here first (at import, before any function
     calling it is compiled or loaded), every process its own address."""
+    import ctypes
+
     import llvmlite.binding as llvm
-    llvm.add_symbol(name, address)
+    llvm.add_symbol(name, ctypes.cast(fn, ctypes.c_void_p).value)
     return types.ExternalFunction(name, sig)
 
 

@@ -36,11 +36,6 @@ ROM_SEG = B.region("rom").base >> 4
 assert ROM_SEG == BANK1_SEG and B.region("rom2").base >> 4 == BANK2_SEG
 
 
-def parse_ld86_map(text: str) -> dict:
-    """name -> (segment number, value, flags) from `ld86 -M` output."""
-    return {n: v[1:] for n, v in ldmap(text).items()}
-
-
 def _members(syms: dict, seg: int, skip_modules=()) -> list:
     return sorted((v, n, mod) for n, (mod, s, v, f) in syms.items()
                   if s == seg and "R" in f and not n.startswith("__") and mod not in skip_modules)

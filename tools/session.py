@@ -12,7 +12,7 @@ import sys
 import time
 
 from scara86.emulator.clock import MASTER_HZ
-from scara86.emulator.romimage import ROM_SIZE, ROMError, load, load_bank2, load_servo
+from scara86.emulator.romimage import ROM2_BASE, ROM_SIZE, ROMError, load, load_bank2, load_servo
 from scara86.emulator.symbols import SymbolMap
 from scara86.resources import image
 
@@ -42,7 +42,8 @@ def _machine(args):
             raise ROMError(f"--rom2 {args.rom2}: {rom_path} holds both banks already")
         rom = load_bank2(args.rom2, verify_checksum=not args.no_checksum) + rom
     symbols = SymbolMap.beside(rom_path)
-    if len(rom) == ROM_SIZE and any(e["addr"].startswith("D000:") for e in symbols.entries.values()):
+    bank2 = f"{ROM2_BASE >> 4:04X}:"
+    if len(rom) == ROM_SIZE and any(e["addr"].startswith(bank2) for e in symbols.entries.values()):
         raise ROMError(f"{rom_path}: one EPROM bank (64 KB), but its map puts code in bank 2 (D000h, the "
                        "board's revision B): give the 128 KB image of both banks (make -C firmware builds it)")
     servo = None

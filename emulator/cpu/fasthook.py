@@ -213,17 +213,14 @@ if numba is not None:
 
     from ..native import external as _external
 
-    def _address(fn) -> int:
-        return ctypes.cast(fn, ctypes.c_void_p).value
-
     REGID = np.array([getattr(_U, f"UC_X86_REG_{r.upper()}") for r in REGS], dtype=np.int32)
     reg_read = _external("scara86_uc_reg_read", types.int32(types.voidptr, types.int32, types.CPointer(types.int64)),
-                         _address(_uclib.uc_reg_read))
-    emu_stop = _external("scara86_uc_emu_stop", types.int32(types.voidptr), _address(_uclib.uc_emu_stop))
+                         _uclib.uc_reg_read)
+    emu_stop = _external("scara86_uc_emu_stop", types.int32(types.voidptr), _uclib.uc_emu_stop)
     block_to_python = _external("scara86_block_to_python", types.void(types.voidptr, types.uint64, types.uint32),
-                                _address(_TRAMPOLINE))
+                                _TRAMPOLINE)
     in_to_python = _external("scara86_in_to_python", types.uint32(types.voidptr, types.uint32, types.int32),
-                             _address(_IN_TRAMPOLINE))
+                             _IN_TRAMPOLINE)
 
 
 if numba is not None:

@@ -109,18 +109,15 @@ if numba is not None:
     from ..native import external as _external
     from .fasthook import reg_read
 
-    def _address(fn) -> int:
-        return ctypes.cast(fn, ctypes.c_void_p).value
-
     mmio_to_python = _external("scara86_mmio_to_python",
                                types.void(types.voidptr, types.uint64, types.uint32, types.uint64, types.int32),
-                               _address(_MMIO_TRAMPOLINE))
+                               _MMIO_TRAMPOLINE)
     peer_read_to_python = _external("scara86_peer_read_to_python",
                                     types.uint64(types.voidptr, types.uint64, types.uint32),
-                                    _address(_PEER_READ_TRAMPOLINE))
+                                    _PEER_READ_TRAMPOLINE)
     peer_write_to_python = _external("scara86_peer_write_to_python",
                                      types.void(types.voidptr, types.uint64, types.uint32, types.uint64),
-                                     _address(_PEER_WRITE_TRAMPOLINE))
+                                     _PEER_WRITE_TRAMPOLINE)
     address = _intrinsic(pointer_to(types.int64))
     R_IP, R_CS = _U.UC_X86_REG_IP, _U.UC_X86_REG_CS
 
