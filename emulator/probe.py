@@ -475,3 +475,37 @@ class Probe:
     def _eoi(self, level: int) -> None:
         cycle, pc = self._at86()
         self.emit(self.clock.now, {"cpu": "i8086", "cycle": cycle, "pc": pc, "kind": "eoi", "line": f"IRQ{level}"})
+
+
+class OpenHandlers:
+    """The interrupt handlers the probe has seen begin and not yet end (its
+    frames), as a snapshot keeps them: a run resumed inside a handler then
+    records that handler's return as the run that never stopped did.  A
+    root of a snapshot beside the session (tools/boot.py); loading puts
+    the saved frames back into the probe."""
+
+    SNAPSHOT_SKIP = ("_probe",)
+    SNAPSHOT_OPTIONAL = True      # (a state saved without the probe: nothing open to put back)
+
+    def __init__(self, probe):
+        self._probe = probe
+
+    def snapshot_extra(self) -> dict:
+        return {"f86": [list(f) for f in self._probe._frames86], "f85": [list(f) for f in self._probe._frames85]}
+
+    @staticmethod
+    def snapshot_check(saved) -> None:
+        ok = isinstance(saved, dict) and sorted(saved) == ["f85", "f86"] and all(
+            isinstance(fs, list) and all(isinstance(f, list) and len(f) <= 8 and all(
+                type(v) in (int, str) for v in f) for f in fs) for fs in saved.values())
+        if not ok:
+            raise ValueError("the probe's open handlers are not lists of numbers and names")
+
+    def restore_extra(self, saved: dict) -> None:
+        probe = self._probe
+        probe._frames86[:] = [tuple(f) for f in saved["f86"]]
+        probe._frames85[:] = [tuple(f) for f in saved["f85"]]
+        if probe.servo is not None and probe._frames85 and probe.servo.core.on_watch is not None:
+            core = probe.servo.core                  # (the innermost one's return watched again)
+            core.watch_pc, core.watch_sp = probe._frames85[-1][:2]
+

@@ -290,7 +290,8 @@ def _plan(doc: dict, area: bytes, objs: dict, dropped: set, new_roots: set) -> d
         except (ValueError, TypeError, KeyError) as e:
             raise SnapshotError(f"{p}: {e}") from None
         extras.append((obj, data))
-    missing = [p for p, o in objs.items() if hasattr(o, "restore_extra") and p not in doc["extra"]]
+    missing = [p for p, o in objs.items() if hasattr(o, "restore_extra") and p not in doc["extra"]
+               and not getattr(o, "SNAPSHOT_OPTIONAL", False)]   # (an instrument's, absent from a run without it)
     if missing:
         raise SnapshotError(f"no state for {', '.join(missing[:4])}")
     return {"attrs": attrs, "extra": extras}

@@ -19,6 +19,15 @@ from scara86.tools.session import (
     state_header, StateFileError, StateSaver)
 
 
+def _handlers(probe) -> dict:
+    """The probe's open interrupt handlers, a root of the state file (so a
+    trace resumed inside one records its return)."""
+    if probe is None:
+        return {}
+    from scara86.emulator.probe import OpenHandlers
+    return {"handlers": OpenHandlers(probe)}
+
+
 def run_script(args, lines, summary=None) -> int:
     """Type `lines` at the prompts; print the JSON report, or the transcript
     and then `summary(report)`'s text, if given.  `lines` None: go on with
@@ -40,7 +49,8 @@ def run_script(args, lines, summary=None) -> int:
     runner = session.script(lines or [], name)
     loaded = None
     if head is not None:
-        extra = {"session": session, "iolog": iolog, **({"script": runner} if lines is None else {})}
+        extra = {"session": session, "iolog": iolog, **({"script": runner} if lines is None else {}),
+                 **_handlers(probe)}
         try:
             loaded = _load_state(args, machine, extra)
         except StateFileError as e:
@@ -53,7 +63,7 @@ def run_script(args, lines, summary=None) -> int:
     if getattr(args, "strict", False):
         from scara86.emulator.strict import Strict
         strict = Strict(machine)
-    saver = StateSaver(args, machine, {"session": session, "iolog": iolog, "script": runner})
+    saver = StateSaver(args, machine, {"session": session, "iolog": iolog, "script": runner, **_handlers(probe)})
     try:
         film = _film(args, machine, session)
     except ValueError as e:
@@ -145,6 +155,8 @@ def run_replay(args) -> int:
         rec = Replay(args.replay)
     except ReplayError as e:
         return _fail(str(e))
+    if getattr(args, "fault", None):
+        return _fail("--fault with --replay: a recording holds the faults of its run")
     args.nvram = "none"
     if rec.header["arm"] is False:
         args.no_arm = True

@@ -52,7 +52,9 @@ def test_the_8086_tick_every_10_ms(waves):
     assert all(abs(b - a - 10_000_000) <= 1 for a, b in zip(edges, edges[1:]))
     for start, end in spans(waves["main.tick_handler"]):
         k = bisect.bisect_right(edges, start) - 1
-        assert 0 <= start - edges[k] < 1_000_000 and end - start < 1_000_000
+        # (within 2 ms: its monitors' part runs with interrupts on, so a
+        # console character or the servo board's IRQ3 may come in the middle)
+        assert 0 <= start - edges[k] < 1_000_000 and end - start < 2_000_000
 
 
 def test_dac_values_change_inside_the_servo_tick_spans_only(waves):
@@ -85,17 +87,17 @@ def test_a_resumed_run_draws_from_where_the_machine_stands(tmp_path):
     script = tmp_path / "s.txt"
     script.write_text("ZERO-RETURN\n")
     state, resumed, whole = tmp_path / "a.state", tmp_path / "r.vcd", tmp_path / "w.vcd"
-    r = scara86("boot", "--nvram", "none", "--script", str(script), "--save-state", str(state), "--at", "1.0",
-                "--seconds", "1.05")
+    r = scara86("boot", "--nvram", "none", "--script", str(script), "--save-state", str(state), "--at", "1.8",
+                "--seconds", "1.85")
     assert state.exists(), r.stderr
-    r = scara86("boot", "--nvram", "none", "--load-state", str(state), "--seconds", "3", "--vcd", str(resumed))
+    r = scara86("boot", "--nvram", "none", "--load-state", str(state), "--seconds", "3.8", "--vcd", str(resumed))
     assert "no part of a machine's state" not in r.stderr and resumed.exists(), r.stderr
-    scara86("boot", "--nvram", "none", "--script", str(script), "--seconds", "3", "--vcd", str(whole))
+    scara86("boot", "--nvram", "none", "--script", str(script), "--seconds", "3.8", "--vcd", str(whole))
     a, b = read_vcd(str(resumed)), read_vcd(str(whole))
     moving = [k for k in a if k.endswith(".position") and a[k][0][1] != 0]
     assert moving, {k: a[k][:1] for k in a if k.endswith(".position")}       # (not power-on's zeros)
-    assert all(sig[0][0] == 1_000_000_000 for sig in a.values())
+    assert all(sig[0][0] == 1_800_000_000 for sig in a.values())
     for name in moving + ["servo.tick_handler", "main.tick_handler", "servo.J1.dac"]:
-        later = [(t, v) for t, v in b[name] if t > 1_010_000_000]
-        assert [(t, v) for t, v in a[name] if t > 1_010_000_000] == later, name
+        later = [(t, v) for t, v in b[name] if t > 1_810_000_000]
+        assert [(t, v) for t, v in a[name] if t > 1_810_000_000] == later, name
         assert len(later) > 50, name
