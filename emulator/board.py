@@ -105,8 +105,6 @@ FIRMWARE_CONSTANTS = {
     "PIC_VECTOR_BASE": PIC_VECTOR_BASE,
     "PIC_EOI": PIC_EOI,
     "DATA_SEG": DATA_SEGMENT,
-    "ROM_SEG": 0xF000,              # bank 1 (the reset bank)
-    "BANK2_SEG": 0xD000,            # bank 2 (revision B)
     "STACK_TOP": STACK_TOP,
     "NV_OFFSET": 0x10000 - DATA_SEGMENT * 16,   # DS offset of the CMOS RAM
     "PIT_TICK_COUNT": PIT_TICK_COUNT,
@@ -164,9 +162,14 @@ PPI_C_BRAKE = 1 << PPI_BRAKE_BIT
 PPI_BSR_BRAKE_ON = PPI_BRAKE_BIT << 1   # the 8255's bit set/reset word (bits 3-1 the bit, bit 0 its value): PC1 = 0
 PPI_ESTOP_BIT = 4         # in, PC4: 1 = E-stop chain closed (machine may run)
 PPI_C_ESTOP = 1 << PPI_ESTOP_BIT
+PPI_TRIP_BIT = 0          # out, PC0 (revision B): 1 = the trip relay opens the E-stop chain
+PPI_BSR_TRIP = PPI_TRIP_BIT << 1 | 1    # its bit set word: trip
+PPI_BATTERY_BIT = 5       # in, PC5 (revision B): 1 = the CMOS battery is good (its comparator)
+PPI_C_BATTERY = 1 << PPI_BATTERY_BIT
 S55_ESTOP_BIT = 0         # the servo board's 8155, PA0: the E-stop chain too (1 = closed)
 S55_PA_ESTOP = 1 << S55_ESTOP_BIT
-FIRMWARE_CONSTANTS.update(PPI_C_BRAKE=PPI_C_BRAKE, PPI_C_ESTOP=PPI_C_ESTOP, PPI_BSR_BRAKE_ON=PPI_BSR_BRAKE_ON)
+FIRMWARE_CONSTANTS.update(PPI_C_BRAKE=PPI_C_BRAKE, PPI_C_ESTOP=PPI_C_ESTOP, PPI_BSR_BRAKE_ON=PPI_BSR_BRAKE_ON,
+                          PPI_BSR_TRIP=PPI_BSR_TRIP, PPI_C_BATTERY=PPI_C_BATTERY)
 
 
 # --- servo board (8085A) ----------------------------------------------------
@@ -201,18 +204,50 @@ WIRES = (
     ("doorbell.ring", "servo_io.ring"),  # port C0h's write strobe sets the servo board's latch
     ("estop.closed", f"i8155.PA{S55_ESTOP_BIT}"),  # the servo ROM waits on it to start again
     ("cell.part", f"ppi.PA{PART_SENSOR_INPUT - 1}"),  # the part sensor (only when the arm is simulated)
+    ("nvram.battery_good", f"ppi.PC{PPI_BATTERY_BIT}"),  # revision B: the CMOS battery's comparator
+    (f"ppi.PC{PPI_TRIP_BIT}", "estop.trip"),  # revision B: the main board's trip relay in the chain
+    ("estop.closed", "servo_io.power"),  # revision B: the chain switches the amplifiers' supply
+    ("parity.error", "i8086.nmi"),    # revision B: the static RAM's parity error
 )
 # The devices of each board by the names the netlist uses (the CPUs too).
 # (The E-stop chain is outside both boards; the main board's object holds it,
 # and its lines reach either board directly, not as events.)
-MAIN_DEVICES = ("pic", "pit", "ppi", "console", "pendant", "doorbell", "estop", "i8086")
+MAIN_DEVICES = ("pic", "pit", "ppi", "console", "pendant", "doorbell", "estop", "nvram", "parity", "i8086")
 SERVO_DEVICES = ("i8155", "servo_io", "i8085")
 EXTERNAL_DEVICES = ("estop", "cell")   # outside both boards (the work cell: sim/cell.py)
 
 SERVO_TICK_COUNT = 6144               # 3.072 MHz / 6144 = 500 Hz (2 ms)
 NAXES = len(AXIS_NAMES)
 FLIMIT_DEFAULT = 4000                 # the following-error limit after reset, counts (DP_FLIMIT)
-FAULT_FOLLOWING, FAULT_LIMIT, FAULT_ESTOP = 1, 2, 3   # DP_FAULT's kinds (x 10h; + axis + 1, none for the E-stop)
+# The faults the controller finds itself, one table (docs/faults.md): code,
+# name (FAULT_<name> in board.h / servo.inc), what the console says.  Codes
+# 1-8 are the servo board's DP_FAULT kinds (x 10h, + axis + 1; + 0 where
+# no axis is to blame); the rest the main board's own findings.  Every one
+# goes into the fault log (ELOG) with the time, the axis, the program and
+# its line.  `stops`: the arm is stopped (amplifiers off, brake on).
+DIAG_FAULTS = (
+    # code, name, message, stops
+    (1, "FOLLOWING", "following error", True),
+    (2, "LIMIT", "limit switch", True),
+    (3, "ESTOP", "E-stop chain open", True),
+    (4, "AMP", "amplifier fault", True),
+    (5, "ENCODER", "encoder counts implausible", True),
+    (6, "NO_COUNTS", "no encoder counts while driven", True),
+    (7, "SATURATED", "drive saturated (overload or brake)", True),
+    (8, "MAIN_SILENT", "main board silent (its heartbeat stopped)", True),
+    (9, "SERVO_SILENT", "servo board not answering (its heartbeat stopped)", True),
+    (10, "HOME_SWITCH", "home switch implausible (stuck?)", True),
+    (11, "EPROM", "EPROM checksum error", True),
+    (12, "PARITY", "RAM parity error", True),
+    (13, "BATTERY", "CMOS battery low", False),
+    (14, "STORE_LOST", "CMOS store lost (battery)", False),
+    (15, "LINE_NOISE", "console line noise (framing errors)", False),
+    (16, "SELFTEST", "self-test failed", False),
+)
+FAULT_CODES = {name: code for code, name, _, _ in DIAG_FAULTS}
+FAULT_FOLLOWING, FAULT_LIMIT, FAULT_ESTOP = FAULT_CODES["FOLLOWING"], FAULT_CODES["LIMIT"], FAULT_CODES["ESTOP"]
+SERVO_FAULT_KINDS = 8                  # codes 1..8 are DP_FAULT kinds (4 bits)
+assert all(c == i + 1 for i, (c, *_) in enumerate(DIAG_FAULTS))
 
 # The servo I/O block at C000h (chips/servo_io.py, docs/board.md): a 16-byte
 # slot per axis in AXIS_NAMES' order, then the gripper's, then the board's
@@ -225,12 +260,13 @@ SERVO_IO_REGS = (
     ("SIO_ENC_HI", "encoder high"),   # R: from the latch
     ("SIO_DAC_LO", "DAC low"),        # W: low 8 bits, held
     ("SIO_DAC_HI", "DAC high"),       # W: high 4 bits; the 12-bit code converts now
-    ("SIO_SWITCH", "switches"),       # R: SW_HOME | SW_LOWER | SW_UPPER
+    ("SIO_SWITCH", "switches"),       # R: SW_HOME | SW_LOWER | SW_UPPER | SW_AMP_FAULT
     ("SIO_AMP", "amplifier"),         # RW: AMP_ON | AMP_BRAKE_OFF (the gripper's: AMP_ON closes it)
     ("SIO_CLEAR", "clear count"),     # W: the counter to 0
 )
 GRIP_SLOT = NAXES                     # the gripper valve's slot, after the axes
 SW_HOME, SW_LOWER, SW_UPPER = 0x01, 0x02, 0x04
+SW_AMP_FAULT = 0x08                   # the amplifier's fault output (revision B: wired to bit 3 of the switches)
 AMP_ON, AMP_BRAKE_OFF = 0x01, 0x02
 SIO_DOORBELL_OFF = 0xF0               # R: the doorbell latch (bit 0); W: clears it (RST 6.5 drops)
 SIO_IRQ_MAIN_OFF = 0xF1               # W: pulse the main board's IRQ3
@@ -259,13 +295,14 @@ DPRAM_LAYOUT = {
     "DP_RBUSY": 0x096,                # 8085: 1 while a segment moves the setpoints
     "DP_RDRY": 0x097,                 # 8085: times the setpoints came to a stand (the ring ran dry), mod 256
     "DP_GRIP": 0x098,                 # 8086: the gripper valve, 1 = closed (the 8085 drives it)
+    "DP_HEART": 0x099,                # 8086: its 10 ms tick count, mod 256 (the 8085 watches it move)
     "DP_RING": 0x100,                 # RING_N entries of RING_ENTRY bytes (RING_LAYOUT), to 1FFh
 }
 # The bytes each top-level field spans (the blocks DP_AXIS and DP_RING are
 # laid out below); the rest of the 2 KB is unused.
 DPRAM_SIZES = {"DP_CMD": 1, "DP_ARGS": 15, "DP_REPLY": 1, "DP_REPLY_DATA": 15, "DP_TICKS": 2,
                "DP_SERVO": 1, "DP_FAULT": 1, "DP_FLIMIT": 2, "DP_RHEAD": 1, "DP_RTAIL": 1,
-               "DP_RBUSY": 1, "DP_RDRY": 1, "DP_GRIP": 1}
+               "DP_RBUSY": 1, "DP_RDRY": 1, "DP_GRIP": 1, "DP_HEART": 1}
 RING_N = 8                            # a power of two: the indices wrap by masking
 RING_LAYOUT = {
     # A segment moves each axis' setpoint by step + frac/256 counts on each of its ticks.
@@ -289,19 +326,20 @@ DPRAM_AXIS = {
     "AX_SIZE": 16,
 }
 CMD_PING = 0x01
+CMD_TEST = 0x02                       # the servo board's self-test (docs/faults.md): DP_REPLY_DATA its findings
 REPLY_DONE = 0x80
 
 SERVO_CONSTANTS = {
     "SERVO_TICK_COUNT": SERVO_TICK_COUNT,
     "NAXES": NAXES,
     "FLIMIT0": FLIMIT_DEFAULT,
-    "FAULT_ESTOP": FAULT_ESTOP << 4,
+    **{f"FAULT_{name}": code << 4 for code, name, _, _ in DIAG_FAULTS if code <= SERVO_FAULT_KINDS},
     "S55_PA_ESTOP": S55_PA_ESTOP,
     "SERVO_IO": SERVO_IO_BASE,
     "SIO_SLOT": SIO_SLOT,
     **{name: k for k, (name, _) in enumerate(SERVO_IO_REGS)},
     "GRIP_SLOT": GRIP_SLOT,
-    "SW_HOME": SW_HOME, "SW_LOWER": SW_LOWER, "SW_UPPER": SW_UPPER,
+    "SW_HOME": SW_HOME, "SW_LOWER": SW_LOWER, "SW_UPPER": SW_UPPER, "SW_AMP_FAULT": SW_AMP_FAULT,
     "AMP_ON": AMP_ON, "AMP_BRAKE_OFF": AMP_BRAKE_OFF,
     "SIO_DOORBELL": SERVO_IO_BASE + SIO_DOORBELL_OFF,
     "SIO_IRQ_MAIN": SERVO_IO_BASE + SIO_IRQ_MAIN_OFF,
@@ -310,12 +348,15 @@ SERVO_CONSTANTS = {
     "DAC_MIN": -DAC_MAX & 0xFFFF,
     "DPRAM": 0x8000,
     "CMD_PING": CMD_PING,
+    "CMD_TEST": CMD_TEST,
     "REPLY_DONE": REPLY_DONE,
 }
-FIRMWARE_CONSTANTS.update({k: v for k, v in DPRAM_LAYOUT.items()}, CMD_PING=CMD_PING, REPLY_DONE=REPLY_DONE)
+FIRMWARE_CONSTANTS.update({k: v for k, v in DPRAM_LAYOUT.items()}, CMD_PING=CMD_PING, CMD_TEST=CMD_TEST,
+                          REPLY_DONE=REPLY_DONE)
 FIRMWARE_CONSTANTS.update(DPRAM_AXIS)
 FIRMWARE_CONSTANTS.update(RING_LAYOUT, RING_N=RING_N, NAXES=NAXES, FLIMIT_DEFAULT=FLIMIT_DEFAULT,
-                          FAULT_FOLLOWING=FAULT_FOLLOWING, FAULT_LIMIT=FAULT_LIMIT, FAULT_ESTOP=FAULT_ESTOP)
+                          SW_HOME=SW_HOME, SW_AMP_FAULT=SW_AMP_FAULT, SERVO_FAULT_KINDS=SERVO_FAULT_KINDS,
+                          NFAULT_CODES=len(DIAG_FAULTS), **{f"FAULT_{name}": code for code, name, _, _ in DIAG_FAULTS})
 
 
 def _field(layout: dict, offset: int):

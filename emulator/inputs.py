@@ -33,6 +33,7 @@ class Inputs:
     def __init__(self, machine):
         self.machine = machine
         self._out = None
+        self._before = []         # faults given at power-on, before a recording began (it starts with them)
 
     # --- recording ----------------------------------------------------------
     def record(self, path: str, step: int | None = None) -> None:
@@ -46,6 +47,8 @@ class Inputs:
                   "arm": m.bridge is not None, "step": step,
                   "nvram": base64.b64encode(bytes(m.main.nvram.data)).decode("ascii")}
         self._out.write(json.dumps(header) + "\n")
+        for spec in self._before:
+            self._out.write(json.dumps({"t": 0, "kind": "fault", "spec": spec}) + "\n")
 
     def _log(self, kind: str, **what) -> None:
         if self._out is not None:
@@ -75,6 +78,16 @@ class Inputs:
     def estop(self, closed: bool) -> None:
         self._log("estop", closed=bool(closed))
         self.machine.main.estop.set_closed(closed)
+
+    def fault(self, text: str, where: str = "--fault"):
+        """A part broken on purpose (emulator/inject.py's words)."""
+        from .inject import parse
+        fault = parse(text, where)
+        self.machine.inject.check(fault, where)
+        self._log("fault", spec=fault.text)
+        if self._out is None and self.machine.clock.now == 0:
+            self._before.append(fault.text)
+        return self.machine.inject.inject(fault, where)
 
     def part(self) -> None:
         """Upstream drops the next block into the infeed nest."""
@@ -131,6 +144,8 @@ class Replay:
                 inputs.estop(e["closed"])
             elif kind == "part":
                 inputs.part()
+            elif kind == "fault":
+                inputs.fault(e["spec"], f"{self.path}: fault")
             else:
                 raise ReplayError(f"{self.path}: an input of an unknown kind {kind!r}")
 

@@ -18,8 +18,10 @@ from .chips.i8253 import I8253
 from .chips.i8255 import I8255
 from .chips.i8259 import I8259
 from .chips.nvram import NVRAM
+from .chips.parity import RAMParity
 from .clock import MASTER_HZ, Clock
 from .inputs import Inputs
+from .inject import Injector
 from .pendant import Pendant
 from .cpu.i8086 import I8086
 from .symbols import SymbolMap
@@ -51,7 +53,7 @@ HALTED_QUANTUM = MASTER_HZ // 100
 class MainBoard:
     """The 8086 board: CPU, memories, and the chips of board.md."""
 
-    SNAPSHOT_SKIP = ("rom", "rom2")   # (the EPROMs are the image's: a state file cannot change them)
+    SNAPSHOT_SKIP = ("rom", "rom2", "_image")   # (the EPROMs are the image's: a state file cannot change them)
 
     def __init__(self, clock: Clock, rom: bytes, nvram_path: str | None = None,
                  symbols: SymbolMap | None = None, dpram=None, nvram_read_only: bool = False):
@@ -69,6 +71,7 @@ class MainBoard:
                              f"or {sizes['rom'] + sizes['rom2']} (both banks)")
         self.rom = bytearray(rom[-sizes["rom"]:])
         self.rom2 = bytearray(rom[:sizes["rom2"]]) if len(rom) > sizes["rom"] else bytearray(b"\xff" * sizes["rom2"])
+        self._image = bytes(self.rom) if self.rom2.count(0xFF) == len(self.rom2) else bytes(self.rom2 + self.rom)
 
         self.pic = I8259("pic")
         self.pit = I8253(clock, B.PIT_CLK.ticks, "pit")
@@ -84,10 +87,11 @@ class MainBoard:
         self.console = I8251(clock, self.pit.counters[1].period_ticks, "console")
         self.pendant = I8251(clock, self.pit.counters[2].period_ticks, "pendant")
         self.ppi = I8255("ppi")
-        self.ppi.set_input("C", 0xE0)                   # PC5-7 unconnected (PC4: the E-stop chain)
+        self.ppi.set_input("C", 0xE0)                   # PC6-7 unconnected (PC4: the E-stop chain, PC5 the battery)
         self.ppi.set_input("A", 0x00)                   # the external inputs: nothing on
         self.doorbell = Doorbell("doorbell")
         self.estop = EStop("estop")
+        self.parity = RAMParity("parity")     # revision B: the static RAM's parity, to NMI
         devices = {"pic": self.pic, "pit": self.pit, "ppi": self.ppi, "console": self.console,
                    "pendant": self.pendant, "doorbell": self.doorbell}
         self.bus = PortBus(B.MAIN_PORTS, devices)
@@ -98,16 +102,16 @@ class MainBoard:
         self.cpu = I8086(clock, B.CPU8086, B.MAIN_MEMORY, buffers, self.bus)
         self.cpu.intr_source = self.pic                 # the INTA cycles' answer
         self.cpu.on_fault = self._fault
-        self.devices = {**devices, "estop": self.estop, "i8086": self.cpu}
+        self.parity.watch = self.cpu.watch_byte
+        self.devices = {**devices, "estop": self.estop, "nvram": self.nvram, "parity": self.parity, "i8086": self.cpu}
         assert set(self.devices) == set(B.MAIN_DEVICES), set(self.devices) ^ set(B.MAIN_DEVICES)
 
     def image(self) -> bytes:
         """The EPROM image as loaded: bank 1, or both banks (bank 2 first)
         when bank 2 holds anything (what a state file or a recording is
-        tied to)."""
-        if self.rom2.count(0xFF) == len(self.rom2):
-            return bytes(self.rom)
-        return bytes(self.rom2) + bytes(self.rom)
+        tied to) -- as it was given, before a debugger's patch or a bit
+        flipped on purpose changed the parts' bytes."""
+        return self._image
 
     def _fault(self, kind: str, where: int, detail: str = "") -> None:
         cs, ip = self.cpu.cs_ip if hasattr(self, "cpu") else (0, 0)
@@ -265,8 +269,11 @@ class Machine:
         for c in self.crossings:
             c.on_cross = self._crossed
         self.main.estop.publish()                  # the chain's level onto its lines at power-on
+        self.main.nvram.publish()                  # and the battery's
         # Every input from outside, through one place (recording, replay).
         self.inputs = Inputs(self)
+        # Faults made on purpose (emulator/inject.py): one of those inputs.
+        self.inject = Injector(self)
         # The pendant plugged into the second serial line (emulator/pendant.py).
         self.pendant = Pendant(self.clock, self.main.pendant, send=self.inputs.pendant)
         self.quantum = quantum or QUANTUM

@@ -103,8 +103,9 @@ AMP_BITS = B.AMP_ON | B.AMP_BRAKE_OFF
 # column per axis slot, so that the 8085's native loop
 # (cpu/i8085_native.py) and the physics' stepper (sim/stepper.py) reads and writes the registers it may touch in
 # place: the encoder counters and their latches, the DAC bytes, switches,
-# amplifier bytes; the doorbell latch in row ROW_DOORBELL, column 0.
-ROW_COUNT, ROW_LATCH, ROW_DAC_LOW, ROW_DAC, ROW_SWITCHES, ROW_AMP, ROW_DOORBELL = range(7)
+# amplifier bytes; the doorbell latch in row ROW_DOORBELL, column 0; the
+# amplifiers' supply (1: on, the E-stop chain closed) in row ROW_POWER.
+ROW_COUNT, ROW_LATCH, ROW_DAC_LOW, ROW_DAC, ROW_SWITCHES, ROW_AMP, ROW_DOORBELL, ROW_POWER = range(8)
 
 
 def dac_code(low: int, high: int) -> int:

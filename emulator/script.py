@@ -13,6 +13,9 @@ next waits for input, and directives, carried out in emulated time:
                              going on when it is let go
     @part [at T]             upstream drops a block into the work cell's infeed
                              nest (its part sensor: input 8), now or at T
+    @fault KIND TARGET [VALUE ...] [at T] [for S]
+                             break a part on purpose (emulator/inject.py):
+                             now or at T, for S emulated seconds or to the end
     @wait S                  go on with the script S emulated seconds later
     @expect TEXT             go on once the console has shown TEXT (since the
                              last @expect); if it has not by the end of the
@@ -31,6 +34,7 @@ from dataclasses import dataclass
 
 from .clock import MASTER_HZ
 from .pendant import PendantError, key_label
+from .inject import FaultError, parse as parse_fault
 from . import board as B
 
 
@@ -52,7 +56,7 @@ def script_lines(text: str) -> list:
 class Step:
     SNAPSHOT_VALUE = True     # (a pending timed step is in a snapshot's events)
     line: int                 # 1-based, in the script
-    kind: str                 # "type", "input", "estop", "pendant", "part", "wait", "expect"
+    kind: str                 # "type", "input", "estop", "pendant", "part", "fault", "wait", "expect"
     text: str = ""            # what to type / expect
     number: int = 0           # the input
     on: bool = False
@@ -129,6 +133,13 @@ def parse(lines, name: str = "script") -> list:
                     raise ScriptError(f"{where}: @part [at T]: only 'at T' (emulated seconds) may follow")
                 at = _seconds(args[1], where)
             steps.append(Step(n, "part", at=at))
+        elif d == "fault":
+            text = " ".join(args)
+            try:
+                parse_fault(text, f"{where}: @fault")
+            except FaultError as e:
+                raise ScriptError(str(e)) from None
+            steps.append(Step(n, "fault", text=text))
         elif d == "wait":
             if len(args) != 1:
                 raise ScriptError(f"{where}: @wait S: one number of emulated seconds")
@@ -140,7 +151,7 @@ def parse(lines, name: str = "script") -> list:
             steps.append(Step(n, "expect", text=text.strip()))
         else:
             raise ScriptError(f"{where}: unknown directive @{words[0]} "
-                              "(known: @input, @estop, @pendant, @part, @wait, @expect)")
+                              "(known: @input, @estop, @pendant, @part, @fault, @wait, @expect)")
     return steps
 
 
@@ -210,6 +221,14 @@ class ScriptRunner:
                     if clock.now < self._wait_until:
                         return False
                     self._wait_until = None
+                self.steps.pop(0)
+                continue
+            if step.kind == "fault":
+                try:
+                    self.machine.inputs.fault(step.text, f"{self.name}:{step.line}: @fault")
+                except FaultError as e:
+                    self.error = str(e)
+                    return True
                 self.steps.pop(0)
                 continue
             if step.kind in ("input", "estop", "part"):

@@ -32,6 +32,10 @@ class ServoCPU:
         self.core = core
         self.stopped = None
         self.board = None            # the ServoBoard (its dual-port RAM's pending writes)
+        # The HOLD input held high (a fault: emulator/inject.py): the 8085
+        # stops at the end of its machine cycle and floats the bus; its clock
+        # runs on, nothing is executed, no interrupt is taken.
+        self.hold = False
 
     @property
     def cycles(self) -> int:
@@ -62,7 +66,13 @@ class ServoCPU:
         before this one in the quantum may have pulled it in (a doorbell
         rung at its time), and the 8085 must stop there to see it.  The
         main board's dual-port RAM writes that are due by then land."""
-        self.core.run(-(-min(horizon, self.clock.horizon) // self.tpc))
+        end = -(-min(horizon, self.clock.horizon) // self.tpc)
+        if self.hold:
+            if end > self.core.t:            # (held: its time passes as a halted CPU's, doing nothing)
+                self.core.halted_t += end - self.core.t
+                self.core.t = end
+        else:
+            self.core.run(end)
         if self.board is not None:
             self.board.land_due(self.core.t * self.tpc)
 

@@ -90,12 +90,19 @@ class SymbolMap:
         return lin
 
 
+class Asm85Symbols(dict):
+    """name -> value, and `constants`: the names EQU or SET made (the others
+    are labels, places in the image: a disassembler names an address by one)."""
+    constants = frozenset()
+
+
 def load_asm85_map(path: str) -> tuple[dict, list]:
     """(symbols: name -> value, data: [(address, size)]) from an asm85 map
     (the servo ROM's: asm85 --map; tools/dis85.py, the debugger)."""
     with open(path) as f:
         doc = json.load(f)
     entries = doc.get("symbols", doc)
-    symbols = {name: int(e["addr"] if isinstance(e, dict) else e, 16) for name, e in entries.items()}
+    symbols = Asm85Symbols((name, int(e["addr"] if isinstance(e, dict) else e, 16)) for name, e in entries.items())
+    symbols.constants = frozenset(name for name, e in entries.items() if isinstance(e, dict) and e.get("equ"))
     data = [(int(d["addr"], 16), int(d["size"])) for d in doc.get("data", [])] if "symbols" in doc else []
     return symbols, data

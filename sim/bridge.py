@@ -89,6 +89,8 @@ class ServoBridge:
         self._caught = np.full(len(drives), math.nan)   # where the Z brake caught the quill (NaN: free)
         self._dyn = np.zeros(len(drives), np.int64)     # the dynamic brake on (amplifier disabled)
         self._k = self._drive_table()
+        # The parts broken on purpose (stepper.py's F_ columns; emulator/inject.py fills it).
+        self.broken = np.zeros((len(drives), S.NF), np.int64)
         # The steps' context (stepper.py): the schedule, and what the native
         # steps work on.  They run on the native path only (the reference
         # path steps in Python, the run the native steps must give).
@@ -152,7 +154,8 @@ class ServoBridge:
         ph, arm = self._ph, self.arm
         d, m = arm.data, arm.model
         arrays = {S.KTAB: self._k, S.REGS: self.io.regs, S.QPOS: d.qpos, S.CTRL: d.ctrl, S.DAMP: m.dof_damping,
-                  S.CAUGHT: self._caught, S.DYN: self._dyn, S.SENSOR: d.sensordata}
+                  S.CAUGHT: self._caught, S.DYN: self._dyn, S.SENSOR: d.sensordata,
+                  S.FTAB: self.broken}
         for slot, a in arrays.items():
             if not a.flags.c_contiguous:
                 raise ValueError("the physics step's arrays must be contiguous")
@@ -169,7 +172,7 @@ class ServoBridge:
         ph = self._ph
         ph[S.GRIPPED] = 1 if self.arm.gripper_closed else 0
         ph[S.PART] = 1 if (self._cell is not None and self._cell.part) else 0
-        if self._refs[S.REGS] is not self.io.regs:
+        if self._refs[S.REGS] is not self.io.regs or self._refs[S.FTAB] is not self.broken:
             self._point()
 
     def _drive_table(self) -> np.ndarray:
@@ -186,6 +189,11 @@ class ServoBridge:
             k[i, K_Q0] = self.q0[i]
         return k
 
+    def drag_ended(self, axis: int) -> None:
+        """An overload's drag is gone: the next step writes the joint's
+        damping afresh (before_step does when it sees its mark change)."""
+        self._dyn[axis] = -1
+
     def efforts(self) -> list:
         """The joint efforts the last step applied (N m, N for the slide)."""
         ctrl = self.arm.data.ctrl
@@ -197,7 +205,7 @@ class ServoBridge:
         joints the amplifier's dynamic brake while it is disabled (the shorted
         windings' drag, `Drive.dynamic_brake`).  Then the efforts."""
         arm = self.arm
-        before_step(self._k, self.io.regs, arm.data.qpos, arm.data.ctrl, arm.model.dof_damping,
+        before_step(self._k, self.broken, self.io.regs, arm.data.qpos, arm.data.ctrl, arm.model.dof_damping,
                     self._caught, self._dyn)
 
     def catch_up(self, tick: int) -> None:
@@ -267,7 +275,7 @@ class ServoBridge:
         self._flags()
 
     def _publish(self) -> None:
-        after_step(self._k, self.io.regs, self.arm.data.qpos)
+        after_step(self._k, self.broken, self.io.regs, self.arm.data.qpos)
 
     # The schedule is in the steps' context, which is not saved whole (it
     # holds addresses): these are.

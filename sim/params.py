@@ -52,6 +52,17 @@ class Drive:
             return per_motor * self.gear ** 2
         return per_motor * (2 * math.pi * self.gear) ** 2
 
+    def counts_change_bound(self, tick_s: float) -> int:
+        """The most an encoder's counts a tick can change from one tick to
+        the next (counts per tick, per tick) that this drive can make: its
+        full-scale effort on its own rotor alone, no link to move (so no
+        load can make it more), with gravity's pull on the slide, and a
+        count either way for each reading's rounding.  More than this is
+        not the joint moving: the servo ROM's encoder check (docs/faults.md)."""
+        g = 9.81 if self.kind == "slide" else 0.0
+        accel = abs(self.joint_effort(10.0)) / self.armature + g
+        return math.ceil(accel * tick_s ** 2 * self.counts_per_unit) + 2
+
     def joint_effort(self, volts: float) -> float:
         """Joint torque (N m) or force (N) for a DAC voltage, amplifier on."""
         motor_torque = self.kt * self.amp_gain * volts

@@ -80,7 +80,15 @@ def _machine_args(p, nvram_default=DEFAULT_NVRAM):
                    "committed firmware/images/servo.rom; 'none' leaves the servo board out")
     p.add_argument("--no-checksum", action="store_true", help="boot an image whose checksum byte is wrong")
     p.add_argument("--no-arm", action="store_true", help="leave the MuJoCo arm off the servo board")
+    p.add_argument("--fault", metavar="'KIND TARGET [VALUE ...] [at T] [for S]'", action="append", default=[],
+                   help="break a part on purpose, at T emulated seconds (default power-on) for S (default: to "
+                   "the end); repeatable.  Kinds: " + ", ".join(_fault_kinds()) + " (docs/faults.md)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the transcript")
+
+
+def _fault_kinds() -> list:
+    from scara86.emulator.inject import KINDS
+    return list(KINDS)
 
 
 def _instrument_args(p):
@@ -126,7 +134,7 @@ def _main(argv) -> int:
             signal.signal(sig, _early_signal)
     # The tools with their own command lines get theirs whole (so that
     # `scara86 asm85 --help` and `scara86 asm85 -o x.bin t.asm` reach them).
-    if argv and argv[0] in ("asm85", "dis85", "trace", "plot", "symbols", "sweep"):
+    if argv and argv[0] in ("asm85", "dis85", "trace", "plot", "symbols", "sweep", "elog"):
         from importlib import import_module
         return import_module(f"scara86.tools.{'elfsyms' if argv[0] == 'symbols' else argv[0]}").main(argv[1:])
     ap = argparse.ArgumentParser(prog="scara86", description="SCARA robot controller emulator")
@@ -138,7 +146,8 @@ def _main(argv) -> int:
     _instrument_args(p)
     p.add_argument("--script", help="type each line of FILE when the firmware waits for input (a blank "
                    "line: a bare RETURN); lines starting with @ are directives in emulated time: @input N "
-                   "on|off [at T], @estop on|off [at T], @pendant KEY [hold S], @part [at T], @wait S, "
+                   "on|off [at T], @estop on|off [at T], @pendant KEY [hold S], @part [at T], @fault KIND TARGET "
+                   "[VALUE ...] [at T] [for S], @wait S, "
                    "@expect TEXT, @# a comment (see README)")
     p.add_argument("--seconds", type=_seconds_from_zero, default=None,
                    help="emulated time to run to at most, counted from power-on (script default 60 s; "
@@ -198,6 +207,9 @@ def _main(argv) -> int:
     p.add_argument("rest", nargs=argparse.REMAINDER)
     p = sub.add_parser("sweep", help="a matrix of runs (scripts x images x gains ...) on every core, each "
                        "checked against its baseline; results.jsonl and JUnit XML (see scara86 sweep --help)",
+                       add_help=False)
+    p.add_argument("rest", nargs=argparse.REMAINDER)
+    p = sub.add_parser("elog", help="the controller's fault log, read from a CMOS file (see scara86 elog --help)",
                        add_help=False)
     p.add_argument("rest", nargs=argparse.REMAINDER)
     p = sub.add_parser("trace", help="print an I/O trace as readable lines, or --summary", add_help=False)

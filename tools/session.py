@@ -62,6 +62,13 @@ def _machine(args):
     # (a save the disk would not take is said at once, on the console's
     # terminal, and the run goes on: the next prompt tries again)
     machine.main.nvram.on_error = lambda msg: print(f"\r\nscara86: {msg}\r", file=sys.stderr, flush=True)
+    from scara86.emulator.inject import FaultError
+    for text in getattr(args, "fault", None) or ():
+        try:
+            machine.inputs.fault(text, f"--fault '{text}'")
+        except FaultError as e:
+            machine.power_off()
+            raise ROMError(str(e)) from None
     return machine
 
 

@@ -46,6 +46,7 @@ class I8251(Lines):
         self._tx_busy = False     # shift register busy
         self._rx_line = []        # bytes on their way from the far end
         self._rx_busy = False
+        self._rx_garbled = 0      # a noise burst hit the character in flight: its bits flipped (and no stop bit)
         self._rxrdy_pin = False
 
     # --- line parameters ------------------------------------------------
@@ -148,6 +149,19 @@ class I8251(Lines):
         self._rx_line.extend(data)
         self._start_rx()
 
+    def line_noise(self, bits: int) -> None:
+        """A burst of noise on RxD (a fault: emulator/inject.py).  On an idle
+        line it looks like a start bit: a character of `bits` is taken in,
+        and its stop bit is not there (a framing error).  On a character in
+        flight it flips `bits` of it, and its stop bit too."""
+        bits &= 0xFF
+        if self._rx_busy:
+            self._rx_garbled |= bits | 0x100
+            return
+        self._rx_busy = True
+        self._rx_garbled = 0x100
+        self.clock.schedule_in(self.char_ticks(), self._rx_done, bits)
+
     @property
     def line_idle(self) -> bool:
         return not self._rx_busy and not self._rx_line
@@ -160,9 +174,13 @@ class I8251(Lines):
 
     def _rx_done(self, byte: int) -> None:
         self._rx_busy = False
+        garbled, self._rx_garbled = self._rx_garbled, 0
         if self.command & 0x04:                       # RxE: receiver enabled
             if self.status & RXRDY:
                 self.status |= OE                     # the unread character is lost
+            if garbled:
+                byte ^= garbled & 0xFF
+                self.status |= FE                     # the stop bit was sampled low
             self.rx_data = byte & self.data_mask
             self.status |= RXRDY
             self._update_rxrdy()

@@ -17,9 +17,12 @@ class PPIModeError(ValueError):
 
 class I8255(PortPins):
     PART = "8255A"
-    SNAPSHOT_SKIP = ("before_read", "wired")   # (the board's wiring)
+    SNAPSHOT_SKIP = ("before_read", "wired", "on_pc0", "on_pc1", "on_pc2", "on_pc3")   # (the board's wiring)
     # Every port pin can be driven from outside: PA0-PA7, PB0-PB7, PC0-PC7.
     INPUTS = port_inputs({"A": 8, "B": 8, "C": 8})
+    # Port C's lower pins as lines another chip's input may take (the
+    # board's netlist; revision B wires PC0 to the E-stop chain's trip).
+    OUTPUTS = {f"PC{bit}": f"on_pc{bit}" for bit in range(4)}
 
     def __init__(self, name: str = "ppi"):
         self.name = name
@@ -29,6 +32,9 @@ class I8255(PortPins):
         self.latch = {"A": 0, "B": 0, "C": 0}
         self.control = 0x9B       # after RESET: mode 0, every port an input
         self.before_read = None   # callback(): a read's inputs brought up to date first (the machine's)
+        for bit in range(4):
+            setattr(self, f"on_pc{bit}", None)   # callback(level): PCn's output level, when it changes
+        self._pc_out = 0          # the lower port C pins' levels as last driven
 
     def _input_mask(self, port: str) -> int:
         c = self.control
@@ -91,3 +97,10 @@ class I8255(PortPins):
             wire(port, self.output(port))
         if self.on_output:
             self.on_output(port, self.output(port))
+        if port == "C":
+            levels = self.output("C") & 0x0F
+            changed, self._pc_out = levels ^ self._pc_out, levels
+            for bit in range(4):
+                fn = getattr(self, f"on_pc{bit}")
+                if changed >> bit & 1 and fn is not None:
+                    fn(bool(levels >> bit & 1))

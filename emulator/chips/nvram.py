@@ -22,11 +22,36 @@ A write that fails (a full disk, a quota, a read-only remount) leaves the
 old file as it was and no temporary file behind; the failure is said
 through `on_error` (the console says it) and kept in `failure`, and the
 next checkpoint tries again.
+
+The battery (revision B, docs/board.md): a comparator on it drives
+`battery_good` (the 8255's PC5, 1 = good).  A low battery still keeps the
+store; a dead one does not: what the file holds after power-off is what
+the RAM powers up with then -- a pattern of its own, the same every time
+(`lost_contents`) -- and the firmware's checksums find it.  Both are
+faults a test breaks on purpose (emulator/inject.py), never the normal
+state.
 """
 from __future__ import annotations
 
 import fcntl
 import os
+
+from ..wiring import Lines
+
+BATTERY_STATES = ("good", "low", "dead")
+
+
+def lost_contents(size: int) -> bytes:
+    """What a static RAM without its battery holds at the next power-on:
+    bits that settle as each cell's imbalance has them -- here the same
+    pseudo-random bytes every time (ANSI C's example rand(), X3.159-1989
+    4.10.2.2), so that a run with a dead battery repeats byte for byte."""
+    out = bytearray(size)
+    x = 0x5CA8
+    for i in range(size):
+        x = (x * 1103515245 + 12345) & 0x7FFFFFFF
+        out[i] = (x >> 16) & 0xFF
+    return bytes(out)
 
 
 def _process(pid: str) -> str:
@@ -51,7 +76,9 @@ def _write_file(path: str, blob: bytes) -> None:
         os.fsync(f.fileno())
 
 
-class NVRAM:
+class NVRAM(Lines):
+    PART = "CMOS RAM"
+    OUTPUTS = {"battery_good": "on_battery_good"}
     # The host file it is bound to is the run's, not the machine's.
     SNAPSHOT_SKIP = ("path", "name", "_lock", "_saved", "read_only", "size", "failure", "on_error")
 
@@ -67,6 +94,8 @@ class NVRAM:
         self.on_error = None                  # callback(message): a failed write, or the first good one after
         self.data = bytearray([fill]) * size
         self._lock = None
+        self.battery = "good"                 # BATTERY_STATES
+        self.on_battery_good = None           # callback(level): the comparator's output
         if path and read_only and not os.path.isfile(path):
             raise NVRAMError(f"no NVRAM file {self.name!r}")
         if path and not read_only:
@@ -124,6 +153,17 @@ class NVRAM:
                              "saves would be lost") from None
         self._lock = fd
 
+    def set_battery(self, state: str) -> None:
+        if state not in BATTERY_STATES:
+            raise ValueError(f"battery state {state!r}: one of {', '.join(BATTERY_STATES)}")
+        self.battery = state
+        self.publish()
+
+    def publish(self) -> None:
+        """The comparator's output onto its line (also once at power-on)."""
+        if self.on_battery_good:
+            self.on_battery_good(self.battery == "good")
+
     def checkpoint(self) -> bool:
         """The store is whole now (the firmware waits at its prompt): keep
         this state, and write the file if it changed.  True if written."""
@@ -145,6 +185,8 @@ class NVRAM:
         said) if the host would not take it."""
         if not self.path:
             return True
+        if self.battery == "dead":
+            blob = lost_contents(self.size)   # (the store is kept only while powered: at power-off it is gone)
         tmp = self.path + ".tmp"
         try:
             _write_file(tmp, blob)

@@ -30,8 +30,8 @@ from .. import board as B
 # 8085's native loop and the physics' stepper work on the same array).
 from ..native import (  # noqa: F401  (this chip's names too: SIO.AXES, SIO.dac_code ...)
     AMP, AMP_BITS, AXES, CLEAR, CONTROL_REGS, DAC_HI, DAC_LO, DAC_ZERO, DOORBELL_LATCH, ENC_HI, ENC_LO, IRQ_TO_MAIN,
-    ROW_AMP, ROW_COUNT, ROW_DAC, ROW_DAC_LOW, ROW_DOORBELL, ROW_LATCH, ROW_SWITCHES, SLOT, SLOT_REGS, SWITCHES,
-    VOLTS_PER_LSB, code_volts, dac_code)
+    ROW_AMP, ROW_COUNT, ROW_DAC, ROW_DAC_LOW, ROW_DOORBELL, ROW_LATCH, ROW_POWER, ROW_SWITCHES, SLOT, SLOT_REGS,
+    SWITCHES, VOLTS_PER_LSB, code_volts, dac_code)
 from ..wiring import Lines
 
 
@@ -57,12 +57,13 @@ def _native_offsets(dac_observed: bool) -> tuple:
 class ServoIO(Lines):
     PART = "servo I/O"
     OUTPUTS = {"doorbell": "on_doorbell", "irq_main": "on_irq_main"}
-    INPUTS = {"ring": "ring_in"}
+    INPUTS = {"ring": "ring_in", "power": "power_in"}
 
     def __init__(self, name: str = "servo_io"):
         self.name = name
-        self.regs = np.zeros((ROW_DOORBELL + 1, len(AXES)), np.int64)
+        self.regs = np.zeros((ROW_POWER + 1, len(AXES)), np.int64)
         self.regs[ROW_DAC] = DAC_ZERO
+        self.regs[ROW_POWER] = 1               # (the supply on until the E-stop chain says otherwise)
         self.on_doorbell = None                # callback(level): RST 6.5
         self.on_irq_main = None                # callback(level): a pulse (True, then False) on the main board's IRQ3
         self.on_dac = None                     # callback(axis, code)
@@ -107,6 +108,15 @@ class ServoIO(Lines):
 
     def amplifier(self, axis: int) -> dict:
         return {"enabled": bool(self.amp[axis] & B.AMP_ON), "brake_released": bool(self.amp[axis] & B.AMP_BRAKE_OFF)}
+
+    def power_in(self, level: bool) -> None:
+        """The amplifiers' supply, through the E-stop chain: off, no amplifier
+        drives (whatever its enable bit) and the Z brake's coil drops."""
+        self.regs[ROW_POWER] = 1 if level else 0
+
+    @property
+    def powered(self) -> bool:
+        return bool(self.regs[ROW_POWER, 0])
 
     def ring_in(self, level: bool) -> None:
         """The main board's doorbell strobe (port C0h): its rising edge sets the latch."""

@@ -76,7 +76,7 @@ class I8086(MemoryMap, InterruptBoundary, BlockClock, StepSupport, Lines):
     # hooks its addresses again as it decodes its blocks.
     SNAPSHOT_SKIP = ("_blocks", "_insn_info", "regions", "buffers", "_keep", "_special", "_code_hooks", "_after_out",
                      "_loops", "_split_hook", "breakpoints", "break_pending", "on_break", "_resume_at", "_bp_tail",
-                     "_native",
+                     "_native", "_watched",
                      "_code_cb", "_py_error", "_small", "_small_native", "_on_mmio", "_dpram_peer")
 
     def __init__(self, clock, domain, regions, buffers, bus, name="i8086"):

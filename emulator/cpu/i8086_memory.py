@@ -141,6 +141,34 @@ class MemoryMap:
         if self.on_fault:
             self.on_fault(kind, where, detail)
 
+    def watch_byte(self, addr: int, on_read, on_write) -> None:
+        """Tell on_read(addr) / on_write(addr) of every access the code makes
+        to the byte at linear `addr` (the RAM's parity chip: a byte it holds
+        bad), until `unwatch_byte` (which must not be called from inside
+        on_read / on_write: Unicorn is running the hook).  The decoded blocks
+        are made again, so that the hook sees accesses from code already
+        translated.  While any byte is watched every access pays Unicorn's
+        memory-hook check."""
+        from unicorn import UC_HOOK_MEM_READ, UC_HOOK_MEM_WRITE, UC_MEM_WRITE
+        if not hasattr(self, "_watched"):
+            self._watched = {}                    # (Unicorn's hook handles: the host's, not state)
+        if addr in self._watched:
+            return
+
+        def hook(uc, access, address, size, value, _):
+            if address <= addr < address + size:
+                (on_write if access == UC_MEM_WRITE else on_read)(addr)
+            return True
+        self._watched[addr] = self.uc.hook_add(UC_HOOK_MEM_READ | UC_HOOK_MEM_WRITE, hook, None,
+                                               max(0, addr - 1), addr)
+        self.uc.ctl_remove_cache(0, 1 << 20)
+
+    def unwatch_byte(self, addr: int) -> None:
+        h = getattr(self, "_watched", {}).pop(addr, None)
+        if h is not None:
+            self.uc.hook_del(h)
+            self.uc.ctl_remove_cache(0, 1 << 20)
+
     # --- registers --------------------------------------------------------
     def patch(self, addr: int, data: bytes) -> None:
         """Bytes written into the memory the 8086 sees from outside it (a

@@ -20,7 +20,7 @@ def both():
 def test_the_8086_rings_the_8085_answers_in_dual_port_ram_and_the_8086_sees_it():
     m = both()
     s = ConsoleSession(m)
-    m.run(MASTER_HZ // 2, stop=s.waiting_for_input)
+    m.run(2 * MASTER_HZ, stop=lambda: "IRQ3 seen\n" in s.transcript)   # (the power-on PING's line, before POST)
     dp = m.servo.read_dpram(0, 0x30)
     L = B.DPRAM_LAYOUT
     assert dp[L["DP_CMD"]] == B.CMD_PING                        # the 8086 wrote the command ...
@@ -70,7 +70,7 @@ def test_cycles_of_both_cpus_are_deterministic():
     for _ in range(2):
         m = both()
         s = ConsoleSession(m)
-        done = s.run_script(["HELLO"], MASTER_HZ)
+        done = s.run_script(["HELLO"], 3 * MASTER_HZ)
         runs.append((done, m.cycles(), m.main.cpu.instructions, m.servo.cpu.instructions, s.transcript))
     assert runs[0] == runs[1] and runs[0][0]
 

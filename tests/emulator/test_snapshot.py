@@ -31,7 +31,7 @@ def test_the_walk_finds_every_device_of_both_boards_and_the_world():
 def booted():
     m = machine()
     s = ConsoleSession(m)
-    m.run(MASTER_HZ // 2)
+    m.run(MASTER_HZ)                                 # (to the prompt: the self-test takes 0.6 s)
     s.type(b"LSET A = 400, 100, 50, 0\r")
     m.run(m.clock.now + MASTER_HZ // 5)
     return m, s
