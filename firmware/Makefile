@@ -15,12 +15,12 @@ BCC     := bcc -0 -ansi
 AS86    := as86 -0
 LIBC    := /usr/lib/bcc/libc.a
 
-C_MODS   := main editor intercom intercom_names intercom_gen exec runcom mcom10 mcom20 mcom20_store mcom20_boot mcom30_home mcom30_plan mcom30_move mcom30_teach mcom30_jog mcom30_pendant mcom30_state mlib conio servo
+C_MODS   := main editor intercom intercom_names intercom_gen exec runcom mcom10 mcom20 mcom20_store mcom20_boot mcom30_home mcom30_plan mcom30_move mcom30_teach mcom30_jog mcom30_pendant mcom30_state mlib conio servo diag diag_test
 ASM_MODS := crt0 io ioport serial mlibmath
 # The modules linked into bank 2 (D000:0000, the board's revision B): MCOM-30
 # whole, the arm's motion, teach, jog and pendant.  Everything else is bank 1,
 # crt0 first after the gates (tools/banks.py): its `entry _start` roots the link.
-BANK2_MODS := mcom30_home mcom30_plan mcom30_move mcom30_teach mcom30_jog mcom30_pendant
+BANK2_MODS := mcom30_home mcom30_plan mcom30_move mcom30_teach mcom30_jog mcom30_pendant diag_test
 # ... and the leaf routines MCOM-30 calls thousands of times a second (the
 # ports, the dual-port RAM, MLIB-C's fixed-point multiply), linked into both
 # banks: a near call each side instead of a gate (no data shared: checked).

@@ -56,6 +56,7 @@ class Result:
     origin: int             # the lowest address a line fills (code, data or DS)
     end: int                # one past the highest (a trailing DS counts, as in M80's image)
     data: list = None       # [(address, size)]: what DB, DW and DS lines fill (not code)
+    constants: frozenset = frozenset()   # the names EQU or SET made (the others: labels)
 
     def image(self, size: int | None = None, base: int | None = None, fill: int = 0x00) -> bytes:
         """The bytes from `base` (the lowest address) for `size` bytes (to the
@@ -149,6 +150,7 @@ class _Assembly:
         self.lines = _read_lines(text, file, self.errors, include)
         self.symbols = {}
         self.fixed = set()        # names defined for good (labels, EQU)
+        self.constants = set()    # names EQU or SET defined (the rest are labels: places in the image)
         self.settable = set()     # names SET may change
         self.failed = set()       # lines with an error already said (pass 2 says nothing more of them)
 
@@ -177,7 +179,7 @@ class _Assembly:
             raise AsmError(_in_line_order(self.errors, self.lines))
         lo = min(a for a, _ in spans) if spans else 0
         hi = max(b for _, b in spans) if spans else 0
-        return Result(memory, dict(self.symbols), self.lines, lo, hi, _merged(data))
+        return Result(memory, dict(self.symbols), self.lines, lo, hi, _merged(data), frozenset(self.constants))
 
     # --- pass 1: addresses and sizes ------------------------------------------
     def pass1(self) -> None:
@@ -312,6 +314,7 @@ class _Assembly:
         if ln.op == "EQU" and self.symbols.get(ln.label) != value:
             self.err(ln, f"{ln.label} EQU depends on a name defined later; define that first")
         self.symbols[ln.label] = value
+        self.constants.add(ln.label)
 
     def _bytes(self, ln) -> bytearray:
         symbols, code = self.symbols, bytearray()
@@ -442,7 +445,8 @@ def main(argv=None) -> int:
                 f.write(res.listing())
         if args.map:
             with open(args.map, "w") as f:
-                json.dump({"symbols": {k: {"addr": f"{v & 0xFFFF:04X}"} for k, v in sorted(res.symbols.items())},
+                json.dump({"symbols": {k: {"addr": f"{v & 0xFFFF:04X}", **({"equ": True} if k in res.constants else {})}
+                                       for k, v in sorted(res.symbols.items())},
                            # what DB, DW and DS fill: dis85 writes these as data, not code
                            "data": [{"addr": f"{a:04X}", "size": n} for a, n in res.data]},
                           f, indent=1)

@@ -51,8 +51,8 @@ from scara86.emulator import board as B
 
 LD86 = ["ld86", "-0", "-i", "-d", "-M"]
 AS86 = ["as86", "-0"]
-BANK1_SEG = B.FIRMWARE_CONSTANTS["ROM_SEG"]
-BANK2_SEG = B.FIRMWARE_CONSTANTS["BANK2_SEG"]
+BANK1_SEG = B.region("rom").base >> 4       # (the memory map's: board.h's ROM_SEG, ROM2_SEG)
+BANK2_SEG = B.region("rom2").base >> 4
 GATE1_ENTRY = 0x0000          # F000:0000, the first thing in bank 1
 HEADER = 16                   # bank 2's header: "B2", then words mkrom fills (tools/mkrom.py)
 GATE2_ENTRY = HEADER          # D000:0010

@@ -94,8 +94,9 @@ def disassemble(img: bytes, symbols: dict | None = None, base: int = 0, data=Non
             reached.add(d[1])
         pc += d[2]
     names = {}
-    for name, value in sorted(symbols.items()):
-        names.setdefault(value, []).append(name)
+    constants = getattr(symbols, "constants", frozenset())
+    for name, value in sorted(symbols.items(), key=lambda kv: (kv[0] in constants, kv[0])):
+        names.setdefault(value, []).append(name)          # (a label before a constant of its value)
     # A label where a jump or call lands on an instruction (the first name,
     # when several share the address); an operand is named by the label, or
     # by the one symbol of its value (never a guess among constants).

@@ -51,6 +51,11 @@ def servo_inc() -> str:
     for k, v in B.RING_LAYOUT.items():
         lines.append(f"{k:<16} EQU 0{v:04X}H\t; offset in a setpoint ring entry")
     lines.append(f"{'RING_N':<16} EQU 0{B.RING_N:04X}H\t; entries in the setpoint ring")
+    from scara86.sim.params import DRIVES
+    tick = B.SERVO_TICK_COUNT / B.CPU8085.hz
+    for k, d in enumerate(DRIVES):
+        lines.append(f"{'MAXDD' + str(k):<16} EQU 0{d.counts_change_bound(tick):04X}H\t; sim/params.py: {d.name}'s "
+                     "largest change of counts a tick, tick to tick")
     lines.append("")
     return "\n".join(lines)
 
@@ -66,6 +71,10 @@ def board_h() -> str:
     lines.append("#define AXIS_NAMES         {" + ", ".join(f'"{n}"' for n in B.AXIS_NAMES) + "}  /* in NAXES order */")
     for k, n in enumerate(B.AXIS_NAMES):
         lines.append(f"#define AXIS_{n:<13} {k}")
+    lines.append("#define FAULT_TEXTS        {\"\", " + ", ".join(f'"{m}"' for _, _, m, _ in B.DIAG_FAULTS)
+                 + "}  /* by code: board.DIAG_FAULTS */")
+    lines.append("#define FAULT_STOPS        0x" + f"{sum(1 << c for c, _, _, stop in B.DIAG_FAULTS if stop):X}"
+                 + "  /* bit n: fault n stops the arm */")
     rows = ", ".join("{" + ", ".join(f"{v}L" for v in g) + "}" for g in FF_GAINS)
     lines.append(f"#define FF_GAINS           {{{rows}}}  /* sim/params.py: KV, KA, KC per axis */")
     lines += ["#endif", ""]

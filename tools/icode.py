@@ -83,7 +83,7 @@ def store_bytes(board) -> bytes:
     ptr = int.from_bytes(board.read_symbol("_store", 2), "little")
     seg = B.DATA_SEGMENT
     lay = store_layout()
-    return board.read_linear((seg << 4) + ptr, lay["ST_END"])
+    return board.read_linear((seg << 4) + ptr, lay["NV_SIZE"])
 
 
 def st_sum(data: bytes) -> int:

@@ -32,8 +32,7 @@ from scara86.emulator import board as B
 from scara86.emulator.romimage import RESET_OFFSET, ROM_SIZE, check, checksum_fix
 from scara86.tools.banks import BANK1_SEG, BANK2_SEG, HEADER, ldmap
 
-ROM_SEG = B.region("rom").base >> 4
-assert ROM_SEG == BANK1_SEG and B.region("rom2").base >> 4 == BANK2_SEG
+ROM_SEG = BANK1_SEG            # (bank 1, where the reset jumps)
 
 
 def _members(syms: dict, seg: int, skip_modules=()) -> list:

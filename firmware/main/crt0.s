@@ -59,7 +59,7 @@ _start:
 ! by its header (tools/banks.py, tools/mkrom.py): "B2", ROM offset, data
 ! segment offset and length of the data, offset and length of the bss.
 ! Without its header (the socket empty: FFh) the firmware cannot run.
-	mov	ax,#BANK2_SEG
+	mov	ax,#ROM2_SEG
 	mov	ds,ax
 	cmp	word ptr [0],#$3242
 	je	bank2

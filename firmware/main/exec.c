@@ -11,12 +11,15 @@
 #include "conio.h"
 #include "lang.h"
 #include "exec.h"
+#include "diag.h"
 
 #define CR  0x0D
 #define ETX 0x03              /* Ctrl-C */
 #define ESC 0x1B
 
 int exec_line;
+int exec_running;
+char exec_prog[NAME_MAX + 1];
 int exec_target;
 char *exec_error;
 char exec_errbuf[80];
@@ -181,6 +184,7 @@ int step;
     while (exec_line >= 1 && exec_line <= exec_lines) {
         if (x_abort_key())
             return X_ABORT;
+        diag_poll();                  /* a warning the monitors found (the battery ...) */
         if (servo_fault_new())        /* the arm stopped under us (a DELAY, a PAUSE ...) */
             return X_ERROR;
         if (step) {
@@ -200,8 +204,18 @@ int step;
     return X_NEXT;
 }
 
-/* RUN name [, n] [, S] */
+static void run_program(char *args);
+
+/* RUN name [, n] [, S]: where it is, known while it runs (the fault log's) */
 void mcom_run(args)
+char *args;
+{
+    exec_running = 0;
+    run_program(args);
+    exec_running = 0;
+}
+
+static void run_program(args)
 char *args;
 {
     char name[NAME_MAX + 1];
@@ -257,6 +271,9 @@ char *args;
         return;
     }
     index_program();
+    for (n = 0; n <= NAME_MAX; n++)
+        exec_prog[n] = name[n];
+    exec_running = 1;
     con_puts("RUN ");
     con_puts(name);
     con_puts(step ? ": one line a RETURN, ESC stops\n" : ": running, ESC stops\n");

@@ -15,6 +15,8 @@
 #define X_ABORT  4        /* the operator aborted (Ctrl-C / ESC) */
 
 extern int exec_line;           /* the line running (1-based) */
+extern int exec_running;        /* a RUN under way (exec_prog, exec_line: where) */
+extern char exec_prog[];        /* its program's name */
 extern int exec_target;         /* where X_JUMP goes */
 extern char *exec_error;
 extern char exec_errbuf[];       /* 80 bytes */

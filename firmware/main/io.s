@@ -17,12 +17,15 @@ export _int_tick
 export _int_irq_other
 export _int_servo
 import _servo_tick
+import _diag_tick
 export _int_ignore
 export _trap_divide
 export _trap_step
 export _trap_nmi
 export _trap_break
 export _trap_overflow
+export _rom_sum
+export _ram_test
 
 _irq_enable:
 	sti
@@ -54,12 +57,15 @@ _int_tick:
 	push	ds			! small-model C: ES = DS
 	pop	es
 	call	_servo_tick		! the setpoint segments on to the servo board
+	mov	al,#PIC_EOI		! OCW2: non-specific EOI
+	out	PIC_CMD,al
+	sti				! the monitors with interrupts on: they take up to a
+	call	_diag_tick		! character's time, and the console must not overrun
+	cli
 	pop	es
 	pop	dx
 	pop	cx
 	pop	bx
-	mov	al,#PIC_EOI		! OCW2: non-specific EOI
-	out	PIC_CMD,al
 	pop	ds
 	pop	ax
 	iret
@@ -123,6 +129,11 @@ _trap_step:
 	jmp	trap
 _trap_nmi:
 	push	ax
+	push	ds
+	mov	ax,#DATA_SEG
+	mov	ds,ax
+	inc	word ptr [_nmi_count]	! the RAM's parity error (revision B): DIAG stops the arm
+	pop	ds
 	mov	al,#2
 	jmp	trap
 _trap_break:
@@ -144,7 +155,101 @@ trap:
 	pop	ax
 	iret
 
+! unsigned rom_sum(unsigned seg, unsigned off, unsigned n): the n bytes
+! (a multiple of 16) at seg:off added up, mod 256 -- DIAG's EPROM checksum,
+! a piece a tick, and the self-test's.  Eight words a turn of the loop:
+! LODSW and two byte adds, about 13 clocks a byte.
+_rom_sum:
+	push	bp
+	mov	bp,sp
+	push	si
+	push	ds
+	mov	ds,4[bp]
+	mov	si,6[bp]
+	mov	cx,8[bp]
+	shr	cx,#1
+	shr	cx,#1
+	shr	cx,#1
+	shr	cx,#1
+	xor	bx,bx
+	cld
+romsum1:
+	lodsw
+	add	bl,al
+	add	bl,ah
+	lodsw
+	add	bl,al
+	add	bl,ah
+	lodsw
+	add	bl,al
+	add	bl,ah
+	lodsw
+	add	bl,al
+	add	bl,ah
+	lodsw
+	add	bl,al
+	add	bl,ah
+	lodsw
+	add	bl,al
+	add	bl,ah
+	lodsw
+	add	bl,al
+	add	bl,ah
+	lodsw
+	add	bl,al
+	add	bl,ah
+	loop	romsum1
+	mov	ax,bx
+	pop	ds
+	pop	si
+	pop	bp
+	ret
+
+! unsigned ram_test(unsigned seg, unsigned off, unsigned words): the words
+! at seg:off written with 55AAh and read back, then AA55h, then left 0:
+! 0 if each held its pattern, else the first failing word's offset + 1.
+! (Destructive: the power-on self-test's, on RAM nothing uses yet.)
+_ram_test:
+	push	bp
+	mov	bp,sp
+	push	di
+	push	es
+	mov	es,4[bp]
+	cld
+	mov	ax,#0x55AA
+	call	ramt1
+	jne	ramtbad
+	mov	ax,#0xAA55
+	call	ramt1
+	jne	ramtbad
+	xor	ax,ax
+	mov	di,6[bp]
+	mov	cx,8[bp]
+	rep
+	stosw
+	xor	ax,ax
+	jmp	ramtx
+ramtbad:
+	lea	ax,-1[di]		! (SCASW stepped past it: the word at DI-2, + 1)
+ramtx:
+	pop	es
+	pop	di
+	pop	bp
+	ret
+ramt1:					! the pattern AX written and compared: ZF clear at a mismatch
+	mov	di,6[bp]
+	mov	cx,8[bp]
+	rep
+	stosw
+	mov	di,6[bp]
+	mov	cx,8[bp]
+	repe
+	scasw
+	ret
+
 .bss
+export _nmi_count
+_nmi_count:	.blkw 1
 export _ticks
 export _irq_stray
 export _servo_irqs

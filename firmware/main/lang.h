@@ -14,6 +14,7 @@
 /* The store, at NV_BASE in the data segment. */
 extern char *store;
 #define ST(off)      (store + (off))
+#define HEAP_END     (store[4] == 3 ? ST_END3 : ST_END)   /* (store.h: a layout-3 store has no log) */
 #define VAR(i)       ST(ST_VARS + (i) * VAR_SIZE)
 #define LOC(i)       ST(ST_LOCS + (i) * LOC_SIZE)
 #define DIRENT(i)    ST(ST_DIR + (i) * DIR_SIZE)

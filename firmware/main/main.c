@@ -8,6 +8,7 @@
 #include "servo.h"
 #include "lang.h"
 #include "exec.h"
+#include "diag.h"
 
 char line[LINE_MAX + 1];
 
@@ -174,6 +175,8 @@ static struct moncmd moncmds[] = {
     {"ZERO-RETURN", mcom_zero_return, "ZERO-RETURN        home every axis"},
     {"FDIR", mcom_fdir, "FDIR               the programs"},
     {"FDEL", mcom_fdel, "FDEL name          delete a program"},
+    {"DIAG", mcom_diag, "DIAG               the self-test (homed: each axis driven a little)"},
+    {"ELOG", mcom_elog, "ELOG [CLEAR]       the fault log (or empty it)"},
     {"HELP", mon_help, "HELP (or ?)        this list"},
     {"?", mon_help, 0},
     {0, 0, 0}
@@ -215,11 +218,13 @@ char *s;
     con_puts("\n");
 }
 
-/* While the console waits for a line: a servo fault is told at once. */
+/* While the console waits for a line: a fault is told at once (and a
+ * warning the monitors found). */
 extern void (*con_idle)();
 static void fault_watch()
 {
     extern char *exec_error;
+    diag_poll();
     if (servo_fault_new()) {
         con_puts("\n! ");
         con_puts(exec_error);
@@ -233,8 +238,10 @@ void main()
     irq_enable();
     banner();
     store_open();
+    elog_open();
     servo_report();
     servo_init();
+    post_run();
     con_idle = fault_watch;
     for (;;) {
         con_puts("> ");

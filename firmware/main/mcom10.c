@@ -410,7 +410,7 @@ char *args;
     }
     if (!n)
         con_puts("no programs\n");
-    con_putdec(ST_END - ST_HEAP - used);
+    con_putdec(HEAP_END - ST_HEAP - used);
     con_puts(" bytes free\n");
 }
 

@@ -8,6 +8,7 @@ void mcom_fdel(char *args);
 void mcom_initial(char *args);
 /* mcom20_store.c: the store, whole across power cuts (docs/store.md) */
 void store_open(void);                /* (mcom20_boot.c: at power-on) */
+extern int store_lost;                /* ... found its mark gone: what it held is lost */
 void store_format(void);
 int prog_find(char *name);
 int prog_damaged(int i, char *what);  /* failed its checksum: said (for `what`), 1 */

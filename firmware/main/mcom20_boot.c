@@ -11,10 +11,14 @@
 
 #define SPEED_DAMAGED 10       /* a SPEED whose check failed: slow, until the operator sets one */
 
+int store_lost;                /* its mark gone at power-on: the contents lost (the fault log says so) */
+
+/* The mark: "SC86" and this layout (or layout 3, kept where its programs
+ * left no room for the fault log: upgrade()). */
 static int magic_ok()
 {
     return store[0] == 'S' && store[1] == 'C' && store[2] == '8' && store[3] == '6' &&
-           store[4] == ST_VERSION;
+           (store[4] == ST_VERSION || store[4] == 3);
 }
 
 static int blank()
@@ -83,7 +87,7 @@ char *drop;
     char *d = DIRENT(i);
     unsigned off = get16(d + DIR_OFFSET), n = get16(d + DIR_BYTES), o2;
     int k;
-    if (!name_ok(d) || off < ST_HEAP || n < IMG_LINES || n > EDIT_MAX || n > ST_END - off ||
+    if (!name_ok(d) || off < ST_HEAP || n < IMG_LINES || n > EDIT_MAX || n > HEAP_END - off ||
         get16(ST(off)) != get16(d + DIR_LINES))
         return 0;
     for (k = 0; k < i; k++)
@@ -249,19 +253,48 @@ static void check()
 /* At power-on: keep what the battery kept, finish or undo what a power
  * cut interrupted, say what is damaged; format only a blank store, or
  * one the operator agrees to lose. */
+/* A store of layout 3 (no fault log) whose programs leave the log's place
+ * free: moved up to layout 4 -- the log's bytes zeroed (an empty, whole
+ * log), then the version byte, one write: a cut leaves either layout. */
+static void upgrade()
+{
+    int i;
+    if (!(store[0] == 'S' && store[1] == 'C' && store[2] == '8' && store[3] == '6' && store[4] == 3))
+        return;
+    if (heap_end() > ST_LOG) {
+        con_puts("CMOS store: layout 3 kept as it is, without a fault log: its programs reach where the "
+                 "log goes (FDEL one to make room)\n");
+        return;
+    }
+    for (i = ST_LOG; i < NV_SIZE; i++)
+        store[i] = 0;
+    store[4] = ST_VERSION;
+    con_puts("CMOS store: moved up to layout 4 (a fault log beside the programs); nothing lost\n");
+}
+
 void store_open()
 {
-    int i, n = 0;
+    int i, right, n = 0;
+    upgrade();
     if (!magic_ok()) {
         if (blank()) {
             store_format();
+            mem_set(ST(ST_LOG), 0, NV_SIZE - ST_LOG);     /* (the log too: nothing of it was kept) */
             con_puts("CMOS store: blank, formatted\n");
             return;
         }
-        con_puts(store[0] == 'S' && store[1] == 'C' && store[2] == '8' && store[3] == '6'
-                 ? "CMOS store: laid out by another ROM version" : "CMOS store: its mark is damaged");
+        /* (a mark more than one byte off is a store that lost its contents --
+         * random bytes match two of four by chance once in ~10,000; one byte
+         * off is damage to the mark alone, what it marks may well be whole) */
+        right = (store[0] == 'S') + (store[1] == 'C') + (store[2] == '8') + (store[3] == '6');
+        store_lost = right < 3;
+        con_puts(right == 4 ? "CMOS store: laid out by another ROM version"
+                 : !(inb(PPI_C) & PPI_C_BATTERY) ? "CMOS store: lost (the battery is low)"
+                 : store_lost ? "CMOS store: lost (its mark is gone: a battery that failed?)"
+                 : "CMOS store: its mark is damaged");
         if (ask_yes("; format it, erasing everything? (Y/N) ")) {
             store_format();
+            mem_set(ST(ST_LOG), 0, NV_SIZE - ST_LOG);
             con_puts("CMOS store: formatted\n");
             return;
         }

@@ -13,5 +13,6 @@ void dir_seal(void);                        /* every entry's check and the check
 void put_mark(void);                        /* "SC86", the layout, the formatting mark cleared */
 unsigned move_check(unsigned slot);         /* the move record's check word, as it should be */
 void move_finish(void);                     /* the move under way, to its end */
+unsigned heap_end(void);                    /* where the packed program images end */
 
 #endif

@@ -176,6 +176,8 @@ void store_format()
 {
     st_word(ST_FORMATTING, FMT_MARK);        /* from here on, power-on finishes it */
     format_tables();
+    if (store[4] != ST_VERSION)              /* (a layout-3 store's programs lay where the log goes) */
+        mem_set(ST(ST_LOG), 0, NV_SIZE - ST_LOG);
     put_mark();
 }
 
@@ -205,7 +207,7 @@ char *what;
     return 1;
 }
 
-static unsigned heap_end()
+unsigned heap_end()
 {
     int i;
     unsigned end = ST_HEAP, e;
@@ -301,7 +303,7 @@ char *img;
 int bytes;
 {
     int i = prog_find(name), k = i;
-    unsigned at = heap_end(), room = ST_END - at;
+    unsigned at = heap_end(), room = HEAP_END - at;
     if ((unsigned)bytes > room) {
         con_puts("? the CMOS store is full: ");
         con_putdec(room);

@@ -11,10 +11,10 @@
 #include "servo.h"
 #include "exec.h"
 #include "mcom30.h"
+#include "diag.h"
 
 #define HOME_TIMEOUT 6000      /* ticks: 60 s per axis */
 
-long home_count[NAXES];        /* each axis' encoder position at its home edge */
 
 /* Default gains for the arm (Kp, Kd, Ki shift, bias): docs/dpram.md;
  * the numbers come from sim/params.py through board.h. */
@@ -98,7 +98,7 @@ int want;
     steps[0] = steps[1] = steps[2] = steps[3] = 0;
     steps[axis] = 256L * step;
     while (home_made(axis) != want) {
-        if (dp_peek(DP_FAULT) || ++n > HOME_TIMEOUT) {
+        if (dp_peek(DP_FAULT) || diag_fault || ++n > HOME_TIMEOUT) {
             seg_flush();
             return -1;
         }
@@ -149,6 +149,8 @@ char *args;
         con_puts("? ZERO-RETURN: no servo board (it did not answer at power-on)\n");
         return;
     }
+    if (diag_clear())                            /* what the main board found, if it has gone */
+        return;
     if (!(inb(PPI_C) & PPI_C_ESTOP)) {
         con_puts("? ZERO-RETURN: the E-stop chain is open (release the button first)\n");
         return;
@@ -164,8 +166,12 @@ char *args;
             dp_poke(DP_SERVO, 0);
             con_puts("? ZERO-RETURN: ");
             con_puts(axis_names[a]);
-            con_puts(dp_peek(DP_FAULT) ? ": servo fault (following error); amplifiers off\n"
-                                       : ": no home switch within 60 s; amplifiers off\n");
+            if (servo_fault()) {
+                con_puts(": ");
+                con_puts(exec_error);
+                con_puts("\n");
+            } else
+                con_puts(": no home switch within 60 s; amplifiers off\n");
             return;
         }
     }

@@ -9,6 +9,7 @@
 #include "servo.h"
 #include "exec.h"
 #include "mcom30.h"
+#include "diag.h"
 
 /* ---- motion --------------------------------------------------------------
  * A move is a path from where the setpoints stand to a target, a point on
@@ -180,36 +181,54 @@ long *j;
         j[a] = to_joint(a, sent[a]);
 }
 
-/* A fault on the servo board (DP_FAULT: 10h x kind + axis + 1): which
- * axis and why, and the arm is off now.  Every fault is told once, where
- * it is seen first: in a move, between a program's lines, or at the
- * console while it waits (main.c). */
+/* A fault (diag.h's word: code << 8 | part): the main board's own finding
+ * (diag_fault), the servo board's (DP_FAULT: 10h x kind + axis + 1), or the
+ * E-stop chain open; which part and why, and the arm is off now.  Every
+ * fault is told once, where it is seen first: in a move, between a
+ * program's lines, or at the console while it waits (main.c); and logged
+ * then (ELOG). */
 static int fault_told;                /* the fault last reported */
 
-/* The fault standing now: DP_FAULT, or the E-stop chain open (the 8255's
- * PC4 reads 0) even before the servo board has said so. */
+/* The fault standing now: the main board's finding first (it opened the
+ * chain itself, so the chain alone would say E-stop), then DP_FAULT, then
+ * the chain open (the 8255's PC4 reads 0) even before the servo board has
+ * said so. */
 static int fault_now()
 {
     int f = dp_peek(DP_FAULT);
-    if (!f && !(inb(PPI_C) & PPI_C_ESTOP))
-        f = FAULT_ESTOP << 4;
-    return f;
+    if (diag_fault)
+        return diag_fault;
+    if (f)
+        return FAULT_OF_DP(f);
+    if (!(inb(PPI_C) & PPI_C_ESTOP))
+        return FAULT_ESTOP << 8;
+    return 0;
 }
 
 int servo_fault()
 {
-    int f = fault_now();
+    int f = fault_now(), n, part = f & 15;
     if (!f)
         return 0;
     seg_flush();
     homed = 0;
+    if (f != fault_told)
+        elog_add(f);
     fault_told = f;
-    if ((f >> 4) == FAULT_ESTOP)
+    if ((f >> 8) == FAULT_ESTOP)
         str_cat(exec_errbuf, 0, "E-stop: the chain is open; amplifiers off, brake on", 79);
-    else
-        str_cat(exec_errbuf, str_cat(exec_errbuf, str_cat(exec_errbuf, 0, "servo fault on ", 79),
-                                     axis_names[(f & 15) - 1 & 3], 79),
-                (f >> 4) == FAULT_LIMIT ? ": limit switch; amplifiers off" : ": following error; amplifiers off", 79);
+    else {
+        n = 0;
+        if (f & PART_BANK) {
+            n = str_cat(exec_errbuf, n, part == 1 ? "EPROM bank 1: " : "EPROM bank 2: ", 79);
+        } else if (part) {
+            n = str_cat(exec_errbuf, n, "servo fault on ", 79);
+            n = str_cat(exec_errbuf, n, axis_names[part - 1 & 3], 79);
+            n = str_cat(exec_errbuf, n, ": ", 79);
+        }
+        n = str_cat(exec_errbuf, n, fault_text(f >> 8), 79);
+        str_cat(exec_errbuf, n, "; amplifiers off", 79);
+    }
     exec_error = exec_errbuf;
     return 1;
 }
@@ -358,6 +377,8 @@ static int stalled()
 {
     homed = 0;
     dp_poke(DP_SERVO, 0);
+    if (servo_fault())                   /* (a fault that stopped it: that is the news) */
+        return X_ERROR;
     return m_fail("the servo board stopped taking setpoints (E-stop?)", "");
 }
 

@@ -13,6 +13,7 @@ PND_RING = 16			! the pendant's: a few key events
 TXRDY = 0x01
 RXRDY = 0x02
 ERRBITS = 0x38			! PE | OE | FE
+FE = 0x20
 USART_CMD = 0x37		! RTS, error reset, RxE, DTR, TxEN
 RTS = 0x20
 
@@ -58,8 +59,14 @@ macro RX_ISR
 	test	al,#ERRBITS
 	jz	?1_noerr
 	inc	word ptr [_?1_errors]
+	mov	ah,al
 	mov	al,#USART_CMD		! error reset
 	out	?2,al
+	test	ah,#FE
+	jz	?1_keep
+	in	al,?3			! no stop bit: noise, not a character -- dropped
+	jmp	?1_eoi
+?1_keep:
 	in	al,?2
 ?1_noerr:
 	test	al,#RXRDY

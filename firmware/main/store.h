@@ -17,7 +17,7 @@
  * power-on act (format, undo, move) is a word no single byte turns into
  * another valid one (docs/store.md). */
 #define ST_MAGIC     0x0000   /* "SC86" and a layout version byte */
-#define ST_VERSION   3
+#define ST_VERSION   4        /* 4: the fault log at ST_LOG (a layout-3 store is moved up when its programs leave room) */
 #define ST_FORMATTING 0x0006  /* FMT_MARK while INITIAL formats: a format cut short is finished at power-on */
 #define FMT_MARK     0x464D   /* ("FM"; 0: not formatting; anything else: a damaged mark, ignored) */
 #define ST_SPEED     0x0008   /* monitor speed, 1..100 % (low byte), its complement (high byte) */
@@ -73,7 +73,28 @@
 #define UNDO_MAX     272      /* the directory and its checksum (258) fit */
 
 #define ST_HEAP      0x0970   /* program images, packed from here */
-#define ST_END       0x8000
+#define ST_END       0x7E00   /* ... to here; a layout-3 store kept as it is (its programs reach */
+#define ST_END3      0x8000   /*  where the log goes) to here: HEAP_END (lang.h) */
+
+/* The fault log (diag.c, docs/faults.md): a header, then ELOG_N entries in
+ * a ring, the oldest overwritten.  Each entry has its own check byte (a
+ * free, all-zero one is whole), the header too; an entry is written whole
+ * before the header counts it. */
+#define ST_LOG       0x7E00
+#define ELOG_NEXT    0        /* the entry the next fault goes into, 0..ELOG_N-1 */
+#define ELOG_COUNT   1        /* entries held, 0..ELOG_N */
+#define ELOG_BOOTS   2        /* power-ons since the log began (16 bits) */
+#define ELOG_HCHECK  15       /* the header's 16 bytes add up to 0 mod 256 */
+#define ELOG_HEAD    16
+#define ELOG_N       31
+#define ELOG_SIZE    16       /* time, code, axis, program, line, power-on, check */
+#define EL_TIME      0        /* 10 ms ticks since that power-on (32 bits) */
+#define EL_CODE      4        /* board.DIAG_FAULTS' code (0: free) */
+#define EL_AXIS      5        /* 0: none, else the axis + 1 */
+#define EL_PROG      6        /* the program running (NUL padded; "" none) */
+#define EL_LINE      12       /* its line (16 bits) */
+#define EL_BOOT      14       /* the low byte of ELOG_BOOTS when it happened */
+#define EL_CHECK     15       /* the entry's bytes add up to 0 mod 256 */
 
 /* A program image: [lines: 2][the label table: NLABELS x 2 (label numbers,
  * FFFFh = free)], then per line [source length: 1][source][the record]. */

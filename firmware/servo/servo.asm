@@ -17,7 +17,10 @@
 ; amplifier off, and its setpoint follows the count (so that switching it on
 ; holds it where it stands).  A following error beyond DP_FLIMIT (in the
 ; tick) or a limit switch made on an axis under control (in the foreground)
-; switches every amplifier off, reports the axis in DP_FAULT and raises IRQ3.
+; switches every amplifier off, reports the axis in DP_FAULT and raises IRQ3;
+; so do the foreground's monitors (MON, HEART: docs/faults.md) -- an
+; amplifier's fault line, implausible counts, no counts while driven, an
+; output held at full scale, the main board's heartbeat stopped.
 ; What need not be done inside the tick runs in the foreground after it,
 ; one axis per tick in turn: its 32-bit position and its integral (I =
 ; integral / 256, integral += e x 2^(8-Ki) while |e| < 128, within +-127 x
@@ -50,6 +53,30 @@ NREADY  EQU     2849H           ; the other buffer holds the next segment (foreg
 OZERO   EQU     284AH           ; the other buffer holds zeros: a stand (foreground -> TICK)
 SEG0    EQU     2860H           ; two segment buffers, each laid out as a ring entry
 SEG1    EQU     2880H           ;  (RING_LAYOUT): the foreground fills one while TICK uses the other
+MONAX   EQU     28A0H           ; the monitors' state per axis, MSIZE bytes (MON, servo_fg.asm)
+MSIZE   EQU     16
+M_C1    EQU     0               ;  the count at the last look
+M_D1    EQU     2               ;  the counts between the last two looks
+M_T1    EQU     4               ;  the last look's tick (DP_TICKS' low byte)
+M_T2    EQU     5               ;  the look's before
+M_JUMPF EQU     6               ;  TICK: the count jumped 512 or more in a tick
+M_SATF  EQU     7               ;  TICK: the output was clamped at full scale
+M_NOCNT EQU     8               ;  looks running with no counts while the error stands at its clamp
+M_SAT   EQU     9               ;  looks running with the output clamped
+M_HEART EQU     28E0H           ; DP_HEART as last seen
+M_SILENT EQU    28E1H           ; passes it has not moved
+TESTREQ EQU     28E2H           ; the main board asked for the self-test (BELL -> foreground)
+M_AMPS  EQU     28E3H           ; DP_SERVO as the amplifiers were last switched for (AMPS)
+PASSES  EQU     28E4H           ; the foreground's passes, mod 256 (BACK's and MON's turns)
+RAMEND  EQU     28E5H           ; (cleared at reset from RAMAX)
+NOCOUNT_LOOKS EQU 5             ; 5 looks (~40 ms) driven hard with no count: nothing turns
+SAT_LOOKS EQU   25              ; 25 looks (~200 ms) clamped at full scale: an overload (the demo never clamps)
+SILENT_PASSES EQU 25            ; 25 passes (50 ms) without the main board's tick (it ticks every 10 ms)
+RAMFREE EQU     2900H           ; free RAM the self-test may write, to the stack's deepest use
+RAMFREEN EQU    0200H
+NOCOUNT_TICKS EQU 10            ; 20 ms driven hard with no count: nothing turns
+SAT_TICKS EQU   100             ; 200 ms at full scale: an overload (the demo never reaches it)
+SILENT_TICKS EQU 25             ; 50 ms without the main board's tick (it ticks every 10 ms)
 STACK   EQU     2C00H           ; grows down from here
 QL      EQU     2C00H           ; Q(n) low bytes, n = 0..511 (two pages)
 QH      EQU     2E00H           ; Q(n) high bytes
@@ -79,11 +106,15 @@ START:  XRA     A                       ; a cold start: no fault, the gripper op
         STA     DP_FAULT
         STA     DP_GRIP
         STA     SERVO_IO + SIO_SLOT * GRIP_SLOT + SIO_AMP
+        LXI     SP,STACK
+        CALL    QINIT                   ; (~15 ms: at a cold start only -- the main
+                                        ;  board takes a restart that long for a hung board)
 ; TRAP's handler comes back here once the E-stop chain has closed: the fault
 ; it reported stays for the main board to clear, the gripper holds on.
+; Its first tick comes within 2 ms of the chain closing (the main board
+; watches DP_TICKS from then on).
 WARM:   LXI     SP,STACK
         CALL    AMPOFF
-        CALL    QINIT
         LXI     H,0
         SHLD    DP_TICKS
         XRA     A
@@ -97,7 +128,7 @@ WARM:   LXI     SP,STACK
         ; This firmware's RAM from zero, then the 32-bit positions start at the
         ; counts where the arm stands (no jump on the first tick).
         LXI     H,RAMAX
-        MVI     C,0A0H
+        MVI     C,RAMEND - RAMAX
         XRA     A
 CLR:    MOV     M,A
         INX     H
@@ -120,14 +151,18 @@ SEED:   MOV     A,M                     ; low byte: latches
         MOV     E,A
         DCR     C
         JNZ     SEED
-        LHLD    RAMAX + R_POSC          ; and the position registers too
-        SHLD    DP_AXIS + AX_ACTUAL
+        LHLD    RAMAX + R_POSC          ; and the position registers too, and
+        SHLD    DP_AXIS + AX_ACTUAL     ; the counts at the last tick (so that
+        SHLD    RAMAX + R_COUNT         ; the first tick's change is no jump)
         LHLD    RAMAX + RSIZE * 1 + R_POSC
         SHLD    DP_AXIS + AX_SIZE * 1 + AX_ACTUAL
+        SHLD    RAMAX + RSIZE * 1 + R_COUNT
         LHLD    RAMAX + RSIZE * 2 + R_POSC
         SHLD    DP_AXIS + AX_SIZE * 2 + AX_ACTUAL
+        SHLD    RAMAX + RSIZE * 2 + R_COUNT
         LHLD    RAMAX + RSIZE * 3 + R_POSC
         SHLD    DP_AXIS + AX_SIZE * 3 + AX_ACTUAL
+        SHLD    RAMAX + RSIZE * 3 + R_COUNT
         ; 8155 timer: 6144 counts, continuous pulses (M2 M1 = 11), then start it.
         MVI     A,LOW SERVO_TICK_COUNT
         OUT     S55_TLO
@@ -139,12 +174,25 @@ SEED:   MOV     A,M                     ; low byte: latches
         MVI     A,19H
         SIM
         EI
-IDLE:   HLT
-        LDA     TICKED                  ; woken by a tick (not the doorbell)?
+; The foreground: a pass after each tick.  A pass that took longer than a
+; tick does not lose the next one: a tick that came meanwhile is seen
+; before halting.  (Interrupts stay on: a tick in the few T-states between
+; the look and the HLT is taken at the next wake, 2 ms on, rather than
+; every tick waiting behind a DI.)
+IDLE:   LDA     TESTREQ                 ; the self-test asked for (by the doorbell)?
         ORA     A
-        JZ      IDLE
-        XRA     A
+        CNZ     SELFT
+        LDA     TICKED                  ; a tick since the last pass?
+        ORA     A
+        JNZ     PASS
+        HLT
+        JMP     IDLE
+PASS:   XRA     A
         STA     TICKED
+        LDA     PASSES                  ; the passes, counted: whose turn it is
+        INR     A
+        STA     PASSES
+        AMPS                            ; the amplifiers of the axes now under control
         SWITCH  0
         SWITCH  1
         SWITCH  2
@@ -156,13 +204,23 @@ IDLE:   HLT
         LIMIT   1, 02H
         LIMIT   2, 04H
         LIMIT   3, 08H
-        LDA     DP_TICKS
+        LDA     PASSES
         ANI     NAXES - 1
         MOV     B,A                     ; the axis whose integral moves now
         BACK    0, 01H
         BACK    1, 02H
         BACK    2, 04H
         BACK    3, 08H
+        HEART                           ; the monitors (docs/faults.md): the main board's heartbeat,
+        LDA     PASSES                  ; and the axis whose turn it is (four passes each)
+        RRC
+        RRC
+        ANI     NAXES - 1
+        MON     0, 01H, MONX
+        MON     1, 02H, MONX
+        MON     2, 04H, MONX
+        MON     3, 08H, MONX
+MONX:
         ; the next segment from the ring into the buffer TICK is not using
         LDA     NREADY
         ORA     A
@@ -247,7 +305,8 @@ BG1:    LHLD    DP_FLIMIT
         RET
 
 ; A fault on axis A: every amplifier off, reported (DP_FAULT: 10h x the
-; kind + axis + 1), IRQ3.  FAULT: a following error; FAULTL: a limit switch.
+; kind + axis + 1), IRQ3.  FAULT: a following error; FAULTL: a limit switch;
+; FAULTC: A is DP_FAULT's byte already (the monitors').
 FAULTL: ADI     21H
         JMP     FAULTC
 FAULT:  ADI     11H
@@ -286,7 +345,11 @@ BELL:   PUSH    PSW
         PUSH    H
         STA     SIO_DOORBELL            ; any write drops the doorbell latch
         LDA     DP_CMD
-        CPI     CMD_PING
+        CPI     CMD_TEST
+        JNZ     BELLP
+        STA     TESTREQ                 ; (the foreground runs it: too long for here)
+        JMP     BELLX
+BELLP:  CPI     CMD_PING
         JNZ     BELLX
         LDA     DP_ARGS                 ; PING n: answer n and the tick count
         STA     DP_REPLY_DATA
@@ -298,6 +361,66 @@ BELL:   PUSH    PSW
 BELLX:  POP     H
         POP     PSW
         EI
+        RET
+
+; The self-test (CMD_TEST, docs/faults.md), in the foreground: the EPROM's
+; 8 KB must add to 0; the free RAM must hold 55h and AAh in every byte.
+; Only with no axis under control (it holds the foreground up ~100 ms):
+; else the answer is FFh, busy.  DP_REPLY_DATA: bit 0 the EPROM failed,
+; bit 1 the RAM; then the EPROM's sum.
+SELFT:  XRA     A
+        STA     TESTREQ
+        LDA     DP_SERVO
+        ORA     A
+        MVI     A,0FFH
+        JNZ     STDONE
+        LXI     H,0                     ; the EPROM, 0000h-1FFFh, four bytes a turn
+        LXI     D,2000H / 4             ; (about 17 T-states a byte: 45 ms)
+        XRA     A
+STSUM:  ADD     M
+        INX     H
+        ADD     M
+        INX     H
+        ADD     M
+        INX     H
+        ADD     M
+        INX     H
+        DCX     D
+        MOV     B,A
+        MOV     A,D
+        ORA     E
+        MOV     A,B
+        JNZ     STSUM
+        STA     DP_REPLY_DATA + 1
+        ORA     A
+        MVI     C,0
+        JZ      STRAM
+        INR     C                       ; bit 0: the EPROM
+STRAM:  LXI     H,RAMFREE
+        LXI     D,RAMFREEN
+STR1:   MVI     M,55H
+        MOV     A,M
+        CPI     55H
+        JNZ     STBAD
+        MVI     M,0AAH
+        MOV     A,M
+        CPI     0AAH
+        JNZ     STBAD
+        MVI     M,0
+        INX     H
+        DCX     D
+        MOV     A,D
+        ORA     E
+        JNZ     STR1
+        JMP     STOK
+STBAD:  MOV     A,C
+        ORI     2                       ; bit 1: the RAM
+        MOV     C,A
+STOK:   MOV     A,C
+STDONE: STA     DP_REPLY_DATA
+        MVI     A,CMD_TEST + REPLY_DONE
+        STA     DP_REPLY
+        STA     SIO_IRQ_MAIN            ; tell the main board (IRQ3)
         RET
 
 ; TRAP, the E-stop chain opened: every amplifier off (the brake on), the

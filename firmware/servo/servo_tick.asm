@@ -58,9 +58,14 @@ ZAP     MACRO   S
 ; the segment buffer in use (the macro is expanded once for each, so that
 ; every address stays a constant).
 AXIS    MACRO   N, M, S
+        LDA     RAMAX + RSIZE * N + R_COUNT + 1     ; (the last tick's count, high byte)
         LHLD    SERVO_IO + SIO_SLOT * N + SIO_ENC_LO       ; the count: LHLD reads the low byte (which
         SHLD    RAMAX + RSIZE * N + R_COUNT ; latches the counter) before the high
-        XCHG                            ; DE = the count
+        SUB     H                       ; a jump?  The high bytes of two counts less than
+        ADI     2                       ; 512 apart are within 2 of each other; no motor
+        CPI     5                       ; at full speed moves that far in a tick
+        JNC     JU@@                    ; (marked for the monitor: M_JUMPF)
+JR@@:   XCHG                            ; DE = the count
         ; under closed-loop control?
         LDA     DP_SERVO
         ANI     M
@@ -170,18 +175,18 @@ DN@@:   XCHG
         CPI     HIGH (DAC_MAX + 1)
         JC      OK@@
         LXI     H,DAC_MAX
+        STA     MONAX + MSIZE * N + M_SATF ; (clamped: the saturation monitor's mark, A > 0)
         JMP     OK@@
 ON@@:   CPI     HIGH (DAC_MIN - 1)
         JNC     OK@@
         LXI     H,DAC_MIN
+        STA     MONAX + MSIZE * N + M_SATF
 OK@@:   MOV     A,L
         STA     SERVO_IO + SIO_SLOT * N + SIO_DAC_LO   ; DAC low
         MOV     A,H
         ADI     DAC_ZERO_HI             ; offset binary
         ANI     0FH
         STA     SERVO_IO + SIO_SLOT * N + SIO_DAC_HI   ; DAC high: converts
-        MVI     A,AMP_ON + AMP_BRAKE_OFF
-        STA     SERVO_IO + SIO_SLOT * N + SIO_AMP   ; amplifier on, brake released
         JMP     NX@@
 FL@@:   MVI     A,N
         CALL    FAULT
@@ -197,6 +202,10 @@ OFF@@:  XCHG
         LXI     H,0
         SHLD    RAMAX + RSIZE * N + R_LASTE ; e starts afresh
         SHLD    DP_AXIS + AX_SIZE * N + AX_FERR
+        JMP     NX@@
+JU@@:   MVI     A,1
+        STA     MONAX + MSIZE * N + M_JUMPF
+        JMP     JR@@
 NX@@:
         ENDM
 

@@ -298,8 +298,9 @@ def test_t_and_ts_teach_the_arms_pose_into_the_program(cell):
 
 def test_a_servo_board_that_hangs_in_mid_move_ends_the_run_with_a_message():
     """The 8085 stops dead (halted with interrupts off: a crashed servo
-    board): the 8086's planner finds the ring no longer emptying and says
-    so, instead of hanging."""
+    board): the 8086 finds its tick count standing (the heartbeat, within
+    a few of its ticks), opens the E-stop chain and says so, instead of
+    hanging."""
     c = Cell()
     c.script(["ZERO-RETURN", "LSET A = 500, 300, 50, 0"])
     c.program("TOA", ["MOVE A", "SIGNAL 7"])
@@ -308,8 +309,8 @@ def test_a_servo_board_that_hangs_in_mid_move_ends_the_run_with_a_message():
     core = c.m.servo.core
     core.ie, core.masks, core.halted = False, 0x07, True
     t = c.script([], seconds=5)
-    assert "? line 1: MOVE: the servo board stopped taking setpoints (E-stop?)" in t
-    assert not c.m.main.ppi.output("B") & 0x40
+    assert "? line 1: servo board not answering (its heartbeat stopped); amplifiers off" in t
+    assert not c.m.main.ppi.output("B") & 0x40 and not c.m.main.estop.closed
 
 
 def test_the_e_stop_chain_stops_the_arm_and_a_zero_return_recovers():

@@ -36,7 +36,12 @@ class Rig:
         self.dp[L["DP_FLIMIT"]:L["DP_FLIMIT"] + 2] = flimit.to_bytes(2, "little")
 
     def run(self, seconds):
-        self.m.run(self.m.clock.now + int(seconds * MASTER_HZ))
+        """... and its heartbeat: DP_HEART counted on every 10 ms (the servo
+        ROM stops the loop when it stands: docs/faults.md)."""
+        end = self.m.clock.now + int(seconds * MASTER_HZ)
+        while self.m.clock.now < end:
+            self.dp[L["DP_HEART"]] = (self.dp[L["DP_HEART"]] + 1) & 0xFF
+            self.m.run(min(end, self.m.clock.now + MASTER_HZ // 100))
 
     @staticmethod
     def block(axis):

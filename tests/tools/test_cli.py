@@ -13,13 +13,17 @@ def scara86(*args, stdin=None):
                           text=True, cwd=ROOT, input=stdin)
 
 
+HOMING_S = 2.2
+
+
 def homing(folder, instrument, name):
-    """1.5 emulated seconds of boot and ZERO-RETURN with an instrument
-    (--trace or --vcd) writing folder/name; its path."""
+    """2.2 emulated seconds of boot (its self-test included) and ZERO-RETURN
+    with an instrument (--trace or --vcd) writing folder/name; its path."""
     script = folder / "home.txt"
     script.write_text("ZERO-RETURN\n")
     path = folder / name
-    r = scara86("boot", "--script", str(script), "--seconds", "1.5", "--nvram", "none", "--json", instrument, str(path))
+    r = scara86("boot", "--script", str(script), "--seconds", str(HOMING_S), "--nvram", "none", "--json",
+                instrument, str(path))
     assert r.returncode == 1, r.stderr                  # stopped by --seconds, mid-homing
     return path
 
@@ -144,6 +148,10 @@ def test_intel_hex_rom_boots(tmp_path, hello):
     ih.frombytes(img[0x10000:], offset=0xF0000)
     path = tmp_path / "main.hex"
     ih.write_hex_file(str(path))
+    # (its symbol map beside it, as the build leaves one: without a map the
+    # host can only guess that the firmware waits at its prompt from a halted,
+    # quiet CPU -- and the power-on self-test halts, quiet, for its answers)
+    (tmp_path / "main.map.json").write_bytes(MAIN_ROM.with_name("main.map.json").read_bytes())
     r = scara86("boot", "--rom", str(path), "--script", hello, "--json", "--nvram", "none")
     assert "? unknown command: HELLO" in json.loads(r.stdout)["console"]
 

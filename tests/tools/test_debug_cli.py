@@ -1,7 +1,7 @@
 """scara86 boot --debug: the debugger's command line, driven through a pipe."""
 import re
 
-from scara86.emulator.symbols import SymbolMap
+from scara86.emulator.symbols import SymbolMap, load_asm85_map
 from tests.conftest import MAIN_ROM
 from tests.tools.test_cli import scara86
 
@@ -44,8 +44,9 @@ def test_a_session_breaks_steps_out_watches_and_reads(tmp_path):
     writer = int(re.search(r"\[watch: write of .* by ([0-9A-F]{5})h", out).group(1), 16)
     assert entry <= writer < entry + size                         # the store of kin_joint, in mlib_ik
     assert "_mlib_ik: push bp" in out and "PC=" in out
-    assert "8085 breakpoint at 0437h TICK" in out and "[breakpoint85: TICK] 8085 at 0437" in out
-    assert "[step85: TICK+1h] 8085 at 0438" in out and "0437  TICK: PUSH PSW" in out
+    tick = load_asm85_map(str(MAIN_ROM.with_name("servo.map.json")))[0]["TICK"]    # (the servo ROM's map)
+    assert f"8085 breakpoint at {tick:04X}h TICK" in out and f"[breakpoint85: TICK] 8085 at {tick:04X}" in out
+    assert f"[step85: TICK+1h] 8085 at {tick + 1:04X}" in out and f"{tick:04X}  TICK: PUSH PSW" in out
     assert "? unknown command 'bogus'" in out
 
 

@@ -26,8 +26,8 @@ def test_xmove_stops_when_its_input_comes_on_at_a_scripted_time(tmp_path):
     t2 = next(h["t"] for h in out["io"]["history"] if h["outputs"] == [1, 2])     # XMOVE done
     x, y = out["robot"]["tool_mm"][:2]
     assert math.hypot(x - 300, y - 500) < 1.0                                      # it went all the way
-    # Now input 3 comes on a third of the way into the XMOVE.
-    at = t1 + (t2 - t1) / 3
+    # Now input 3 comes on half way into the XMOVE's time.
+    at = t1 + (t2 - t1) / 2
     stopped = run(tmp_path, HOME + prog + ["RUN XM", f"@input 3 on at {at:.3f}"], "--seconds", "80")
     assert stopped.returncode == 0, stopped.stderr
     out = json.loads(stopped.stdout)

@@ -3,13 +3,13 @@ import json
 
 import pytest
 
-from tests.tools.test_cli import homing, scara86
+from tests.tools.test_cli import HOMING_S, homing, scara86
 from scara86.tools.trace import FilterError, TraceFilter
 
 
 @pytest.fixture(scope="module")
 def homing_trace(tmp_path_factory):
-    """1.5 emulated seconds of boot and ZERO-RETURN, every record."""
+    """The first seconds of boot and ZERO-RETURN (HOMING_S), every record."""
     return homing(tmp_path_factory.mktemp("trace"), "--trace", "t.jsonl")
 
 
@@ -33,7 +33,7 @@ def test_summary_counts_per_register_and_interrupt(homing_trace):
         assert what in out, what
     line = next(x for x in out.splitlines() if "i8086  IRQ0" in x and " eoi " in x)
     count, first, last = line.split()[-3:]
-    assert int(count) >= 140 and float(first) < float(last) <= 1.5
+    assert int(count) >= 90 * HOMING_S and float(first) < float(last) <= HOMING_S   # (a tick each 10 ms from reset)
 
 
 def test_filters_on_the_command_line_and_at_record_time(homing_trace, tmp_path):
