@@ -193,7 +193,7 @@ def build(rom: bytes, symbol_map: dict) -> bytes:
         rom = bytes(rom[:0x10000]) + bytes(0x10000) + bytes(rom[0x10000:])
         cs = B.region("rom2").base >> 4
     base, end = cs << 4, (cs << 4) + len(rom)
-    data = [(n, e) for n, e in syms.items() if e.get("section") != "text"]
+    data = [(n, e) for n, e in syms.items() if e.get("section") == "data"]   # (rodata: in the ROM, not a variable)
     ss = int(data[0][1]["addr"].split(":")[0], 16) if data else 0
     # A CIE a bank: its functions' near returns are in its own code segment.
     spans = [(b, b + 0x10000) for b in ((B.region("rom2").base, B.region("rom").base) if len(rom) > 0x10000

@@ -14,7 +14,7 @@ first 16 bytes: "B2", then where that data lies, where it goes, its bss)
 filled in for crt0, FFh above, its own checksum byte at DFFFFh.
 
 The symbol map goes beside the image as OUT.map.json:
-    {"symbols": {name: {"addr": "SSSS:OOOO", "size": n, "section": "text"|"data", "bank": 1|2}},
+    {"symbols": {name: {"addr": "SSSS:OOOO", "size": n, "section": "text"|"rodata"|"data", "bank": 1|2}},
      "banks": [{"bank": 1, "base": "F000:0000", "used": n, "free": n}, ...]}
 Sizes are the distance to the next symbol of the same section.  A gate's
 stub is named for the function it reaches, and its bank: `_motion_move@gate1`
@@ -57,7 +57,9 @@ def symbol_map(syms1: dict, syms2: dict | None = None, gates: dict | None = None
                 key = f"{name}@gate{bank}"
             elif bank == 2 and name in out:
                 key = f"{name}@bank2"
-            out[key] = {"addr": f"{segment:04X}:{value:04X}", "size": nxt - value, "section": "text", "bank": bank}
+            # (bank 2's header is in its text, but it is read, never run)
+            section = "rodata" if bank == 2 and value < HEADER else "text"
+            out[key] = {"addr": f"{segment:04X}:{value:04X}", "size": nxt - value, "section": section, "bank": bank}
         data += [(v, n, bank) for v, n, _ in _members(syms, 3, ("shadow1", "shadow2"))]
     data.sort()
     end = (syms2 or syms1)["__end"][2]
