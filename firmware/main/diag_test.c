@@ -21,6 +21,7 @@
 #include "main.h"
 #include "diag.h"
 #include "mcom20.h"
+#include "mlib.h"
 
 #define TEST_TIMEOUT 50              /* ticks (500 ms) for the servo board's self-test */
 #define NUDGE_STEP   16              /* counts a servo tick an axis is driven by DIAG ... */
@@ -30,6 +31,8 @@ int post_ms;
 static int findings;
 static int quiet;                    /* at power-on: an item is said only when it fails */
 static char *pending_item;           /* (the item a finding belongs to, not said yet) */
+static char *item;                   /* the item under test */
+static char *first_bad;              /* the first item with a finding (the pendant shows it) */
 static int eprom_bad;                /* an EPROM that failed: the arm stopped once the test is over */
 extern unsigned rom_sum(unsigned seg, unsigned off, unsigned n);
 extern unsigned ram_test(unsigned seg, unsigned off, unsigned words);   /* io.s: 0, or the failing word's offset + 1 */
@@ -47,7 +50,7 @@ static void post_pending()
 static void post_item(what)
 char *what;
 {
-    pending_item = what;
+    pending_item = item = what;
     if (!quiet)
         post_pending();
 }
@@ -67,6 +70,13 @@ static void post_ok()
     pending_item = 0;
 }
 
+/* A finding counted, and the first one's item kept. */
+static void found()
+{
+    if (!findings++)
+        first_bad = item;
+}
+
 /* A finding: said after its item, logged, counted. */
 static void post_bad(fault, why)
 int fault;
@@ -76,7 +86,7 @@ char *why;
     con_puts("\n");
     if (fault)
         elog_add(fault);
-    findings++;
+    found();
 }
 
 static void eprom(bank, seg)
@@ -161,8 +171,10 @@ static void servo_board()
     t0 = ticks[0];
     servo_ring();
     /* (polled, not halted: a host without the symbol map takes a halted,
-     * quiet 8086 for one that waits at its prompt) */
-    while (!(servo_irqs != irqs && dp_peek(DP_REPLY) == (CMD_TEST | REPLY_DONE)))
+     * quiet 8086 for one that waits at its prompt.  The dual-port RAM read
+     * first: each look brings the 8085 up to now, so its IRQ3 is taken at
+     * once, docs/dpram.md) */
+    while (!(dp_peek(DP_REPLY) == (CMD_TEST | REPLY_DONE) && servo_irqs != irqs))
         if (ticks[0] - t0 > TEST_TIMEOUT) {
             post_bad(FAULT_SERVO_SILENT << 8, "no answer to its self-test");
             return;
@@ -202,7 +214,7 @@ static void amplifiers()
             post_say(n++ ? ", " : "");
             con_puts(axis_names[a]);
             elog_add(FAULT_AMP << 8 | (a + 1));
-            findings++;
+            found();
         }
     }
     if (n)
@@ -261,6 +273,49 @@ unsigned t0;
     con_puts(" ms\n");
 }
 
+/* The pendant's display, a row (docs/pendant.md's frame: STX, the row's
+ * digit, PND_COLS characters, ETX), each byte as the 8251A takes it --
+ * and none at all once it has not for a tick (no pendant's line there). */
+static int pnd_put(c)
+int c;
+{
+    unsigned t0 = ticks[0];
+    while (!(inb(PND_STAT) & 1))
+        if (ticks[0] - t0 > 1)
+            return -1;
+    outb(PND_DATA, c);
+    return 0;
+}
+
+static int pnd_row(r, text)
+int r;
+char *text;
+{
+    int k = 0;
+    if (pnd_put(PND_STX) || pnd_put('1' + r))
+        return -1;
+    for (; k < PND_COLS; k++)
+        if (pnd_put(*text && *text != '(' ? *text++ : ' '))   /* ("EPROM bank 1 (F0000h)": the name) */
+            return -1;
+    return pnd_put(PND_ETX);
+}
+
+/* The verdict on the pendant too: the operator may stand at the arm. */
+static void post_pendant()
+{
+    char row[PND_COLS + 1];
+    int n;
+    if (findings) {
+        if (!pnd_row(0, "SELF-TEST FAILED"))
+            pnd_row(1, first_bad);       /* (the first; the console lists them all) */
+        return;
+    }
+    n = fixed_text(row, (long)post_ms, 0);
+    str_cat(row, n, " ms", PND_COLS);
+    if (!pnd_row(0, "SELF-TEST PASSED"))
+        pnd_row(1, row);
+}
+
 void post_run()
 {
     unsigned t0 = ticks[0];
@@ -269,6 +324,7 @@ void post_run()
     eprom_bad = 0;
     standing(1);
     summary(t0);
+    post_pendant();
     quiet = 0;
     if (eprom_bad)
         diag_stop(eprom_bad);
@@ -298,7 +354,7 @@ static void nudge()
         if (servo_fault()) {
             con_puts(exec_error);
             con_puts("\n");
-            findings++;
+            found();
             return;
         }
         if (moved < 0)

@@ -1,6 +1,27 @@
 ; servo_fg.asm -- the foreground's per-axis work, as macros expanded once
 ; per axis (servo.asm INCLUDEs it before the code).
 
+; NEGHL -- HL = -HL, inline (TICK's too).
+NEGHL   MACRO
+        MOV     A,L
+        CMA
+        MOV     L,A
+        MOV     A,H
+        CMA
+        MOV     H,A
+        INX     H
+        ENDM
+
+; Axis N's amplifier on, its brake released, if its bit M is set in B.
+AMPON   MACRO   N, M
+        MOV     A,B
+        ANI     M
+        JZ      AN@@
+        MVI     A,AMP_ON + AMP_BRAKE_OFF
+        STA     SERVO_IO + SIO_SLOT * N + SIO_AMP
+AN@@:
+        ENDM
+
 ; The amplifiers of the axes under control switched on (brake released)
 ; when DP_SERVO has changed; TICK keeps an axis off the loop at 0, and a
 ; fault switches them all off and clears DP_SERVO (which this sees as a
@@ -16,27 +37,11 @@ AMPS    MACRO
         LDA     DP_SERVO
         MOV     B,A
         STA     M_AMPS
-        MOV     A,B
-        ANI     01H
-        JZ      A0@@
-        MVI     A,AMP_ON + AMP_BRAKE_OFF
-        STA     SERVO_IO + SIO_SLOT * 0 + SIO_AMP
-A0@@:   MOV     A,B
-        ANI     02H
-        JZ      A1@@
-        MVI     A,AMP_ON + AMP_BRAKE_OFF
-        STA     SERVO_IO + SIO_SLOT * 1 + SIO_AMP
-A1@@:   MOV     A,B
-        ANI     04H
-        JZ      A2@@
-        MVI     A,AMP_ON + AMP_BRAKE_OFF
-        STA     SERVO_IO + SIO_SLOT * 2 + SIO_AMP
-A2@@:   MOV     A,B
-        ANI     08H
-        JZ      AX@@
-        MVI     A,AMP_ON + AMP_BRAKE_OFF
-        STA     SERVO_IO + SIO_SLOT * 3 + SIO_AMP
-AX@@:   EI
+        AMPON   0, 01H
+        AMPON   1, 02H
+        AMPON   2, 04H
+        AMPON   3, 08H
+        EI
 AY@@:
         ENDM
 
@@ -252,13 +257,7 @@ MV@@:   POP     H                       ; HL = the counts since the last look
         MOV     A,H
         ORA     A
         JP      MF@@
-        MOV     A,L                     ; HL = |e|
-        CMA
-        MOV     L,A
-        MOV     A,H
-        CMA
-        MOV     H,A
-        INX     H
+        NEGHL                           ; HL = |e|
 MF@@:   MOV     A,H
         ORA     A
         JNZ     MS@@                    ; |e| >= 256

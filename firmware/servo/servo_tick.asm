@@ -29,16 +29,7 @@ MP@@:   MOV     L,A
         MOV     D,A
         ENDM
 
-; NEGHL -- HL = -HL, inline.
-NEGHL   MACRO
-        MOV     A,L
-        CMA
-        MOV     L,A
-        MOV     A,H
-        CMA
-        MOV     H,A
-        INX     H
-        ENDM
+; (NEGHL, HL = -HL inline: servo_fg.asm's macros)
 
 ; A segment buffer's steps, fractions and feed-forwards zeroed (HL = 0).
 ZAP     MACRO   S

@@ -37,13 +37,14 @@ def test_the_self_test_passes_at_power_on_in_well_under_a_second():
     assert line.startswith("Self-test: passed (EPROMs, RAM, CMOS store and battery, chips, servo board, amplifiers), ")
     ms = int(line.rsplit(", ", 1)[1].split()[0])
     assert 300 <= ms <= 1000
+    assert m.pendant.rows == ["SELF-TEST PASSED", f"{ms} ms".ljust(16)]     # (and on the pendant)
 
 
 def test_an_eprom_bit_flipped_is_found_at_power_on_and_keeps_the_arm_stopped():
     m = machine()
     text = run(m, ["ZERO-RETURN"], 3.0, faults=["bitflip DF000 5"])      # (bank 2's erased end: no code)
     assert "EPROM bank 2 (D0000h): checksum E0h, not 00h: FAILED (the arm stays stopped)" in text
-    assert "Self-test: 1 finding" in text
+    assert "Self-test: 1 finding" in text and m.pendant.rows == ["SELF-TEST FAILED", "EPROM bank 2    "]
     assert "? the EPROM failed its checksum: the arm stays stopped until power-off" in text
     assert m.main.estop.tripped and not m.servo.io.powered        # the trip relay, the amplifiers' supply
     log = entries(bytes(m.main.nvram.data))["entries"]
@@ -126,6 +127,8 @@ def test_a_dead_battery_loses_the_store_at_power_off_and_the_next_power_on_says_
     m2.main.nvram.set_battery("low")                              # (the same battery, still dead)
     text = run(m2, ["Y", "ELOG", "LDIR"], 4.0)
     assert "CMOS store: lost (the battery is low); format it, erasing everything? (Y/N)" in text
+    assert "  CMOS store: LOST at power-off: what it held is gone" in text          # (the self-test's item)
+    assert m2.pendant.rows[0] == "SELF-TEST FAILED" and m2.pendant.rows[1].startswith("CMOS store")
     assert "CMOS store lost (battery)" in text.split("Fault log:")[1]
     m2.power_off()
 

@@ -51,9 +51,12 @@ def test_the_committed_roms_hold_the_motion_baseline(motion):
     # The two figures docs/dpram.md states: a doorbell is seen by the 8085
     # within one instruction of the OUT (18 T-states, a CALL, at most), and the
     # IRQ3 that answers it reaches the 8086 within one of the short quanta an
-    # answer is awaited in (20 us = 100 clocks).
+    # answer is awaited in (20 us = 100 clocks) -- the PING's, halted: at
+    # once; the self-test's (90 ms on, past the short quanta) at the 8086's
+    # next look at the dual-port RAM in its poll, a loop of it later.
     assert f["doorbell.seen"]["count"] >= 1 and f["doorbell.seen"]["max"] <= 18
-    assert 0 < f["irq3.seen"]["count"] and f["irq3.seen"]["max"] <= ANSWER_QUANTUM // B.CPU8086.ticks
+    assert f["irq3.seen"]["count"] == 2 and f["irq3.seen"]["min"] == 0
+    assert f["irq3.seen"]["max"] <= 2 * ANSWER_QUANTUM // B.CPU8086.ticks
 
 
 def test_the_same_run_twice_gives_identical_figures(motion):
