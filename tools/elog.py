@@ -65,7 +65,8 @@ def entries(store: bytes) -> dict:
 def text(log: dict | None) -> str:
     if log is None:
         return "no fault log in this store (not laid out by a ROM that keeps one)\n"
-    lines = [f"fault log: {len(log['entries'])} entries (power-ons counted: {log['boots']})"]
+    n = len(log["entries"])
+    lines = [f"fault log: {n} {'entry' if n == 1 else 'entries'} (power-ons counted: {log['boots']})"]
     for k, e in enumerate(log["entries"], 1):
         if e.get("damaged"):
             lines.append(f"{k:3}  (entry damaged)")

@@ -359,15 +359,18 @@ def plot(sink: TimingSink, figs: dict, path: str) -> None:
 
 
 # --- running ----------------------------------------------------------------
-def measure(machine, lines, limit_ticks: int, symbols=None, extra=()):
+def measure(machine, lines, limit_ticks: int, symbols=None, extra=(), on_session=None):
     """Run `machine` through the script `lines` (typed at its prompts) for at
     most `limit_ticks`, the probe handing its records to `extra` sinks too
-    (a sweep's); return (sink, figures, session, whether the script finished)."""
+    (a sweep's), `on_session(session)` called before it starts; return
+    (sink, figures, session, whether the script finished)."""
     from scara86.emulator.console import ConsoleSession
     from scara86.emulator.probe import Probe
     sink = TimingSink(machine)
     probe = Probe(machine, [sink, *extra])
     session = ConsoleSession(machine)
+    if on_session is not None:
+        on_session(session)
     done = session.run_script(lines, limit_ticks) if lines else True
     if machine.clock.now < limit_ticks:
         machine.run(limit_ticks)

@@ -14,6 +14,8 @@ Writes into DIR (default: MATRIX.out beside where it is run):
                   baseline's value and the excess): what CI systems read
   report.html     one page, nothing fetched: the table, and each checked
                   figure against each swept axis (regressions marked)
+  faults.md       with a fault axis: the fault table (tools/faulttable.py):
+                  each fault, found or not, how fast, how far the arm moved
   cells/KEY.json  each cell's result under the hash of its images,
                   parameters, seconds and the emulator's version
                   (--resume runs only the cells without one)
@@ -294,6 +296,7 @@ def main(argv=None) -> int:
         from scara86.tools import sweep_report
         sweep_report.write(os.path.join(out, "report.html"), matrix, rows)
     sys.stdout.write(table(rows))
+    _fault_table(rows, out)
     if interrupted:
         left = len(cells) - len(rows)
         print(f"scara86 sweep: interrupted: {len(rows)} of {len(cells)} cells kept in {out}, {left} left "
@@ -311,6 +314,18 @@ def main(argv=None) -> int:
     print(f"scara86 sweep: {len(rows) - len(bad)} of {len(rows)} cells passed in "
           f"{time.perf_counter() - t0:.1f} s; {out}/results.jsonl, {out}/junit.xml", file=sys.stderr)
     return 1 if bad else 0
+
+
+def _fault_table(rows: list, out: str) -> None:
+    """The fault cells (a matrix with a fault axis) as their own table:
+    printed after the cells' one, and as Markdown in OUT/faults.md."""
+    from scara86.tools import faulttable
+    found = faulttable.rows_of(rows)
+    if not found:
+        return
+    sys.stdout.write("\n" + faulttable.text(found) + faulttable.summary(found))
+    with open(os.path.join(out, "faults.md"), "w") as f:
+        f.write(faulttable.markdown(found) + "\n" + faulttable.summary(found))
 
 
 def _update_baselines(matrix, cells, results, matrix_path) -> None:

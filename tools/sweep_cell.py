@@ -9,6 +9,10 @@ emulated seconds; what comes out of it:
   demo reports it), the peak following error per joint (counts, the servo
   board's AX_FERR sampled as each servo tick ends), the faults, whether
   the script finished;
+- with a `fault` (and `fault_at`), `outcome.fault`: whether and when the
+  controller found it, when the amplifiers went off, how far the tool
+  moved after, what the console said, whether the log holds it
+  (tools/faultwatch.py);
 - `signature`: both CPUs' clocks and instructions and the SHA-256 of the
   timing records (the interrupt and doorbell events servo-timing reads):
   the same cell gives the same signature, byte for byte;
@@ -114,6 +118,14 @@ def arm_args(params: dict) -> dict:
     return out
 
 
+def fault_spec(params: dict) -> str:
+    """The cell's fault, in --fault's words ("" none)."""
+    spec = params.get("fault") or ""
+    if spec and params.get("fault_at") is not None:
+        spec += f" at {float(params['fault_at']):g}"
+    return spec
+
+
 def run_cell(params: dict, seconds: float) -> dict:
     """Run one cell (its parameters as the matrix resolves them)."""
     from scara86.emulator.clock import MASTER_HZ
@@ -129,14 +141,22 @@ def run_cell(params: dict, seconds: float) -> dict:
     m = Machine(load(main_rom), symbols=SymbolMap.beside(main_rom), servo_rom=load_servo(servo_rom),
                 arm=Arm(initial=POWER_ON_POSE, **arm_args(params)))
     ferr, hashed = FollowingErrors(m), RecordHash()
-    _, figs, _, finished = servotiming.measure(m, script_lines(params), int(seconds * MASTER_HZ), m.main.symbols,
-                                               extra=[ferr, hashed])
+    watch = None
+    if fault_spec(params):
+        from scara86.tools.faultwatch import FaultWatch
+        m.inputs.fault(fault_spec(params), "the cell's fault")
+        watch = FaultWatch(m)
+    _, figs, session, finished = servotiming.measure(m, script_lines(params), int(seconds * MASTER_HZ),
+                                                     m.main.symbols, extra=[ferr, hashed],
+                                                     on_session=watch.attach if watch else None)
     blocks = m.bridge.arm.blocks_mm()
     off = [round(((x - tx) ** 2 + (y - ty) ** 2) ** 0.5, 3) for (x, y, _), (tx, ty) in zip(blocks, pallet_targets())]
     outcome = {"finished": bool(finished), "blocks_off_mm": off,
                "blocks_off_max_mm": max(off) if off else None,
                "following_error_peak": dict(zip(ferr.names, ferr.peak)),
                "faults": [str(f) for f in m.faults]}
+    if watch is not None:
+        outcome["fault"] = watch.result()
     cpu, core = m.main.cpu, m.servo.cpu
     signature = {"i8086": [cpu.cycles, cpu.busy_cycles, cpu.instructions],
                  "i8085": [core.cycles, core.instructions],
@@ -156,7 +176,7 @@ def result_key(params: dict, seconds: float, version: str) -> str:
         if axis in files:
             with open(files[axis], "rb") as f:
                 h.update(axis.encode() + b"\0" + hashlib.sha256(f.read()).digest())
-    h.update(json.dumps({"gains": params.get("gains") or [], "arm": arm_args(params),
+    h.update(json.dumps({"gains": params.get("gains") or [], "arm": arm_args(params), "fault": fault_spec(params),
                          "seconds": seconds, "version": version},
                         sort_keys=True).encode())
     return h.hexdigest()[:24]

@@ -30,7 +30,9 @@ servo_rom (an image; "" the committed one), gains (GAIN lines typed
 before the script: [axis, kp, ki, kd] each, the ranges GAIN checks),
 payload (kg carried on the wrist: sim/model.py), friction (a factor on
 every joint's viscous and Coulomb friction), physics_dt (the physics
-step, s: a convergence check).
+step, s: a convergence check), fault (a part broken on purpose,
+emulator/inject.py's words without `at`: "" none) and fault_at (when, in
+emulated seconds after power-on).
 A cell is named by its values' names in the axes' order:
 "script=demo,servo_rom=slow,gains=soft".
 """
@@ -94,6 +96,27 @@ def _check_factor(lo: float, hi: float, what: str):
     return check
 
 
+def _check_fault(where: str, v, base: str, fallback):
+    from scara86.emulator.inject import FaultError, parse
+    if not isinstance(v, str):
+        return f"{where}: a fault as --fault takes it (KIND TARGET [VALUE ...] [for S]), or \"\" for none, not {v!r}"
+    if not v:
+        return None
+    try:
+        f = parse(v, where)
+    except FaultError as e:
+        return str(e)
+    if f.at is not None:
+        return f"{where}: give the fault's time on the fault_at axis, not with 'at' in it"
+    return None
+
+
+def _check_fault_at(where: str, v, base: str, fallback):
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v <= 1e6:
+        return f"{where}: emulated seconds after power-on, 0 or more, not {v!r}"
+    return None
+
+
 def _ranges():
     from scara86.sim.arm import FRICTION_RANGE, PHYSICS_DT_RANGE
     return FRICTION_RANGE, PHYSICS_DT_RANGE
@@ -108,6 +131,8 @@ AXES = {
     "payload": (_check_payload, None),
     "friction": (_check_factor(*_ranges()[0], "a factor on every joint's viscous and Coulomb friction"), None),
     "physics_dt": (_check_factor(*_ranges()[1], "the physics step in seconds"), None),
+    "fault": (_check_fault, None),
+    "fault_at": (_check_fault_at, None),
 }
 
 

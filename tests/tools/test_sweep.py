@@ -153,3 +153,31 @@ def test_hostile_stores_and_folders_are_said_and_lose_nothing(tmp_path):
     (tmp_path / "base" / "gains=soft.json").write_text("nope")
     r = sweep(tmp_path, "m.toml", "--out", "other")
     assert r.returncode == 2 and "gains=soft.json: not JSON" in r.stderr and not (tmp_path / "other").exists()
+
+
+FAULTS = """\
+[sweep]
+seconds = 2.5
+
+[axes]
+fault = { hung = "servo-hung 8085", amp = "amp-fault J1" }
+fault_at = { t = 1.5 }
+"""
+
+
+def test_a_fault_axis_gives_the_fault_table_found_or_not(tmp_path):
+    """A hung servo board is found by its heartbeat within a few ticks; an
+    amplifier that trips while no axis is under control (the arm not homed)
+    is nobody's to see: the table says NO rather than nothing."""
+    (tmp_path / "f.toml").write_text(FAULTS)
+    r = sweep(tmp_path, "f.toml", "-j", "2")
+    assert r.returncode == 0, r.stderr
+    by = {x["cell"]: x["outcome"]["fault"] for x in rows(tmp_path / "f.out" / "results.jsonl")}
+    hung, amp = by["fault=hung,fault_at=t"], by["fault=amp,fault_at=t"]
+    assert hung["detected"] and 10 <= hung["detect_ms"] <= 40 and hung["amps_off_ms"] >= hung["detect_ms"]
+    assert hung["injected_s"] == 1.5 and "servo board not answering" in hung["message"]
+    assert hung["logged"] == ["servo board not answering (its heartbeat stopped)"]
+    assert not amp["detected"] and amp["detect_ms"] is None and amp["logged"] == []
+    table = (tmp_path / "f.out" / "faults.md").read_text()
+    assert "| `servo-hung 8085` | 1.5 | yes |" in table and "| `amp-fault J1` | 1.5 | NO |" in table
+    assert "1 of 2 faults found" in table and "servo-hung 8085" in r.stdout
