@@ -208,6 +208,8 @@ def build(rom: bytes, symbol_map: dict) -> bytes:
     funcs = sorted((_linear(e["addr"]), e.get("size", 0), n) for n, e in syms.items()
                    if e.get("section") == "text" and base <= _linear(e["addr"]) < end)
     objs = sorted((_linear(e["addr"]), e.get("size", 0), n) for n, e in data)
+    rodata = sorted((_linear(e["addr"]), e.get("size", 0), n) for n, e in syms.items()
+                    if e.get("section") == "rodata" and base <= _linear(e["addr"]) < end)
     d_lo = min((a for a, _, _ in objs), default=ss << 4)
     d_hi = max((a + max(s, 1) for a, s, _ in objs), default=d_lo)
     frame = bytearray()
@@ -235,6 +237,8 @@ def build(rom: bytes, symbol_map: dict) -> bytes:
         add(names[n], a, s, STT_FUNC, 1)
     for a, s, n in objs:
         add(names[n], a, s, STT_OBJECT, 2)
+    for a, s, n in rodata:                                   # (bank 2's header: data in the ROM's .text)
+        add(names[n], a, s, STT_OBJECT, 1)
 
     shstr = b"\0.text\0.data\0.debug_frame\0.symtab\0.strtab\0.shstrtab\0"
     def sname(s):
