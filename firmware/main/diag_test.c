@@ -171,10 +171,10 @@ static void servo_board()
     t0 = ticks[0];
     servo_ring();
     /* (polled, not halted: a host without the symbol map takes a halted,
-     * quiet 8086 for one that waits at its prompt.  The dual-port RAM read
-     * first: each look brings the 8085 up to now, so its IRQ3 is taken at
-     * once, docs/dpram.md) */
-    while (!(dp_peek(DP_REPLY) == (CMD_TEST | REPLY_DONE) && servo_irqs != irqs))
+     * quiet 8086 for one that waits at its prompt.  The IRQ3 count first:
+     * the answer, past the doorbell's short quanta, is taken at the 1 ms
+     * quantum's end, docs/dpram.md) */
+    while (!(servo_irqs != irqs && dp_peek(DP_REPLY) == (CMD_TEST | REPLY_DONE)))
         if (ticks[0] - t0 > TEST_TIMEOUT) {
             post_bad(FAULT_SERVO_SILENT << 8, "no answer to its self-test");
             return;

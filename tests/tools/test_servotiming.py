@@ -6,7 +6,7 @@ import sys
 import pytest
 
 from scara86.emulator import board as B
-from scara86.emulator.machine import ANSWER_QUANTUM
+from scara86.emulator.machine import ANSWER_QUANTUM, QUANTUM
 from tests.conftest import ROOT
 from scara86.tools import servotiming as ST
 
@@ -52,11 +52,11 @@ def test_the_committed_roms_hold_the_motion_baseline(motion):
     # within one instruction of the OUT (18 T-states, a CALL, at most), and the
     # IRQ3 that answers it reaches the 8086 within one of the short quanta an
     # answer is awaited in (20 us = 100 clocks) -- the PING's, halted: at
-    # once; the self-test's (90 ms on, past the short quanta) at the 8086's
-    # next look at the dual-port RAM in its poll, a loop of it later.
+    # once; the self-test's (90 ms on, past the short quanta, the 8086
+    # polling a count its IRQ3 handler keeps) at the 1 ms quantum's end.
     assert f["doorbell.seen"]["count"] >= 1 and f["doorbell.seen"]["max"] <= 18
-    assert f["irq3.seen"]["count"] == 2 and f["irq3.seen"]["min"] == 0
-    assert f["irq3.seen"]["max"] <= 2 * ANSWER_QUANTUM // B.CPU8086.ticks
+    assert f["irq3.seen"]["count"] == 2 and f["irq3.seen"]["min"] <= ANSWER_QUANTUM // B.CPU8086.ticks
+    assert f["irq3.seen"]["max"] <= QUANTUM // B.CPU8086.ticks
 
 
 def test_the_same_run_twice_gives_identical_figures(motion):

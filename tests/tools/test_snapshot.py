@@ -136,7 +136,10 @@ def test_the_interactive_console_saves_at_its_end_and_goes_on_from_the_state(tmp
         read_until(master, "* ")
         os.write(master, b"10 DELAY 1\r")
         os.write(master, b"E\r")
-        read_until(master, "bytes\r\n> ")              # (the prompt after "Q saved: 1 line, 119 bytes")
+        # (the prompt after "Q saved: 1 line, 119 bytes" -- the pendant's
+        # status line, its self-test verdict, may come in between)
+        if "> " not in read_until(master, "bytes\r\n").split("bytes\r\n")[-1]:
+            read_until(master, "> ")
         os.write(master, b"\x1d")                       # Ctrl-]: leaves, and the state is saved
         read_until(master, "state saved in")
         assert p.wait(timeout=20) == 0
