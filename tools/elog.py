@@ -42,12 +42,24 @@ def entries(store: bytes) -> dict:
     base, size, n_max = lay["ST_LOG"], lay["ELOG_SIZE"], lay["ELOG_N"]
     head = store[base:base + lay["ELOG_HEAD"]]
     count, nxt = head[lay["ELOG_COUNT"]], head[lay["ELOG_NEXT"]]
+
+    def entry(i):
+        return store[base + lay["ELOG_HEAD"] + i * size:][:size]
+
+    def whole(e):
+        return not sum(e) & 0xFF and e[lay["EL_CODE"]]
+    header_damaged = bool(sum(head) & 0xFF) or nxt >= n_max or count > n_max
+    if header_damaged:
+        # (as the firmware's elog_open makes it again at its next power-on:
+        # the whole entries counted, the next after the last of them)
+        held = [i for i in range(n_max) if whole(entry(i))]
+        count, nxt = len(held), (held[-1] + 1) % n_max if held else 0
     out, damaged = [], 0
     texts = {code: text for code, _, text, _ in B.DIAG_FAULTS}
-    for k in range(min(count, n_max)):
+    for k in range(count):
         i = (nxt + n_max - count + k) % n_max
-        e = store[base + lay["ELOG_HEAD"] + i * size:][:size]
-        if sum(e) & 0xFF or not e[lay["EL_CODE"]]:
+        e = entry(i)
+        if not whole(e):
             damaged += 1
             out.append({"damaged": True})
             continue
@@ -58,15 +70,18 @@ def entries(store: bytes) -> dict:
                     "fault": texts.get(code, "unknown fault"), "part": part_name(e[lay["EL_AXIS"]]),
                     "program": prog, "line": int.from_bytes(e[lay["EL_LINE"]:lay["EL_LINE"] + 2], "little")
                     if prog else None})
-    return {"boots": int.from_bytes(head[lay["ELOG_BOOTS"]:lay["ELOG_BOOTS"] + 2], "little"),
-            "entries": out, "damaged": damaged}
+    return {"boots": None if header_damaged else int.from_bytes(head[lay["ELOG_BOOTS"]:lay["ELOG_BOOTS"] + 2],
+                                                                "little"),
+            "entries": out, "damaged": damaged, "header_damaged": header_damaged}
 
 
 def text(log: dict | None) -> str:
     if log is None:
         return "no fault log in this store (not laid out by a ROM that keeps one)\n"
     n = len(log["entries"])
-    lines = [f"fault log: {n} {'entry' if n == 1 else 'entries'} (power-ons counted: {log['boots']})"]
+    lines = [f"fault log: {n} {'entry' if n == 1 else 'entries'} " +
+             ("(its header damaged: these are the entries that are whole, as the firmware will count them)"
+              if log["header_damaged"] else f"(power-ons counted: {log['boots']})")]
     for k, e in enumerate(log["entries"], 1):
         if e.get("damaged"):
             lines.append(f"{k:3}  (entry damaged)")

@@ -11,9 +11,11 @@ from scara86.emulator.romimage import load, load_servo
 from scara86.emulator.symbols import SymbolMap
 from scara86.sim.arm import POWER_ON_POSE, Arm
 from scara86.tools.elog import entries
+from scara86.tools.icode import store_layout
 from tests.conftest import MAIN_ROM
 
 SERVO_ROM = MAIN_ROM.with_name("servo.rom")
+LAY = store_layout()
 
 
 def machine(nvram=None, arm=True):
@@ -115,6 +117,27 @@ def test_the_fault_log_is_kept_across_power_off(tmp_path):
     text = run(m2, ["ELOG"], 3.0)
     assert "Fault log: 1 fault (this is power-on 2)" in text
     assert "  1  01 " in text and "servo board not answering" in text
+    m2.power_off()
+
+
+def test_a_damaged_log_header_is_read_as_the_firmware_makes_it_again(tmp_path):
+    """The host's reader (scara86 elog) and the firmware's next power-on
+    agree on a log whose header no longer adds up: the whole entries."""
+    store = tmp_path / "cmos.bin"
+    m = machine(nvram=str(store), arm=False)
+    run(m, [], 3.0, faults=["servo-hung 8085 at 2.0"])
+    m.power_off()
+    data = bytearray(store.read_bytes())
+    head = LAY["ST_LOG"]
+    data[head:head + LAY["ELOG_HEAD"]] = bytes([0xFF]) * LAY["ELOG_HEAD"]     # count 255, next 255, no check
+    store.write_bytes(bytes(data))
+    log = entries(bytes(data))
+    assert log["header_damaged"] and log["boots"] is None
+    assert [e["fault"] for e in log["entries"]] == ["servo board not answering (its heartbeat stopped)"]
+    m2 = machine(nvram=str(store), arm=False)
+    text = run(m2, ["ELOG"], 3.0)
+    assert "Fault log: its header was damaged; made again from the entries" in text
+    assert "Fault log: 1 fault" in text and "servo board not answering" in text
     m2.power_off()
 
 
