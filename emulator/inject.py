@@ -199,6 +199,8 @@ def parse(text: str, where: str = "--fault") -> Fault:
                     raise FaultError(f"{where}: {kind.name} happens once: it takes no 'for'")
                 if seconds is not None:
                     raise FaultError(f"{where}: 'for' given twice")
+                if v == 0:
+                    raise FaultError(f"{where}: 'for 0': a fault that lasts no time breaks nothing")
                 seconds = v
         elif at is not None or seconds is not None:
             raise FaultError(f"{where}: '{w}': the values come before 'at' and 'for'")

@@ -37,6 +37,7 @@ def machine(arm=True, nvram=None):
     ("amp-fault J1 at", "wants a number of seconds"),
     ("amp-fault J1 at -1", "finite number of seconds"),
     ("amp-fault J1 at 1 2", "the values come before"),
+    ("amp-fault J1 at 1 for 0", "lasts no time"),
     ("amp-fault J1 2", "takes no value"),
     ("servo-hung 8086", "the target is 8085"),
     ("console-noise modem", "not a serial line"),
