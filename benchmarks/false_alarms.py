@@ -18,7 +18,6 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-from scara86.emulator import board as B  # noqa: E402
 from scara86.emulator.clock import MASTER_HZ  # noqa: E402
 from scara86.emulator.console import ConsoleSession  # noqa: E402
 from scara86.emulator.machine import Machine  # noqa: E402
@@ -27,6 +26,7 @@ from scara86.emulator.script import script_lines  # noqa: E402
 from scara86.emulator.symbols import SymbolMap  # noqa: E402
 from scara86.sim.arm import POWER_ON_POSE, Arm  # noqa: E402
 from scara86.tools.elog import entries  # noqa: E402
+from scara86.tools.faultwatch import TEXTS  # noqa: E402
 from tests.conftest import MAIN_ROM  # noqa: E402
 
 
@@ -45,8 +45,7 @@ def main() -> int:
     text = s.transcript
     runs = text.count(": done, 1 time")
     wanted = sum(1 for ln in lines if ln.startswith("RUN "))
-    texts = [t for _, _, t, _ in B.DIAG_FAULTS]
-    told = [ln for ln in text.split("\n") if ln.startswith(("?", "!")) and any(t in ln for t in texts)]
+    told = [ln for ln in text.split("\n") if ln.startswith(("?", "!")) and any(t in ln for t in TEXTS)]
     log = entries(bytes(m.main.nvram.data))
     logged = [] if log is None else log["entries"]
     print(f"emulated {m.clock.now / MASTER_HZ:.1f} s in {wall:.0f} s wall; the script "

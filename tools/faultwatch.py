@@ -27,12 +27,13 @@ import math
 
 from scara86.emulator import board as B
 from scara86.emulator.clock import MASTER_HZ
+from scara86.emulator.native import ROW_AMP
 
 MOVED_WINDOW_S = 2.0
 
 
-def _texts() -> list:
-    return [text for _, _, text, _ in B.DIAG_FAULTS] + ["E-stop"]
+# What the console says of a finding: each fault's text, and the E-stop's.
+TEXTS = [text for _, _, text, _ in B.DIAG_FAULTS] + ["E-stop"]
 
 
 class FaultWatch:
@@ -45,7 +46,7 @@ class FaultWatch:
         self.at_detect = None       # the tool (x, y, z mm) then
         self.stops = False          # the finding stopped the arm (else: a warning)
         self.moved = 0.0
-        self.mark = 0               # the transcript's length when the fault began
+        self.mark = 0               # the console output's length (bytes) when the fault began
         self.log_before = []        # the fault log's entries then
         self._steps = 0
         self._dp_fault = B.DPRAM_LAYOUT["DP_FAULT"]
@@ -66,7 +67,7 @@ class FaultWatch:
             if not begun:
                 return
             self.begin = begun[0]
-            self.mark = len(self.session.transcript)
+            self.mark = len(self.session.out)
             self.log_before = _log(m)
         if self.detected is None:
             self._steps += 1
@@ -78,7 +79,6 @@ class FaultWatch:
                 self.at_detect = self._tool()
         if self.detected is not None and self.stops:      # (a warning leaves the arm working)
             regs = m.servo.io.regs
-            from scara86.emulator.native import ROW_AMP
             if self.amps_off is None and (not m.servo.io.powered or
                                           all(not regs[ROW_AMP, i] & B.AMP_ON for i in range(B.NAXES))):
                 self.amps_off = now
@@ -87,9 +87,9 @@ class FaultWatch:
 
     def _message(self) -> str | None:
         """The console's first line since the fault began that names a fault."""
-        text = self.session.transcript[self.mark:]
+        text = bytes(self.session.out[self.mark:]).decode("latin-1").replace("\r\n", "\n")   # (as transcript)
         best = None
-        for t in _texts():
+        for t in TEXTS:
             k = text.find(t)
             if k >= 0 and (best is None or k < best):
                 best = k
