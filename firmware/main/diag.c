@@ -65,7 +65,10 @@ int fault;
 /* The home switches, with the arm homed: each must read as the side of its
  * edge the axis stands on (made on the side ZERO-RETURN found it from:
  * above zero, Z at the top), an axis a tick.  One that does not is stuck
- * (or its cam has slipped): the arm's zeros cannot be trusted. */
+ * (or its cam has slipped): the arm's zeros cannot be trusted.
+ * (dp_long is mcom30_home.c's servo_actual again on purpose: that one is in
+ * bank 2, and this runs in the tick's interrupt, where a gate's crossing
+ * would cost 530 clocks a tick.) */
 static long dp_long(off)
 int off;
 {
